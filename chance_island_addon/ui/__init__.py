@@ -1,0 +1,25 @@
+"""Blender UI: properties, operators and panels. Thin: they call ``api``."""
+
+from __future__ import annotations
+
+import bpy
+
+from . import operators, panel, props
+
+_MODULES = (props, operators, panel)
+
+
+def register() -> None:
+    """Register the classes of every ui module in order, then the scene property."""
+    for module in _MODULES:
+        for cls in module.CLASSES:
+            bpy.utils.register_class(cls)
+    props.register_properties()
+
+
+def unregister() -> None:
+    """Undo :func:`register` in reverse order."""
+    props.unregister_properties()
+    for module in reversed(_MODULES):
+        for cls in reversed(module.CLASSES):
+            bpy.utils.unregister_class(cls)

@@ -1,0 +1,36 @@
+"""Fixtures for tests that drive pip's bpy in one process."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+bpy = pytest.importorskip("bpy")
+
+
+@pytest.fixture(scope="session")
+def addon():
+    """Register the add-on once for the whole session (survives read_homefile)."""
+    import chance_island_addon
+
+    chance_island_addon.register()
+    yield chance_island_addon
+    chance_island_addon.unregister()
+
+
+@pytest.fixture
+def clean_scene(addon):
+    """An empty file with the add-on registered; returns the scene."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = 64, 48
+    scene.render.resolution_percentage = 100
+    scene.render.dither_intensity = 0.0
+    scene.view_settings.view_transform = "Standard"
+    return scene
