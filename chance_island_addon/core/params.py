@@ -77,9 +77,7 @@ def param(default: Any, label: str, description: str, **spec: Any) -> Any:
 def field_specs(cls_or_obj: Any) -> list[tuple[dataclasses.Field, ParamSpec]]:
     """Return ``(field, spec)`` for every declared parameter of a params dataclass."""
     return [
-        (f, f.metadata["spec"])
-        for f in dataclasses.fields(cls_or_obj)
-        if "spec" in f.metadata
+        (f, f.metadata["spec"]) for f in dataclasses.fields(cls_or_obj) if "spec" in f.metadata
     ]
 
 

@@ -1,0 +1,122 @@
+"""Scripting entry points shared by the UI operators and ``scripts/``.
+
+Typical use from a script::
+
+    from chance_island_addon import api
+    from chance_island_addon.core.island import IslandParams
+
+    params = IslandParams.from_values({"terrain": {"seed": 7, "size": 256}})
+    report = api.generate_island(bpy.context.scene, params)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+
+import bpy
+
+from .core.island import IslandParams
+from .core.terrain import TerrainMaps, generate_terrain
+from .scene import basics, collections, terrain
+
+ProgressFn = Callable[[float, str], None]
+
+
+@dataclasses.dataclass
+class GenerationReport:
+    """What one generation did, for the operator's report and the CLI's log."""
+
+    seed: int
+    size: int
+    land_fraction: float
+    timings: dict[str, float]
+    maps: TerrainMaps
+
+    def summary(self) -> str:
+        """One line: seed, size, land fraction and the time of each stage."""
+        times = ", ".join(f"{k} {v:.2f} s" for k, v in self.timings.items())
+        return f"Island seed {self.seed}, {self.size}², land {self.land_fraction:.0%} ({times})"
+
+
+def generate_island(
+    scene: bpy.types.Scene,
+    params: IslandParams,
+    progress: ProgressFn | None = None,
+) -> GenerationReport:
+    """Build (or rebuild) the island of ``scene`` from ``params``.
+
+    The heightmap is computed before anything in the scene changes, so a failure there
+    leaves the previous island as it was. Only our own collection tree is modified.
+
+    Parameters
+    ----------
+    scene:
+        Target scene.
+    params:
+        Validated settings of every part.
+    progress:
+        Optional ``progress(fraction, stage)`` callback.
+
+    Returns
+    -------
+    GenerationReport
+    """
+
+    def report_progress(fraction: float, stage: str) -> None:
+        if progress is not None:
+            progress(fraction, stage)
+
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    maps = generate_terrain(
+        params.terrain, progress=lambda f, stage: report_progress(0.8 * f, stage)
+    )
+    timings["heightmap"] = time.perf_counter() - t0
+
+    report_progress(0.8, "terrain mesh")
+    _, timings["mesh"] = terrain.build_terrain(scene, maps)
+
+    report_progress(0.9, "camera, lights and sea")
+    t0 = time.perf_counter()
+    basics.build_camera(scene, maps)
+    basics.build_sun(scene)
+    basics.build_world(scene)
+    basics.build_sea(scene, maps)
+    timings["scene"] = time.perf_counter() - t0
+    report_progress(1.0, "done")
+
+    scene["ci_last_seed"] = params.terrain.seed
+    return GenerationReport(
+        seed=params.terrain.seed,
+        size=params.terrain.size,
+        land_fraction=float((maps.heights > 0).mean()),
+        timings=timings,
+        maps=maps,
+    )
+
+
+def apply_live(scene: bpy.types.Scene, part: str) -> None:
+    """Apply a setting that needs no regeneration (time of day, shading, effects ...).
+
+    Parameters
+    ----------
+    scene:
+        The scene whose setting changed.
+    part:
+        The part whose settings changed.
+    """
+    # No live settings exist yet; parts that add them register their appliers here.
+    handler = LIVE_APPLIERS.get(part)
+    if handler is not None and collections.island_root(scene, create=False) is not None:
+        handler(scene)
+
+
+LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {}
+"""Part name → function that re-applies that part's live settings to a scene."""
+
+
+def remove_island(scene: bpy.types.Scene) -> None:
+    """Delete the island of ``scene`` and the data only it used."""
+    collections.remove_island(scene)

@@ -1,0 +1,1 @@
+"""Builders that write the island into ``bpy.data`` (never ``bpy.ops``)."""

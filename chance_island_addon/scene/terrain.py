@@ -1,0 +1,57 @@
+"""The terrain object: mesh from the heightmap, its attributes and its material."""
+
+from __future__ import annotations
+
+import time
+
+import bpy
+
+from ..core.terrain import TerrainMaps
+from . import collections, terrain_mesh
+from .materials import ensure_material
+
+ROLE = "terrain"
+
+
+def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.Object, float]:
+    """Create or update the terrain object of ``scene`` from ``maps``.
+
+    An existing terrain mesh of the same size is rewritten in place (positions and point
+    attributes only), so regenerating at the same size does not rebuild topology.
+
+    Parameters
+    ----------
+    scene:
+        Target scene.
+    maps:
+        Generated heightmap and derived maps.
+
+    Returns
+    -------
+    (bpy.types.Object, float)
+        The terrain object and the seconds spent writing the mesh.
+    """
+    n = maps.params.size
+    t0 = time.perf_counter()
+    ob = collections.find_object(scene, ROLE)
+    me = ob.data if ob is not None else None
+    if not terrain_mesh.matches_grid(me, n):
+        me = terrain_mesh.build_grid_mesh(f"{collections.PREFIX}Terrain", n)
+    point_data = {
+        "height": maps.heights,
+        "slope": maps.slope,
+        "land": maps.land,
+        "mountain": maps.mountain,
+        "coast_distance": maps.coast_distance,
+    }
+    terrain_mesh.write_heights(me, maps.heights, maps.params.extent, point_data)
+    seconds = time.perf_counter() - t0
+    ob = collections.ensure_object(scene, "Terrain", ROLE, f"{collections.PREFIX}Terrain", me)
+    mat = ensure_material("terrain")
+    if not me.materials:
+        me.materials.append(mat)
+    elif me.materials[0] is not mat:
+        me.materials[0] = mat
+    ob["ci_extent"] = maps.params.extent
+    ob["ci_height_max"] = float(maps.heights.max())
+    return ob, seconds

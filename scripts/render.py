@@ -1,0 +1,320 @@
+"""Build a Chance Island scene from the command line and render it.
+
+Run either way (same flags)::
+
+    blender -b --factory-startup --python-exit-code 1 --python scripts/render.py -- ARGS
+    .venv/bin/python scripts/render.py ARGS
+
+Exit codes: 0 done, 2 bad arguments or an output that exists (without --overwrite),
+1 a failure while building or rendering.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+from chance_island_addon.core.island import PARTS, IslandParams  # noqa: E402
+from chance_island_addon.core.params import field_specs  # noqa: E402
+
+ENGINES = {"eevee": "BLENDER_EEVEE", "cycles": "CYCLES"}
+DEFAULT_OUTPUT = os.path.join("renders", "island.png")
+
+
+class CliError(Exception):
+    """A problem with the arguments or the outputs: one line, exit code 2."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that reports a bad argument in one line and exits with code 2."""
+
+    def error(self, message: str):  # noqa: D102
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _flag(part: str, name: str) -> str:
+    return "--" + (name if part == "terrain" else f"{part}-{name}").replace("_", "-")
+
+
+def _dest(part: str, name: str) -> str:
+    return f"{part}__{name}"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser: fixed flags plus one flag per parameter of every part."""
+    parser = OneLineParser(
+        prog="render.py",
+        description="Build a Chance Island scene and render it (PNG).",
+    )
+    out = parser.add_argument_group("output")
+    out.add_argument(
+        "--render-output",
+        metavar="PATH",
+        default=DEFAULT_OUTPUT,
+        help=f"image to write; #### becomes the frame number (default {DEFAULT_OUTPUT})",
+    )
+    out.add_argument(
+        "--render-frame",
+        metavar="F[..L]",
+        default=None,
+        help="frame to render, or an inclusive range such as 1..48",
+    )
+    out.add_argument("--resolution", metavar="WxH", default="960x540", help="default 960x540")
+    out.add_argument(
+        "--samples", type=int, default=16, metavar="N", help="render samples (default 16)"
+    )
+    out.add_argument("--engine", choices=sorted(ENGINES), default="eevee")
+    out.add_argument("--save-blend", metavar="PATH", help="save the built scene as a .blend")
+    out.add_argument(
+        "--export-heightmap", metavar="PATH", help="write the heightmap as a 16-bit greyscale PNG"
+    )
+    out.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    out.add_argument("--no-render", action="store_true", help="build, save and export only")
+
+    for part, cls in PARTS.items():
+        group = parser.add_argument_group(f"{part} parameters")
+        for f, spec in field_specs(cls):
+            kwargs = {"dest": _dest(part, f.name), "default": None}
+            default = f.default
+            rng = ""
+            if spec.minimum is not None or spec.maximum is not None:
+                rng = f", {spec.minimum:g}..{spec.maximum:g}"
+            help_text = f"{spec.description} (default {default!r}{rng})"
+            if isinstance(default, bool):
+                group.add_argument(
+                    _flag(part, f.name),
+                    action=argparse.BooleanOptionalAction,
+                    help=help_text,
+                    **kwargs,
+                )
+                continue
+            if isinstance(default, str):
+                choices = [c[0] for c in spec.choices] or None
+                group.add_argument(
+                    _flag(part, f.name), type=str, choices=choices, help=help_text, **kwargs
+                )
+                continue
+            group.add_argument(
+                _flag(part, f.name), type=type(default), metavar="N", help=help_text, **kwargs
+            )
+    return parser
+
+
+def parse_frames(text: str | None) -> list[int] | None:
+    """``"7"`` → [7]; ``"1..48"`` → [1, …, 48]; None → None (the scene's current frame)."""
+    if text is None:
+        return None
+    try:
+        if ".." in text:
+            first, last = (int(x) for x in text.split("..", 1))
+        else:
+            first = last = int(text)
+    except ValueError:
+        raise CliError(f"--render-frame {text!r}: expected F or F..L with whole numbers") from None
+    if first < 0 or last < first or last - first > 100000:
+        raise CliError(f"--render-frame {text!r}: need 0 <= F <= L")
+    return list(range(first, last + 1))
+
+
+def parse_resolution(text: str) -> tuple[int, int]:
+    """``"960x540"`` → (960, 540), each side 4..16384."""
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise CliError(f"--resolution {text!r}: expected WxH, e.g. 960x540") from None
+    if not (4 <= w <= 16384 and 4 <= h <= 16384):
+        raise CliError(f"--resolution {text!r}: each side must be 4..16384 pixels")
+    return w, h
+
+
+def island_params(args: argparse.Namespace) -> IslandParams:
+    """Parameters from the flags; unset flags keep their defaults. Raises CliError."""
+    values = {}
+    for part, cls in PARTS.items():
+        values[part] = {}
+        for f, _ in field_specs(cls):
+            value = getattr(args, _dest(part, f.name))
+            if value is not None:
+                values[part][f.name] = value
+    try:
+        return IslandParams.from_values(values)
+    except ValueError as err:
+        raise CliError(str(err)) from None
+
+
+def frame_path(pattern: str, frame: int, many: bool) -> str:
+    """Output path of ``frame``: #### → zero-padded frame; several frames need a number."""
+    if "#" in pattern:
+        width = pattern.count("#")
+        start = pattern.index("#")
+        return pattern[:start] + str(frame).zfill(width) + pattern[start + width :]
+    if many:
+        root, ext = os.path.splitext(pattern)
+        return f"{root}_{frame:04d}{ext or '.png'}"
+    return pattern
+
+
+def check_writable(path: str, overwrite: bool) -> str:
+    """Absolute path if it may be written; CliError when it exists or its folder cannot hold it."""
+    path = os.path.abspath(path)
+    if os.path.isdir(path):
+        raise CliError(f"{path} is a folder, expected a file path")
+    if os.path.exists(path) and not overwrite:
+        raise CliError(f"{path} exists (pass --overwrite to replace it)")
+    folder = os.path.dirname(path)
+    probe = folder
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
+        raise CliError(f"cannot write {path}: {probe} is not a writable folder")
+    return path
+
+
+def write_atomically(path: str, data: bytes) -> None:
+    """Write via a temporary file in the same folder, so no partial file is ever left."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = f"{path}.partial"
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def configure_render(scene, engine: str, samples: int, resolution: tuple[int, int]) -> None:
+    """Engine, samples and resolution for the render."""
+    scene.render.engine = ENGINES[engine]
+    scene.render.resolution_x, scene.render.resolution_y = resolution
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.use_file_extension = False
+    if engine == "eevee":
+        scene.eevee.taa_render_samples = samples
+    else:
+        scene.cycles.samples = samples
+        scene.cycles.device = "CPU"
+        scene.cycles.use_denoising = False
+
+
+def render_frame(bpy, scene, frame: int, path: str) -> None:
+    """Render one frame to ``path`` through a temporary file, so failures leave nothing."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = f"{path}.partial.png"
+    scene.frame_set(frame)
+    scene.render.filepath = tmp
+    try:
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+        if not os.path.exists(tmp):
+            raise RuntimeError(f"Blender wrote no image for frame {frame}")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def main(argv: list[str]) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        params = island_params(args)
+        resolution = parse_resolution(args.resolution)
+        if args.samples < 1 or args.samples > 4096:
+            raise CliError(f"--samples {args.samples}: allowed range is 1..4096")
+        frames = parse_frames(args.render_frame)
+        outputs = []
+        if not args.no_render:
+            many = frames is not None and len(frames) > 1
+            for frame in frames or [None]:
+                path = frame_path(args.render_output, frame or 1, many)
+                outputs.append((frame, check_writable(path, args.overwrite)))
+        blend = check_writable(args.save_blend, args.overwrite) if args.save_blend else None
+        heightmap = (
+            check_writable(args.export_heightmap, args.overwrite)
+            if args.export_heightmap
+            else None
+        )
+    except CliError as err:
+        print(f"render.py: error: {err}", file=sys.stderr)
+        return 2
+
+    try:
+        return _run(args, params, resolution, outputs, blend, heightmap)
+    except (ValueError, MemoryError) as err:
+        print(f"render.py: error: {err}", file=sys.stderr)
+        return 2
+    except Exception as err:  # a build or render failure: clear message, non-zero exit
+        print(f"render.py: failed: {type(err).__name__}: {err}", file=sys.stderr)
+        return 1
+
+
+def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> int:
+    import bpy
+
+    import chance_island_addon
+    from chance_island_addon import api
+    from chance_island_addon.core.export import heightmap_png16
+    from chance_island_addon.ui import props
+
+    t_start = time.perf_counter()
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    if not hasattr(bpy.types.Scene, "chance_island"):
+        chance_island_addon.register()
+    scene = bpy.context.scene
+    configure_render(scene, args.engine, args.samples, resolution)
+    props.write_params(scene, params)
+
+    report = api.generate_island(scene, params)
+    terrain = params.terrain
+    print(
+        f"render.py: seed {terrain.seed}, size {terrain.size}x{terrain.size}, "
+        f"land {report.land_fraction:.1%}"
+    )
+    for stage, seconds in report.timings.items():
+        print(f"render.py: {stage}: {seconds:.3f} s")
+
+    if heightmap:
+        data, mapping = heightmap_png16(report.maps.heights)
+        write_atomically(heightmap, data)
+        print(f"render.py: heightmap {heightmap} (16-bit PNG, {mapping.describe()})")
+    if blend:
+        os.makedirs(os.path.dirname(blend), exist_ok=True)
+        bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False, copy=True)
+        print(f"render.py: saved {blend}")
+    for frame, path in outputs:
+        t0 = time.perf_counter()
+        render_frame(bpy, scene, scene.frame_current if frame is None else frame, path)
+        print(
+            f"render.py: rendered {path} ({args.engine}, {resolution[0]}x{resolution[1]}, "
+            f"{args.samples} samples) in {time.perf_counter() - t0:.1f} s"
+        )
+    print(f"render.py: total {time.perf_counter() - t_start:.1f} s")
+    return 0
+
+
+def cli_args(argv: list[str]) -> list[str]:
+    """The script's own arguments: after ``--`` when present.
+
+    Inside the ``blender`` binary ``bpy`` is already imported and ``sys.argv`` holds
+    Blender's own arguments, so without ``--`` none of them are ours.
+    """
+    if "--" in argv:
+        return argv[argv.index("--") + 1 :]
+    if "bpy" in sys.modules:
+        return []
+    return argv[1:]
+
+
+if __name__ == "__main__":
+    code = main(cli_args(sys.argv))
+    sys.stdout.flush()
+    if code:
+        sys.exit(code)
