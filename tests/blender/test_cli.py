@@ -1,0 +1,137 @@
+"""scripts/render.py as a user runs it: a real process, real files read back."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SCRIPT = os.path.join(ROOT, "scripts", "render.py")
+
+
+def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, SCRIPT, *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=ROOT,
+    )
+
+
+def load_pixels(path: str, non_color: bool = False) -> np.ndarray:
+    img = bpy.data.images.load(path, check_existing=False)
+    try:
+        if non_color:
+            img.colorspace_settings.name = "Non-Color"
+        w, h = img.size
+        px = np.empty(w * h * 4, dtype=np.float32)
+        img.pixels.foreach_get(px)
+        return px.reshape(h, w, 4)
+    finally:
+        bpy.data.images.remove(img)
+
+
+def test_cli_renders_island_visible_against_sea(tmp_path):
+    out = tmp_path / "island.png"
+    proc = run_cli(
+        "--size",
+        "64",
+        "--seed",
+        "11",
+        "--engine",
+        "cycles",
+        "--samples",
+        "2",
+        "--resolution",
+        "160x90",
+        "--render-output",
+        str(out),
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "seed 11" in proc.stdout and str(out) in proc.stdout
+    px = load_pixels(str(out))
+    assert px.shape == (90, 160, 4)
+    # Sea and sky are blue-dominant; sand, grass, rock and snow are not.
+    land = (px[..., 0] > px[..., 2] + 0.02).mean()
+    sea = (px[..., 2] > px[..., 0] + 0.02).mean()
+    assert land > 0.03, f"no land visible ({land:.1%} of pixels)"
+    assert sea > 0.10, f"no sea or sky visible ({sea:.1%} of pixels)"
+
+
+def test_cli_does_not_overwrite_without_flag(tmp_path):
+    out = tmp_path / "keep.png"
+    out.write_bytes(b"precious")
+    proc = run_cli(
+        "--size", "32", "--render-output", str(out), "--no-render", "--export-heightmap", str(out)
+    )
+    assert proc.returncode == 2
+    assert "exists" in proc.stderr and "--overwrite" in proc.stderr
+    assert out.read_bytes() == b"precious"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--size", "-5"], "size"),
+        (["--size", "abc"], "invalid int value"),
+        (["--seed", "1.5"], "invalid int value"),
+        (["--engine", "vray"], "invalid choice"),
+        (["--resolution", "12by7"], "--resolution"),
+        (["--samples", "0"], "--samples"),
+        (["--render-frame", "9..3"], "--render-frame"),
+        (["--smooth-passes", "100000"], "smooth_passes"),
+        (["--no-such-flag"], "unrecognized arguments"),
+    ],
+)
+def test_cli_bad_arguments_exit_2_with_one_line(args, message):
+    proc = run_cli(*args, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert message in lines[0]
+    assert "Traceback" not in proc.stderr
+
+
+def test_cli_exports_16_bit_heightmap_that_reads_back(tmp_path):
+    hm = tmp_path / "height.png"
+    blend = tmp_path / "island.blend"
+    proc = run_cli(
+        "--size",
+        "48",
+        "--seed",
+        "4",
+        "--no-render",
+        "--export-heightmap",
+        str(hm),
+        "--save-blend",
+        str(blend),
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert blend.exists()
+    with open(hm, "rb") as fh:
+        head = fh.read(33)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n"
+    assert head[24] == 16 and head[25] == 0  # bit depth 16, greyscale
+    match = re.search(r"0 = (-?[\d.]+) m, 65535 = (-?[\d.]+) m", proc.stdout)
+    assert match, proc.stdout
+    low, high = float(match.group(1)), float(match.group(2))
+
+    from chance_island_addon.core.terrain import TerrainParams, generate_terrain
+
+    heights = generate_terrain(TerrainParams(size=48, seed=4)).heights
+    assert low == pytest.approx(heights.min(), abs=1e-3)
+    assert high == pytest.approx(heights.max(), abs=1e-3)
+    px = load_pixels(str(hm), non_color=True)
+    # Image row 0 (bottom in Blender's pixel order) is the map's south edge (iy = 0).
+    stored = px[..., 0].astype(np.float64) * 65535.0
+    metres = low + stored / 65535.0 * (high - low)
+    step = (high - low) / 65535.0
+    np.testing.assert_allclose(metres, heights, atol=step * 1.01)
