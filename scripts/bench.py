@@ -1,0 +1,211 @@
+"""Benchmark of the DESIGN.md §8 targets, each with a reference measured in the same run.
+
+Usage::
+
+    .venv/bin/python scripts/bench.py [--json] [--quick]
+
+Absolute times on shared machines vary by ±20 %: compare the ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+import numpy as np  # noqa: E402
+
+from chance_island_addon.core import terrain  # noqa: E402
+
+_PEAK_SCRIPT = """
+import sys, time, tracemalloc, resource
+sys.path.insert(0, {root!r})
+from chance_island_addon.core import terrain
+rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+tracemalloc.start()
+t = time.perf_counter()
+terrain.generate_terrain(terrain.TerrainParams(size={size}))
+dt = time.perf_counter() - t
+_, peak = tracemalloc.get_traced_memory()
+rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(dt, peak, (rss1 - rss0) * 1024)
+"""
+
+
+def best_of(fn, repeat: int) -> float:
+    """Smallest wall time of ``repeat`` calls (the least disturbed by other load)."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def bench_heightmap(sizes: list[int]) -> list[dict]:
+    """generate_terrain at each size; reference: the pure-Python growth pass."""
+    rows = []
+    for size in sizes:
+        params = terrain.TerrainParams(size=size)
+        repeat = 3 if size <= 1024 else 1
+        seconds = best_of(lambda p=params: terrain.generate_terrain(p), repeat)
+        rows.append({"work": "heightmap", "size": size, "seconds": seconds})
+    # The vectorised growth pass against the plain-loop version of the same rule.
+    n = 192
+    rng = np.random.default_rng(0)
+    land = np.zeros((n, n), dtype=bool)
+    land[n // 3 : 2 * n // 3, n // 3 : 2 * n // 3] = True
+    direction = rng.random((n, n)).astype(np.float32)
+    fast = best_of(lambda: terrain.growth_pass(land, direction, np.random.default_rng(1)), 5)
+    slow = best_of(
+        lambda: terrain.growth_pass_reference(land, direction, np.random.default_rng(1)), 1
+    )
+    rows.append(
+        {
+            "work": "growth pass (numpy)",
+            "size": n,
+            "seconds": fast,
+            "reference": "pure-Python pass",
+            "reference_seconds": slow,
+        }
+    )
+    return rows
+
+
+def bench_peak_memory(size: int) -> dict:
+    """Time and peak memory of one generation at ``size``, in a fresh process without bpy."""
+    out = subprocess.run(
+        [sys.executable, "-c", _PEAK_SCRIPT.format(root=ROOT, size=size)],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    seconds, traced, rss = float(out[0]), int(out[1]), int(out[2])
+    return {
+        "work": "heightmap peak memory",
+        "size": size,
+        "seconds": seconds,
+        "peak_bytes": traced,
+        "rss_growth_bytes": rss,
+    }
+
+
+def _mesh_times(size: int) -> dict:
+    import bpy
+
+    from chance_island_addon.scene import terrain_mesh
+
+    maps = terrain.generate_terrain(terrain.TerrainParams(size=size))
+    point_data = {
+        "height": maps.heights,
+        "slope": maps.slope,
+        "land": maps.land,
+        "mountain": maps.mountain,
+        "coast_distance": maps.coast_distance,
+    }
+    bpy.ops.wm.read_homefile(use_empty=True)
+    t0 = time.perf_counter()
+    me = terrain_mesh.build_grid_mesh("bench", size)
+    terrain_mesh.write_heights(me, maps.heights, 1000.0, point_data)
+    cold = time.perf_counter() - t0
+    regen = best_of(lambda: terrain_mesh.write_heights(me, maps.heights, 1000.0, point_data), 3)
+    t0 = time.perf_counter()
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=size - 1, y_subdivisions=size - 1)
+    return {"cold": cold, "regen": regen, "ref": time.perf_counter() - t0}
+
+
+def bench_mesh(sizes: list[int]) -> list[dict]:
+    """Terrain mesh cold and regenerating; reference: ``primitive_grid_add`` of the same size."""
+    rows = []
+    for size in sizes:
+        t = _mesh_times(size)
+        for work, key in (("terrain mesh cold", "cold"), ("terrain mesh regenerate", "regen")):
+            rows.append(
+                {
+                    "work": work,
+                    "size": size,
+                    "seconds": t[key],
+                    "reference": "primitive_grid_add",
+                    "reference_seconds": t["ref"],
+                }
+            )
+    return rows
+
+
+def bench_scene() -> dict:
+    """Whole scene build at the default settings, in an empty file."""
+    import bpy
+
+    import chance_island_addon
+    from chance_island_addon import api
+    from chance_island_addon.core.island import IslandParams
+
+    if not hasattr(bpy.types.Scene, "chance_island"):
+        chance_island_addon.register()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    params = IslandParams.from_values({})
+    t0 = time.perf_counter()
+    api.generate_island(bpy.context.scene, params)
+    seconds = time.perf_counter() - t0
+    return {"work": "whole scene build", "size": params.terrain.size, "seconds": seconds}
+
+
+TARGETS = {
+    ("heightmap", 1024): 0.5,
+    ("heightmap", 4096): 8.0,
+    ("terrain mesh cold", 1024): 0.25,
+    ("terrain mesh regenerate", 1024): 0.03,
+    ("whole scene build", None): 3.0,
+}
+
+
+def main(argv: list[str]) -> int:
+    """Run the benchmark and print a table (or JSON)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
+    args = parser.parse_args(argv)
+    hm_sizes = [256, 512] if args.quick else [256, 512, 1024, 2048, 4096]
+    mesh_sizes = [256, 512] if args.quick else [256, 512, 1024, 2048]
+
+    rows = bench_heightmap(hm_sizes)
+    peak_size = 512 if args.quick else 4096
+    rows.append(bench_peak_memory(peak_size))
+    rows.extend(bench_mesh(mesh_sizes))
+    rows.append(bench_scene())
+    for row in rows:
+        target = TARGETS.get((row["work"], row["size"]), TARGETS.get((row["work"], None)))
+        if target is not None:
+            row["target_seconds"] = target
+        if "reference_seconds" in row:
+            row["speedup"] = row["reference_seconds"] / row["seconds"]
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print(f"{'work':28} {'size':>6} {'time':>10} {'target':>8}  reference (same run)")
+    for row in rows:
+        target = f"{row['target_seconds']:.2f} s" if "target_seconds" in row else ""
+        ref = ""
+        if "reference_seconds" in row:
+            ref = (
+                f"{row['reference']} {row['reference_seconds']:.3f} s "
+                f"-> {row['speedup']:.1f}x faster"
+            )
+        if "peak_bytes" in row:
+            ref = (
+                f"peak {row['peak_bytes'] / 2**30:.2f} GiB traced, "
+                f"RSS +{row['rss_growth_bytes'] / 2**30:.2f} GiB (target 1.5 GB)"
+            )
+        print(f"{row['work']:28} {row['size']:>6} {row['seconds']:>8.3f} s {target:>8}  {ref}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
