@@ -78,13 +78,11 @@ def generate_island(
     report_progress(0.8, "terrain mesh")
     _, timings["mesh"] = terrain.build_terrain(scene, maps)
 
-    report_progress(0.9, "camera, lights and sea")
-    t0 = time.perf_counter()
-    basics.build_camera(scene, maps)
-    basics.build_sun(scene)
-    basics.build_world(scene)
-    basics.build_sea(scene, maps)
-    timings["scene"] = time.perf_counter() - t0
+    for index, (stage, step) in enumerate(BUILD_STEPS):
+        report_progress(0.85 + 0.15 * index / len(BUILD_STEPS), stage)
+        t0 = time.perf_counter()
+        step(scene, params, maps)
+        timings[stage] = time.perf_counter() - t0
     report_progress(1.0, "done")
 
     scene["ci_last_seed"] = params.terrain.seed
@@ -95,6 +93,21 @@ def generate_island(
         timings=timings,
         maps=maps,
     )
+
+
+def _build_basics(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
+    basics.build_camera(scene, maps)
+    basics.build_sun(scene)
+    basics.build_world(scene)
+    basics.build_sea(scene, maps)
+
+
+BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
+
+BUILD_STEPS: list[tuple[str, BuildStep]] = [
+    ("camera, lights and sea", _build_basics),
+]
+"""Stage name → builder, run in order after the terrain mesh. A part adds one line here."""
 
 
 def apply_live(scene: bpy.types.Scene, part: str) -> None:

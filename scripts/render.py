@@ -38,7 +38,9 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _flag(part: str, name: str) -> str:
+def _flag(part: str, name: str, spec) -> str:
+    if spec.cli:
+        return f"--{spec.cli}"
     return "--" + (name if part == "terrain" else f"{part}-{name}").replace("_", "-")
 
 
@@ -88,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
             help_text = f"{spec.description} (default {default!r}{rng})"
             if isinstance(default, bool):
                 group.add_argument(
-                    _flag(part, f.name),
+                    _flag(part, f.name, spec),
                     action=argparse.BooleanOptionalAction,
                     help=help_text,
                     **kwargs,
@@ -97,11 +99,15 @@ def build_parser() -> argparse.ArgumentParser:
             if isinstance(default, str):
                 choices = [c[0] for c in spec.choices] or None
                 group.add_argument(
-                    _flag(part, f.name), type=str, choices=choices, help=help_text, **kwargs
+                    _flag(part, f.name, spec), type=str, choices=choices, help=help_text, **kwargs
                 )
                 continue
             group.add_argument(
-                _flag(part, f.name), type=type(default), metavar="N", help=help_text, **kwargs
+                _flag(part, f.name, spec),
+                type=type(default),
+                metavar="N",
+                help=help_text,
+                **kwargs,
             )
     return parser
 

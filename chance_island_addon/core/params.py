@@ -40,6 +40,9 @@ class ParamSpec:
         Allowed values of a string parameter, as ``(identifier, label, description)``.
     live:
         True when changing it needs no regeneration (applied to the scene at once).
+    cli:
+        Command-line flag name without the dashes (default: the field name, prefixed
+        with the part name outside the terrain part, e.g. ``water-wave-height``).
     """
 
     label: str
@@ -50,6 +53,7 @@ class ParamSpec:
     soft_max: float | None = None
     choices: tuple[tuple[str, str, str], ...] = ()
     live: bool = False
+    cli: str | None = None
 
 
 def param(default: Any, label: str, description: str, **spec: Any) -> Any:

@@ -6,10 +6,10 @@ import bpy
 
 from .collections import PREFIX
 
-# Material kind → (material name, spec file stem).
+# Material kind → (material name, spec name).
 MATERIALS = {
-    "terrain": (f"{PREFIX}Terrain", "ci_placeholder_terrain"),
-    "water": (f"{PREFIX}Water", "ci_placeholder_water"),
+    "terrain": (f"{PREFIX}Terrain", "CI Placeholder Terrain"),
+    "water": (f"{PREFIX}Water", "CI Placeholder Water"),
 }
 
 
@@ -27,5 +27,5 @@ def ensure_material(kind: str) -> bpy.types.Material:
     mat = bpy.data.materials.get(name)
     if mat is None:
         mat = bpy.data.materials.new(name)
-    nodes.build_material(mat, spec_name)
+    nodes.build_material(spec_name, mat)
     return mat
