@@ -30,6 +30,7 @@ def test_manifest_validates():
 
 def test_built_zip_installs_and_its_operator_works(tmp_path):
     dist = tmp_path / "dist"
+    dist.mkdir()
     proc = subprocess.run(
         [sys.executable, blender_ext(), "build", "--source-dir", ROOT, "--output-dir", str(dist)],
         capture_output=True,

@@ -143,7 +143,8 @@ def test_undo_and_redo_generate(clean_scene):
     user = bpy.data.objects.new("Keep", None)
     clean_scene.collection.objects.link(user)
     bpy.ops.ed.undo_push(message="before island")
-    bpy.ops.chance_island.generate(size=32, seed=8)
+    # Positional (context, undo=True) makes the call push its undo step like a UI click.
+    bpy.ops.chance_island.generate("EXEC_DEFAULT", True, size=32, seed=8)
     assert any(ob.get("ci_role") == "terrain" for ob in bpy.context.scene.objects)
     bpy.ops.ed.undo()
     scene = bpy.context.scene
@@ -171,16 +172,12 @@ def test_operator_remembers_settings_and_they_survive_save(clean_scene, tmp_path
 
 
 def test_bad_parameter_is_an_error_report(clean_scene, monkeypatch):
-    from chance_island_addon.core import terrain
-
     def refuse(params, progress=None):
         raise ValueError("TerrainParams.size = 8192: needs 99 GB, the machine has 24 GB")
 
     monkeypatch.setattr(api, "generate_terrain", refuse)
-    bpy.ops.chance_island.generate(size=32, seed=1)  # builds nothing: refused
     with pytest.raises(RuntimeError, match="Chance Island: TerrainParams.size = 8192"):
         bpy.ops.chance_island.generate(size=64, seed=1)
-    assert terrain is not None
     assert not any(ob.get("ci_role") == "terrain" for ob in clean_scene.objects)
 
 
@@ -259,7 +256,7 @@ def test_panel_draws_settings_and_generate_button(clean_scene):
 def test_operator_supports_undo_and_adjust_last_operation(addon):
     op = bpy.types.CHANCE_ISLAND_OT_generate
     assert {"REGISTER", "UNDO"} <= set(op.bl_options)
-    props = op.bl_rna.properties
+    props = bpy.ops.chance_island.generate.get_rna_type().properties
     for name in ("size", "seed", "land_seeds", "smooth_passes"):
         assert name in props
 
