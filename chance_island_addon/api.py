@@ -18,8 +18,9 @@ from collections.abc import Callable
 import bpy
 
 from .core.island import IslandParams
+from .core.params import from_mapping
 from .core.terrain import TerrainMaps, generate_terrain
-from .scene import basics, collections, terrain
+from .scene import basics, collections, lighting, sky, terrain, water
 
 ProgressFn = Callable[[float, str], None]
 
@@ -97,15 +98,18 @@ def generate_island(
 
 def _build_basics(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
     basics.build_camera(scene, maps)
-    basics.build_sun(scene)
-    basics.build_world(scene)
-    basics.build_sea(scene, maps)
 
 
 BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
 
 BUILD_STEPS: list[tuple[str, BuildStep]] = [
-    ("camera, lights and sea", _build_basics),
+    ("camera", _build_basics),
+    ("sky", lambda scene, params, maps: sky.build_sky(scene, params.sky)),
+    ("water", lambda scene, params, maps: water.build_water(scene, params.water, maps)),
+    (
+        "lighting",
+        lambda scene, params, maps: lighting.build_lighting(scene, params.lighting, maps),
+    ),
 ]
 """Stage name → builder, run in order after the terrain mesh. A part adds one line here."""
 
@@ -126,7 +130,22 @@ def apply_live(scene: bpy.types.Scene, part: str) -> None:
         handler(scene)
 
 
-LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {}
+def part_params(scene: bpy.types.Scene, part: str):
+    """The validated params record of one part, read from the scene's settings."""
+    from .core.island import PARTS
+
+    group = getattr(scene.chance_island, part)
+    cls = PARTS[part]
+    return from_mapping(
+        cls, {name: getattr(group, name) for name in group.bl_rna.properties.keys()}
+    )
+
+
+LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {
+    "sky": lambda scene: sky.apply_sky(scene, part_params(scene, "sky")),
+    "water": lambda scene: water.apply_water(scene, part_params(scene, "water")),
+    "lighting": lambda scene: lighting.apply_lighting(scene, part_params(scene, "lighting")),
+}
 """Part name → function that re-applies that part's live settings to a scene."""
 
 

@@ -11,10 +11,16 @@ import dataclasses
 from typing import Any
 
 from .params import field_specs, from_mapping
+from .shading import LightingParams
+from .sky import SkyParams
 from .terrain import TerrainParams
+from .water import WaterParams
 
 PARTS: dict[str, type] = {
     "terrain": TerrainParams,
+    "water": WaterParams,
+    "sky": SkyParams,
+    "lighting": LightingParams,
 }
 """Part name → its frozen params dataclass, in panel order."""
 

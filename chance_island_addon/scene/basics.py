@@ -1,7 +1,6 @@
-"""Camera, sun, world and a plain sea plane, so the first render shows the island.
+"""The camera, framed from the terrain's bounds (never from fixed coordinates).
 
-Later parts (sky, water, hierarchy) replace these with richer builders; every object
-here is framed from the terrain's bounds, never from fixed coordinates.
+The sun, world and sea that used to live here are built by ``sky.py`` and ``water.py``.
 """
 
 from __future__ import annotations
@@ -55,46 +54,4 @@ def build_camera(scene: bpy.types.Scene, maps: TerrainMaps) -> bpy.types.Object:
     cam_data.clip_end = distance + maps.params.extent * 3.0
     if scene.camera is None or scene.camera.get(collections.ROLE_KEY):
         scene.camera = ob
-    return ob
-
-
-def build_sun(scene: bpy.types.Scene) -> bpy.types.Object:
-    """A warm sun 35° above the horizon."""
-    light = bpy.data.lights.get(f"{PREFIX}Sun") or bpy.data.lights.new(f"{PREFIX}Sun", "SUN")
-    light.energy = 4.0
-    light.color = (1.0, 0.95, 0.88)
-    light.angle = math.radians(1.0)
-    ob = collections.ensure_object(scene, "Lights", "sun", f"{PREFIX}Sun", light)
-    ob.rotation_euler = (math.radians(55.0), 0.0, math.radians(35.0))
-    return ob
-
-
-def build_world(scene: bpy.types.Scene) -> None:
-    """Give the scene a plain sky-blue world when it has none (never replaces the user's)."""
-    if scene.world is not None:
-        return
-    world = bpy.data.worlds.get(f"{PREFIX}World") or bpy.data.worlds.new(f"{PREFIX}World")
-    background = world.node_tree.nodes.get("Background")
-    if background is not None:
-        background.inputs["Color"].default_value = (0.45, 0.62, 0.85, 1.0)
-        background.inputs["Strength"].default_value = 1.0
-    scene.world = world
-
-
-def build_sea(scene: bpy.types.Scene, maps: TerrainMaps) -> bpy.types.Object:
-    """A flat sea plane at z = 0 reaching well past the map, so the horizon is water."""
-    from .materials import ensure_material
-
-    half = maps.params.extent * 2.0
-    me = bpy.data.meshes.get(f"{PREFIX}Sea")
-    if me is None:
-        me = bpy.data.meshes.new(f"{PREFIX}Sea")
-        me.from_pydata(
-            [(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], [], [(0, 1, 2, 3)], shade_flat=False
-        )
-    ob = collections.ensure_object(scene, "Water", "sea", f"{PREFIX}Sea", me)
-    ob.scale = (half, half, 1.0)
-    mat = ensure_material("water")
-    if not me.materials:
-        me.materials.append(mat)
     return ob

@@ -130,6 +130,23 @@ def remove_island(scene: bpy.types.Scene) -> None:
         free_if_unused(data)
     for coll in list(_walk(root)):
         bpy.data.collections.remove(coll)
+    free_unused_prefixed()
+
+
+def free_unused_prefixed() -> None:
+    """Remove our node groups and images (``CI `` names) that nothing uses any more.
+
+    Repeats until nothing changes: freeing a group can leave the groups inside it unused.
+    Data of other names, or still in use (a user's material with our group), stays.
+    """
+    changed = True
+    while changed:
+        changed = False
+        for coll in (bpy.data.node_groups, bpy.data.images):
+            for data in list(coll):
+                if data.name.startswith(PREFIX) and data.users == 0:
+                    coll.remove(data)
+                    changed = True
 
 
 def _walk(coll: bpy.types.Collection):

@@ -8,13 +8,16 @@ from .collections import PREFIX
 
 # Material kind → (material name, spec name).
 MATERIALS = {
-    "terrain": (f"{PREFIX}Terrain", "CI Placeholder Terrain"),
-    "water": (f"{PREFIX}Water", "CI Placeholder Water"),
+    "terrain": (f"{PREFIX}Terrain", "CI Terrain"),
+    "water": (f"{PREFIX}Water", "CI Water"),
 }
 
 
 def ensure_material(kind: str) -> bpy.types.Material:
     """Return our material of ``kind``, (re)building its node tree from its spec.
+
+    The images the specs name (normal maps) are made first. A material whose tree is
+    current is reused as is.
 
     Parameters
     ----------
@@ -22,7 +25,15 @@ def ensure_material(kind: str) -> bpy.types.Material:
         A key of :data:`MATERIALS`.
     """
     from .. import nodes
+    from . import images
 
+    images.ensure_normal_maps()
+    if kind == "water" and bpy.data.images.get(f"{PREFIX}Sea Depth") is None:
+        # The real depth image comes with the island (scene.water); a flat one until then.
+        import numpy as np
+
+        img = bpy.data.images.new(f"{PREFIX}Sea Depth", 4, 4, alpha=False)
+        img.pixels.foreach_set(np.ones(64, np.float32))
     name, spec_name = MATERIALS[kind]
     mat = bpy.data.materials.get(name)
     if mat is None:

@@ -1,0 +1,325 @@
+"""Sky and day-night cycle: where the sun is at a time of day, and what light it gives.
+
+Pure functions of the time of day ``t`` (hours, 0-24), used three ways:
+
+- evaluated here in numpy (tests, and the scene builder's starting values);
+- written out as Blender *simple-expression* driver strings by :func:`driver_expressions`,
+  so a saved .blend animates the day with no Python and no auto-run;
+- the two agree because both come from the same coefficients (:func:`_coefficients`), and
+  a test evaluates the drivers in Blender against these functions.
+
+Model
+-----
+The sun moves on the celestial circle of a fixed declination ``delta`` seen from a
+latitude ``phi`` (the standard horizontal-coordinates formulae), with the hour angle
+``H = (t - 12) * 15 deg``. World axes: +X east, +Y north, +Z up (the island's camera
+looks north). The unit vector from the ground towards the sun is::
+
+    east  = -cos(delta) sin(H)
+    north =  cos(phi) sin(delta) - sin(phi) cos(delta) cos(H)
+    up    =  sin(phi) sin(delta) + cos(phi) cos(delta) cos(H)
+
+so the sun rises in the east, culminates in the south at noon (northern latitudes) and
+sets in the west. Over an animation the time is
+``t = time_of_day + 24 * (frame - frame_start) / day_length``.
+
+Sun light: strength ``sun_strength * smoothstep(0, 10 deg, elevation)`` (zero below the
+horizon: no direct sunlight at night), colour from white towards orange-red as the sun
+gets low (the longer path through the air removes blue first). Moon light: the opposite
+direction, strength ``moon_strength * smoothstep(0, 8 deg, -elevation)``, bluish. The night
+factor ``smoothstep(0, 6 deg, -elevation)`` fades the stars in.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .params import param, validate_fields
+
+__all__ = [
+    "SkyParams",
+    "SKY_TYPES",
+    "time_at_frame",
+    "sun_vector",
+    "sun_elevation",
+    "sun_azimuth",
+    "sun_strength",
+    "sun_colour",
+    "moon_strength",
+    "night_factor",
+    "sun_euler",
+    "driver_expressions",
+    "hour_for_elevation",
+]
+
+SKY_TYPES = (
+    ("MULTIPLE_SCATTERING", "Multiple Scattering", "Physical sky with multiple scattering"),
+    ("SINGLE_SCATTERING", "Single Scattering", "Physical sky with single scattering (faster)"),
+)
+DECLINATION = math.radians(15.0)
+"""Declination of the sun (a late-spring day): fixed, the cycle is one day."""
+SUN_FADE = math.radians(10.0)
+MOON_FADE = math.radians(8.0)
+NIGHT_FADE = math.radians(6.0)
+WARM_RANGE = math.radians(35.0)
+# Sun colour at the horizon and the change towards white as the sun climbs (linear RGB).
+_SUN_LOW = (1.0, 0.42, 0.13)
+_SUN_HIGH = (1.0, 0.96, 0.9)
+MOON_COLOUR = (0.55, 0.65, 1.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class SkyParams:
+    """Sky, sun, moon and the day-night cycle. All settings apply live."""
+
+    time_of_day: float = param(
+        18.3,
+        "Time of Day",
+        "Hour of the day at the first frame (0-24; 12 is noon, 18.3 golden hour)",
+        minimum=0.0,
+        maximum=24.0,
+        live=True,
+        cli="time-of-day",
+    )
+    day_length: int = param(
+        480,
+        "Day Length",
+        "Frames for one full day and night (the sun and sky go round once)",
+        minimum=1,
+        maximum=1000000,
+        soft_max=10000,
+        live=True,
+        cli="day-length",
+    )
+    animate: bool = param(
+        True,
+        "Animate Day",
+        "Advance the time of day with the frame (off: the sky stays at Time of Day)",
+        live=True,
+    )
+    latitude: float = param(
+        40.0,
+        "Latitude",
+        "Latitude of the island in degrees: how high the sun climbs at noon",
+        minimum=-80.0,
+        maximum=80.0,
+        live=True,
+    )
+    sky_type: str = param(
+        "MULTIPLE_SCATTERING", "Sky Type", "Physical sky model", choices=SKY_TYPES, live=True
+    )
+    sky_strength: float = param(
+        0.35,
+        "Sky Strength",
+        "Brightness of the sky (light and background)",
+        minimum=0.0,
+        maximum=10.0,
+        live=True,
+    )
+    sun_strength: float = param(
+        4.0,
+        "Sun Strength",
+        "Sun light strength when the sun is high (W/m²)",
+        minimum=0.0,
+        maximum=100.0,
+        live=True,
+    )
+    moon_strength: float = param(
+        0.12,
+        "Moon Strength",
+        "Moon light strength at night (W/m²)",
+        minimum=0.0,
+        maximum=10.0,
+        live=True,
+    )
+    stars: float = param(
+        2.0,
+        "Stars",
+        "Brightness of the stars at night (0: none)",
+        minimum=0.0,
+        maximum=50.0,
+        live=True,
+    )
+
+    def __post_init__(self) -> None:
+        validate_fields(self)
+
+
+# ---------------------------------------------------------------------- numeric model
+
+
+def _coefficients(latitude_deg: float) -> tuple[float, float, float, float, float]:
+    """``(A, B, C, D, E)``: up = A + B cos H, north = C - D cos H, east = -E sin H."""
+    phi = math.radians(latitude_deg)
+    d = DECLINATION
+    return (
+        math.sin(phi) * math.sin(d),
+        math.cos(phi) * math.cos(d),
+        math.cos(phi) * math.sin(d),
+        math.sin(phi) * math.cos(d),
+        math.cos(d),
+    )
+
+
+def time_at_frame(params: SkyParams, frame: float, frame_start: int = 1) -> float:
+    """Time of day (hours, wrapped to [0, 24)) shown at ``frame``.
+
+    Parameters
+    ----------
+    params:
+        Sky settings (``time_of_day``, ``day_length``, ``animate``).
+    frame:
+        Scene frame.
+    frame_start:
+        The frame at which the time is ``time_of_day``.
+    """
+    if not params.animate:
+        return params.time_of_day % 24.0
+    return (params.time_of_day + 24.0 * (frame - frame_start) / params.day_length) % 24.0
+
+
+def sun_vector(hour: float | np.ndarray, latitude: float = 40.0) -> np.ndarray:
+    """Unit vector from the ground towards the sun, ``(..., 3)`` as (east, north, up).
+
+    Parameters
+    ----------
+    hour:
+        Time of day in hours (any shape).
+    latitude:
+        Degrees north.
+    """
+    a, b, c, d, e = _coefficients(latitude)
+    h = (np.asarray(hour, float) - 12.0) * (math.pi / 12.0)
+    return np.stack([-e * np.sin(h), c - d * np.cos(h), a + b * np.cos(h)], axis=-1)
+
+
+def sun_elevation(hour: float | np.ndarray, latitude: float = 40.0) -> np.ndarray:
+    """Sun elevation above the horizon in radians (negative at night)."""
+    return np.arcsin(np.clip(sun_vector(hour, latitude)[..., 2], -1.0, 1.0))
+
+
+def sun_azimuth(hour: float | np.ndarray, latitude: float = 40.0) -> np.ndarray:
+    """Azimuth in radians from north (+Y) clockwise towards east (+X).
+
+    This is Blender 5's Sky Texture ``sun_rotation`` convention.
+    """
+    v = sun_vector(hour, latitude)
+    return np.arctan2(v[..., 0], v[..., 1])
+
+
+def _smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
+    t = np.clip((np.asarray(x, float) - edge0) / (edge1 - edge0), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def sun_strength(elevation: float | np.ndarray, strength: float) -> np.ndarray:
+    """Sun light strength at an elevation (radians): zero at and below the horizon."""
+    return strength * _smoothstep(0.0, SUN_FADE, elevation)
+
+
+def sun_colour(elevation: float | np.ndarray) -> np.ndarray:
+    """Linear RGB of the sun light, ``(..., 3)``: orange-red low, near white high.
+
+    ``colour = low + (high - low) * w`` with ``w = clamp(elevation / 35 deg, 0, 1) ** 0.5``
+    (the square root makes the warm tint fade fast once the sun is up).
+    """
+    w = np.sqrt(np.clip(np.asarray(elevation, float) / WARM_RANGE, 0.0, 1.0))[..., None]
+    low, high = np.asarray(_SUN_LOW), np.asarray(_SUN_HIGH)
+    return low + (high - low) * w
+
+
+def moon_strength(elevation: float | np.ndarray, strength: float) -> np.ndarray:
+    """Moon light strength for a *sun* elevation: it takes over when the sun is down."""
+    return strength * _smoothstep(0.0, MOON_FADE, -np.asarray(elevation, float))
+
+
+def night_factor(elevation: float | np.ndarray) -> np.ndarray:
+    """0 by day, 1 at night: how much the stars show."""
+    return _smoothstep(0.0, NIGHT_FADE, -np.asarray(elevation, float))
+
+
+def sun_euler(direction: np.ndarray) -> tuple[float, float, float]:
+    """XYZ Euler angles of a Blender light whose -Z axis travels along ``-direction``.
+
+    ``direction`` points from the ground to the light (e.g. :func:`sun_vector`). With
+    rotation ``(x, 0, z)`` the light's -Z axis is ``(-sin z sin x, cos z sin x, -cos x)``,
+    so ``x = acos(up)`` and ``z = atan2(east, -north)``.
+    """
+    e, n, u = (float(v) for v in direction)
+    return (math.acos(max(-1.0, min(1.0, u))), 0.0, math.atan2(e, -n))
+
+
+def hour_for_elevation(
+    elevation_deg: float, latitude: float = 40.0, evening: bool = True
+) -> float:
+    """The hour at which the sun stands at ``elevation_deg`` (evening or morning).
+
+    Raises
+    ------
+    ValueError
+        If the sun never reaches that elevation at this latitude.
+    """
+    a, b, _, _, _ = _coefficients(latitude)
+    cos_h = (math.sin(math.radians(elevation_deg)) - a) / b
+    if not -1.0 <= cos_h <= 1.0:
+        raise ValueError(f"elevation {elevation_deg} deg is never reached at latitude {latitude}")
+    h = math.degrees(math.acos(cos_h)) / 15.0
+    return 12.0 + h if evening else 12.0 - h
+
+
+# ------------------------------------------------------------ simple-expression drivers
+
+
+def _num(x: float) -> str:
+    return repr(round(float(x), 9))
+
+
+def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str]:
+    """Blender driver expressions (simple expressions: no Python needed) for the cycle.
+
+    Every expression is self-contained (only ``frame`` and the functions of Blender's
+    simple-expression evaluator), so no driver depends on another driver.
+
+    Parameters
+    ----------
+    params:
+        Sky settings; their values are baked into the strings (a live change rewrites them).
+    frame_start:
+        Frame at which the time is ``time_of_day``.
+
+    Returns
+    -------
+    dict
+        Keys: ``elevation``, ``azimuth`` (Sky Texture), ``sun_rot_x``, ``sun_rot_z``,
+        ``moon_rot_x``, ``moon_rot_z`` (light objects), ``sun_energy``, ``sun_r``,
+        ``sun_g``, ``sun_b``, ``moon_energy``, ``night``.
+    """
+    a, b, c, d, e = _coefficients(params.latitude)
+    if params.animate:
+        t = f"({_num(params.time_of_day)}+{_num(24.0 / params.day_length)}*(frame-{frame_start}))"
+    else:
+        t = _num(params.time_of_day)
+    h = f"(({t}-12)*{_num(math.pi / 12.0)})"
+    up = f"({_num(a)}+{_num(b)}*cos({h}))"
+    north = f"({_num(c)}-{_num(d)}*cos({h}))"
+    east = f"(-{_num(e)}*sin({h}))"
+    el = f"asin(clamp({up},-1,1))"
+    w = f"sqrt(clamp({el}/{_num(WARM_RANGE)},0,1))"
+    low, high = _SUN_LOW, _SUN_HIGH
+    out = {
+        "elevation": el,
+        "azimuth": f"atan2({east},{north})",
+        "sun_rot_x": f"acos(clamp({up},-1,1))",
+        "sun_rot_z": f"atan2({east},-{north})",
+        "moon_rot_x": f"acos(clamp(-{up},-1,1))",
+        "moon_rot_z": f"atan2(-{east},{north})",
+        "sun_energy": f"{_num(params.sun_strength)}*smoothstep(0,{_num(SUN_FADE)},{el})",
+        "moon_energy": f"{_num(params.moon_strength)}*smoothstep(0,{_num(MOON_FADE)},-{el})",
+        "night": f"smoothstep(0,{_num(NIGHT_FADE)},-{el})",
+    }
+    for i, ch in enumerate("rgb"):
+        out[f"sun_{ch}"] = f"{_num(low[i])}+{_num(high[i] - low[i])}*{w}"
+    return out

@@ -1,0 +1,82 @@
+"""Images the look packs into the .blend: tileable normal maps and the sea-depth map.
+
+The pixels come from :mod:`..core.normalmap` and the heightmap (pure numpy); the images
+are packed so a saved file renders the same without the add-on.
+"""
+
+from __future__ import annotations
+
+import zlib
+
+import bpy
+import numpy as np
+
+from ..core import normalmap
+from ..core.terrain import TerrainMaps
+from .collections import PREFIX
+
+STAMP = "ci_image_stamp"
+DEPTH_RANGE = 100.0
+"""Metres of water depth the depth image encodes (as ``sqrt(depth / range)``)."""
+
+# name → (size, octaves, strength, base frequency, random seed)
+NORMAL_MAPS = {
+    f"{PREFIX}Terrain Normal": (256, 6, 2.0, 4, 11),
+    f"{PREFIX}Water Normal A": (256, 5, 1.2, 4, 23),
+    f"{PREFIX}Water Normal B": (256, 5, 1.2, 8, 37),
+}
+
+
+def _packed_image(name: str, pixels: np.ndarray, stamp: str) -> bpy.types.Image:
+    h, w = pixels.shape[:2]
+    img = bpy.data.images.get(name)
+    if img is not None and img.get(STAMP) == stamp and img.packed_file is not None:
+        return img
+    if img is not None and tuple(img.size) != (w, h):
+        bpy.data.images.remove(img)
+        img = None
+    if img is None:
+        img = bpy.data.images.new(name, w, h, alpha=False, float_buffer=False)
+    img.colorspace_settings.name = "Non-Color"
+    img.pixels.foreach_set(np.ascontiguousarray(pixels, np.float32).ravel())
+    img.file_format = "PNG"
+    img.pack()
+    img[STAMP] = stamp
+    return img
+
+
+def ensure_normal_maps() -> list[bpy.types.Image]:
+    """Make (or reuse) the packed normal-map images of :data:`NORMAL_MAPS`."""
+    out = []
+    for name, (size, octaves, strength, freq, seed) in NORMAL_MAPS.items():
+        stamp = f"normal {size} {octaves} {strength} {freq} {seed}"
+        img = bpy.data.images.get(name)
+        if img is not None and img.get(STAMP) == stamp and img.packed_file is not None:
+            out.append(img)
+            continue
+        rgba = normalmap.normal_map_rgba(
+            size, octaves, strength, np.random.default_rng(seed), base_frequency=freq
+        )
+        out.append(_packed_image(name, rgba, stamp))
+    return out
+
+
+def depth_pixels(maps: TerrainMaps, max_size: int = 256) -> np.ndarray:
+    """RGBA pixels of the sea depth over the map: ``sqrt(clip(-height / 100 m, 0, 1))``.
+
+    Row 0 is the map's south edge (Blender's bottom row), like the heightmap's ``[iy, ix]``.
+    """
+    step = max(1, int(np.ceil(maps.params.size / max_size)))
+    h = maps.heights[::step, ::step]
+    v = np.sqrt(np.clip(-h / DEPTH_RANGE, 0.0, 1.0)).astype(np.float32)
+    rgba = np.empty(v.shape + (4,), np.float32)
+    rgba[..., :3] = v[..., None]
+    rgba[..., 3] = 1.0
+    return rgba
+
+
+def ensure_depth_image(maps: TerrainMaps) -> bpy.types.Image:
+    """The packed sea-depth image of this island (rebuilt when the island changes)."""
+    rgba = depth_pixels(maps)
+    stamp = f"depth {rgba.shape[0]} {zlib.crc32(rgba.tobytes())}"
+    return _packed_image(f"{PREFIX}Sea Depth", rgba, stamp)

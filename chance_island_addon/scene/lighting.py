@@ -1,0 +1,213 @@
+"""Lighting: point and spot lights, and the live PBR / Phong / Gouraud switch.
+
+Every island material ends in the ``CI Shading Models`` group, which reads the scene
+property ``ci_shading`` (0 PBR, 1 PHONG, 2 GOURAUD) through an Attribute node, so the
+switch is one property write: nothing is rebuilt. The Phong and Gouraud models need the
+lights as data: the ``CI Lighting Inputs`` geometry-nodes modifier reads the light
+objects (Object Info) and the active camera, evaluates the seed's equations per vertex
+(Gouraud) and stores the light data as attributes for the per-pixel shader (Phong).
+Light colours reach the modifier through simple-expression drivers on the light data.
+"""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+from mathutils import Vector
+
+from ..core.shading import SHADING_INDEX, LightingParams, light_scale
+from ..core.terrain import TerrainMaps
+from . import basics, collections
+from .collections import PREFIX
+from .drivers import set_driver
+
+MODIFIER = "CI Lighting"
+GROUP = "CI Lighting Inputs"
+SHADING_PROP = "ci_shading"
+# Shaded objects: role → (specular grey, shininess factor of LightingParams.shininess)
+SHADED = {"terrain": (None, 1.0), "sea": (1.0, 8.0)}
+POINT_COLOUR = (1.0, 0.72, 0.45)
+SPOT_COLOUR = (0.85, 0.9, 1.0)
+
+
+def _light(scene, role: str, name: str, kind: str) -> bpy.types.Object:
+    data = bpy.data.lights.get(f"{PREFIX}{name}")
+    if data is None or data.type != kind:
+        data = bpy.data.lights.new(f"{PREFIX}{name}", kind)
+    return collections.ensure_object(scene, "Lights", role, f"{PREFIX}{name}", data)
+
+
+def build_lighting(scene: bpy.types.Scene, params: LightingParams, maps: TerrainMaps) -> None:
+    """Create the point and spot lights, the lighting modifiers and the shading switch.
+
+    Runs after the terrain, the sea and the sky (it reads their objects).
+
+    Parameters
+    ----------
+    scene:
+        Target scene.
+    params:
+        Lighting settings.
+    maps:
+        The island (light placement from the land's bounds, never fixed coordinates).
+    """
+    from .. import nodes
+
+    centre, radius = basics.land_bounds(maps)
+    top = float(maps.heights.max())
+    point = _light(scene, "point_light", "Point Light", "POINT")
+    point.data.color = POINT_COLOUR
+    point.data.shadow_soft_size = max(radius * 0.01, 0.1)
+    point.location = (centre.x, centre.y, top + 0.15 * radius)
+    spot = _light(scene, "spot_light", "Spot Light", "SPOT")
+    spot.data.color = SPOT_COLOUR
+    spot.data.spot_blend = 0.15
+    spot.location = centre + Vector((-0.5 * radius, -0.5 * radius, top + 0.6 * radius))
+    spot.rotation_euler = (centre - spot.location).to_track_quat("-Z", "Y").to_euler()
+
+    group = nodes.build_group(GROUP)
+    sun = collections.find_object(scene, "sun")
+    for role in SHADED:
+        ob = collections.find_object(scene, role)
+        if ob is None:
+            continue
+        attach(ob, group, sun, point, spot)
+    apply_lighting(scene, params)
+
+
+def _ident(group: bpy.types.NodeTree, name: str) -> str:
+    return group.interface.items_tree[name].identifier
+
+
+def attach(
+    ob: bpy.types.Object,
+    group: bpy.types.NodeTree,
+    sun: bpy.types.Object | None,
+    point: bpy.types.Object | None,
+    spot: bpy.types.Object | None,
+) -> bpy.types.NodesModifier:
+    """Give ``ob`` the lighting modifier (last in its stack), wired to the three lights.
+
+    The Gouraud modifier reads the light objects with Object Info; the light colours
+    (``colour * strength * light_scale``) and the spot cone reach it through
+    simple-expression drivers that read the light data. The per-pixel Phong shader reads
+    the same light data from the object's properties ``ci_sun_l``, ``ci_sun_c``,
+    ``ci_pt_p`` ... (uniform Attribute nodes: EEVEE limits per-vertex attributes), each
+    driven by a one-variable simple expression, so editing or animating a light (the
+    day-night cycle drives the sun) updates both models without Python.
+    """
+    mod = ob.modifiers.get(MODIFIER)
+    if mod is None:
+        mod = ob.modifiers.new(MODIFIER, "NODES")
+    mod.node_group = group
+    lights = (
+        ("Sun", "sun", sun, "SUN"),
+        ("Point", "pt", point, "POINT"),
+        ("Spot", "sp", spot, "SPOT"),
+    )
+    for name, short, light, kind in lights:
+        mod[_ident(group, name)] = light
+        colour = _ident(group, f"{name} Colour")
+        for path in (f'modifiers["{MODIFIER}"]["{colour}"]', f'["ci_{short}_c"]'):
+            if path.startswith('["'):
+                ob[f"ci_{short}_c"] = (0.0, 0.0, 0.0)
+            for i in range(3):
+                if light is None:
+                    continue
+                set_driver(
+                    ob,
+                    path,
+                    i,
+                    f"c*e*{light_scale(kind)!r}",
+                    [("c", light.data, f"color[{i}]"), ("e", light.data, "energy")],
+                )
+    # Directions and positions from the lights' world matrices (column 2 = local +Z,
+    # column 3 = location): the sun's +Z points at the sun, a spot shines along -Z.
+    vectors = (
+        ("ci_sun_l", sun, 2, "m"),
+        ("ci_pt_p", point, 3, "m"),
+        ("ci_sp_p", spot, 3, "m"),
+        ("ci_sp_d", spot, 2, "-m"),
+    )
+    for prop, light, column, expression in vectors:
+        ob[prop] = (0.0, 0.0, 1.0)
+        if light is None:
+            continue
+        for i in range(3):
+            set_driver(
+                ob, f'["{prop}"]', i, expression, [("m", light, f"matrix_world[{i}][{column}]")]
+            )
+    ob["ci_sp_k"] = (1.0, 0.0, 0.0)
+    if spot is not None:
+        for path in (f'modifiers["{MODIFIER}"]["{_ident(group, "Spot Cone")}"]', '["ci_sp_k"]'):
+            set_driver(ob, path, 0, "cos(s/2)", [("s", spot.data, "spot_size")])
+            set_driver(
+                ob,
+                path,
+                1,
+                "(1-cos(s/2))*b",
+                [("s", spot.data, "spot_size"), ("b", spot.data, "spot_blend")],
+            )
+    return mod
+
+
+def set_phong_constants(
+    ob: bpy.types.Object, ambient: float, specular: float, shininess: float
+) -> None:
+    """The material terms of the Phong/Gouraud equations for one object (live)."""
+    mod = ob.modifiers.get(MODIFIER)
+    if mod is None or mod.node_group is None:
+        return
+    value = (float(ambient), float(specular), float(shininess))
+    mod[_ident(mod.node_group, "Phong")] = value
+    ob["ci_phong_k"] = value
+    ob.update_tag()
+
+
+def set_shading_model(scene: bpy.types.Scene, model: str) -> None:
+    """Switch every island material to ``model`` (PBR, PHONG, GOURAUD) without rebuilding.
+
+    Parameters
+    ----------
+    scene:
+        The scene (its ``ci_shading`` property is what the materials read).
+    model:
+        A :data:`..core.shading.SHADING_MODELS` identifier.
+    """
+    scene[SHADING_PROP] = float(SHADING_INDEX[model])
+    # PBR is the beauty render with EEVEE's shadows; the seed's models have none.
+    scene.eevee.use_shadows = model == "PBR"
+    for ob in scene.objects:
+        if ob.get(collections.ROLE_KEY) in SHADED:
+            ob.update_tag()
+    scene.update_tag()
+
+
+def apply_lighting(scene: bpy.types.Scene, params: LightingParams) -> None:
+    """Push the live lighting settings into the lights, modifiers and the switch."""
+    point = collections.find_object(scene, "point_light")
+    spot = collections.find_object(scene, "spot_light")
+    if point is not None:
+        point.data.energy = params.point_light
+        point.hide_render = params.point_light <= 0.0
+    if spot is not None:
+        spot.data.energy = params.spot_light
+        spot.data.spot_size = params.spot_size
+        spot.hide_render = params.spot_light <= 0.0
+    for role, (spec, shine) in SHADED.items():
+        ob = collections.find_object(scene, role)
+        if ob is not None:
+            set_phong_constants(
+                ob,
+                params.ambient,
+                params.specular if spec is None else spec,
+                params.shininess * shine,
+            )
+    set_shading_model(scene, params.shading_model)
+
+
+def spot_cone(spot_size: float, spot_blend: float) -> tuple[float, float]:
+    """``(cos(size / 2), (1 - cos(size / 2)) * blend)``: the cone terms the nodes use."""
+    c0 = math.cos(spot_size / 2.0)
+    return c0, (1.0 - c0) * spot_blend

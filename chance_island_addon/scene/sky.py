@@ -1,0 +1,84 @@
+"""Sky and day-night cycle: the physical sky world, the sun and the moon.
+
+The sun and the Sky Texture's sun are driven by the same simple expressions of
+``frame`` (:func:`..core.sky.driver_expressions`), so they move together over
+``day_length`` frames and a saved .blend plays the day without Python. A live change of
+a sky setting rewrites the expressions; nothing is regenerated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+
+from ..core import sky as core_sky
+from ..core.sky import SkyParams
+from . import collections
+from .collections import PREFIX
+from .drivers import set_driver
+
+WORLD_SPEC = "CI Sky"
+WORLD_NAME = f"{PREFIX}Sky"
+
+
+def build_sky(scene: bpy.types.Scene, params: SkyParams) -> bpy.types.World:
+    """Create or update the island's world, sun and moon, and their drivers.
+
+    Parameters
+    ----------
+    scene:
+        Target scene; it gets our world (the user's own world is left in bpy.data).
+    params:
+        Sky settings.
+
+    Returns
+    -------
+    bpy.types.World
+    """
+    from .. import nodes
+
+    world = bpy.data.worlds.get(WORLD_NAME) or bpy.data.worlds.new(WORLD_NAME)
+    nodes.build_world(WORLD_SPEC, world)
+    scene.world = world
+    for role, name, angle in (("sun", "Sun", 0.6), ("moon", "Moon", 0.5)):
+        light = bpy.data.lights.get(f"{PREFIX}{name}")
+        if light is None or light.type != "SUN":
+            light = bpy.data.lights.new(f"{PREFIX}{name}", "SUN")
+        light.angle = math.radians(angle)
+        collections.ensure_object(scene, "Lights", role, f"{PREFIX}{name}", light)
+    apply_sky(scene, params)
+    return world
+
+
+def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
+    """(Re)write the day-night drivers and the sky values from ``params`` (live)."""
+    world = scene.world
+    sun = collections.find_object(scene, "sun")
+    moon = collections.find_object(scene, "moon")
+    if world is None or sun is None or moon is None or world.name != WORLD_NAME:
+        return
+    expr = core_sky.driver_expressions(params, scene.frame_start)
+    tree = world.node_tree
+    sky = tree.nodes["sky"]
+    sky.sky_type = params.sky_type
+    tree.nodes["sky_strength"].outputs[0].default_value = params.sky_strength
+    tree.nodes["stars"].outputs[0].default_value = params.stars
+    set_driver(tree, 'nodes["sky"].sun_elevation', -1, expr["elevation"])
+    set_driver(tree, 'nodes["sky"].sun_rotation', -1, expr["azimuth"])
+    set_driver(tree, 'nodes["night"].outputs[0].default_value', -1, expr["night"])
+    sun.rotation_euler = (0.0, 0.0, 0.0)
+    moon.rotation_euler = (0.0, 0.0, 0.0)
+    set_driver(sun, "rotation_euler", 0, expr["sun_rot_x"])
+    set_driver(sun, "rotation_euler", 2, expr["sun_rot_z"])
+    set_driver(moon, "rotation_euler", 0, expr["moon_rot_x"])
+    set_driver(moon, "rotation_euler", 2, expr["moon_rot_z"])
+    set_driver(sun.data, "energy", -1, expr["sun_energy"])
+    for i, ch in enumerate("rgb"):
+        set_driver(sun.data, "color", i, expr[f"sun_{ch}"])
+    moon.data.color = core_sky.MOON_COLOUR
+    set_driver(moon.data, "energy", -1, expr["moon_energy"])
+    # Make the values right at once (a render or the viewport re-evaluates anyway).
+    tree.update_tag()
+    sun.update_tag()
+    moon.update_tag()

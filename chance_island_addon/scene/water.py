@@ -1,0 +1,127 @@
+"""The sea: a grid around and through the island, displaced by animated waves.
+
+Geometry nodes (``CI Sea Waves``) move the vertices with the scene time, so the waves play
+in a saved .blend with no driver; the material (``CI Water``) mixes two scrolling normal
+maps 70 % / 30 %, colours the water by its depth over the terrain (a packed image of the
+heightmap) and reflects the sky with the Principled BSDF's Fresnel.
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+
+from ..core.terrain import TerrainMaps
+from ..core.water import WaterParams
+from . import collections, images, terrain_mesh
+from .collections import PREFIX
+from .materials import ensure_material
+
+ROLE = "sea"
+MODIFIER = "CI Sea Waves"
+SEA_SCALE = 3.0
+"""Half-width of the sea in map extents: far enough that the camera sees water to the horizon."""
+
+
+def sea_axis(resolution: int, extent: float) -> np.ndarray:
+    """Vertex coordinates along one side of the sea grid, dense at the island.
+
+    ``x = R * (0.35 u + 0.65 u^3)`` for ``u`` in [-1, 1] and ``R = SEA_SCALE * extent``:
+    the spacing at the centre is about a third of a uniform grid's, and grows towards the
+    far sea, where the camera sees the waves only as a texture.
+    """
+    u = np.linspace(-1.0, 1.0, resolution)
+    return (SEA_SCALE * extent * (0.35 * u + 0.65 * u**3)).astype(np.float32)
+
+
+def _sea_mesh(resolution: int, extent: float) -> bpy.types.Mesh:
+    name = f"{PREFIX}Sea"
+    me = bpy.data.meshes.get(name)
+    key = f"{resolution} {extent}"
+    if me is not None and me.get("ci_sea") == key:
+        return me
+    new = terrain_mesh.build_grid_mesh(f"{name} new", resolution)
+    axis = sea_axis(resolution, extent)
+    xx, yy = np.meshgrid(axis, axis)
+    co = np.stack([xx, yy, np.zeros_like(xx)], axis=-1).astype(np.float32)
+    new.attributes["position"].data.foreach_set("vector", co.ravel())
+    new.update()
+    if me is not None:
+        # Rename the old one out of the way; ensure_object frees it once swapped out.
+        me.name = f"{name} old"
+    new.name = name
+    new["ci_sea"] = key
+    return new
+
+
+def build_water(
+    scene: bpy.types.Scene, params: WaterParams, maps: TerrainMaps
+) -> bpy.types.Object | None:
+    """Create or update the sea object, its waves modifier and its material.
+
+    Parameters
+    ----------
+    scene:
+        Target scene.
+    params:
+        Water settings (``enabled`` False removes the sea).
+    maps:
+        The island's heightmap (sea size and depth colours).
+    """
+    from .. import nodes
+
+    extent = maps.params.extent
+    if not params.enabled:
+        ob = collections.find_object(scene, ROLE)
+        if ob is not None:
+            me = ob.data
+            bpy.data.objects.remove(ob)
+            collections.free_if_unused(me)
+        return None
+    images.ensure_normal_maps()
+    images.ensure_depth_image(maps)
+    me = _sea_mesh(params.resolution, extent)
+    ob = collections.ensure_object(scene, "Water", ROLE, f"{PREFIX}Sea", me)
+    ob.location = (0.0, 0.0, 0.0)
+    ob.scale = (1.0, 1.0, 1.0)
+    ob["ci_extent"] = float(extent)
+    mat = ensure_material("water")
+    if not me.materials:
+        me.materials.append(mat)
+    elif me.materials[0] is not mat:
+        me.materials[0] = mat
+    group = nodes.build_group(MODIFIER)
+    mod = ob.modifiers.get(MODIFIER)
+    if mod is None:
+        mod = ob.modifiers.new(MODIFIER, "NODES")
+        # Waves first: the lighting step (added later) must see the displaced surface.
+        ob.modifiers.move(len(ob.modifiers) - 1, 0)
+    mod.node_group = group
+    apply_water(scene, params)
+    return ob
+
+
+def _socket(group: bpy.types.NodeTree, name: str) -> str:
+    return group.interface.items_tree[name].identifier
+
+
+def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
+    """Push the live water settings into the modifier and the material."""
+    ob = collections.find_object(scene, ROLE)
+    if ob is None:
+        return
+    mod = ob.modifiers.get(MODIFIER)
+    if mod is not None and mod.node_group is not None:
+        g = mod.node_group
+        mod[_socket(g, "Wave Height")] = float(params.wave_height)
+        mod[_socket(g, "Wave Speed")] = float(params.wave_speed)
+        mod[_socket(g, "Ripple Speed")] = float(params.ripple_speed)
+    mat = ob.data.materials[0] if ob.data.materials else None
+    if mat is not None and mat.node_tree is not None:
+        nt = mat.node_tree.nodes
+        for key in ("normal_a", "normal_b"):
+            nt[key].inputs["Strength"].default_value = params.normal_strength
+        nt["deep"].outputs[0].default_value = (*params.deep_colour, 1.0)
+        nt["shallow"].outputs[0].default_value = (*params.shallow_colour, 1.0)
+        nt["shallow_depth"].outputs[0].default_value = params.shallow_depth
+    ob.update_tag()
