@@ -19,7 +19,7 @@ import bpy
 
 from .core.island import IslandParams
 from .core.terrain import TerrainMaps, generate_terrain
-from .scene import basics, collections, terrain
+from .scene import basics, camera, collections, culling, hierarchy, scatter, terrain
 
 ProgressFn = Callable[[float, str], None]
 
@@ -33,6 +33,7 @@ class GenerationReport:
     land_fraction: float
     timings: dict[str, float]
     maps: TerrainMaps
+    culling: culling.CullReport | None = None
 
     def summary(self) -> str:
         """One line: seed, size, land fraction and the time of each stage."""
@@ -83,6 +84,13 @@ def generate_island(
         t0 = time.perf_counter()
         step(scene, params, maps)
         timings[stage] = time.perf_counter() - t0
+    # Culling last: it needs every object in place (see cull_for_frames).
+    t0 = time.perf_counter()
+    culling.store_settings(
+        scene, params.camera.culling, params.camera.cull_margin * params.terrain.extent
+    )
+    cull_report = cull_for_frames(scene)
+    timings["culling"] = time.perf_counter() - t0
     report_progress(1.0, "done")
 
     scene["ci_last_seed"] = params.terrain.seed
@@ -92,11 +100,11 @@ def generate_island(
         land_fraction=float((maps.heights > 0).mean()),
         timings=timings,
         maps=maps,
+        culling=cull_report,
     )
 
 
 def _build_basics(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
-    basics.build_camera(scene, maps)
     basics.build_sun(scene)
     basics.build_world(scene)
     basics.build_sea(scene, maps)
@@ -106,6 +114,9 @@ BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
 
 BUILD_STEPS: list[tuple[str, BuildStep]] = [
     ("camera, lights and sea", _build_basics),
+    ("camera", camera.build_camera),
+    ("hierarchy", hierarchy.build_hierarchy),
+    ("scatter", scatter.build_scatter),
 ]
 """Stage name → builder, run in order after the terrain mesh. A part adds one line here."""
 
@@ -128,6 +139,27 @@ def apply_live(scene: bpy.types.Scene, part: str) -> None:
 
 LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {}
 """Part name → function that re-applies that part's live settings to a scene."""
+
+
+def cull_for_frames(scene: bpy.types.Scene, frames: list[int] | None = None) -> culling.CullReport:
+    """Frustum-cull the island for the frames that will be rendered.
+
+    ``generate_island`` culls for the scene's frame range; a front end that renders
+    other frames (``scripts/render.py --render-frame``) calls this again with them.
+
+    Parameters
+    ----------
+    scene:
+        A scene with an island.
+    frames:
+        Frames to be rendered (default: the scene's frame range).
+
+    Returns
+    -------
+    culling.CullReport
+        Counts for the log (``report.summary()``).
+    """
+    return culling.cull_for_frames(scene, frames)
 
 
 def remove_island(scene: bpy.types.Scene) -> None:

@@ -35,7 +35,14 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["Frustum", "PLANE_NAMES", "blender_fov_y", "fov_y_from_fov_x"]
+__all__ = [
+    "Frustum",
+    "PLANE_NAMES",
+    "blender_fov_y",
+    "fov_y_from_fov_x",
+    "spheres_in_any",
+    "aabbs_in_any",
+]
 
 PLANE_NAMES = ("near", "far", "left", "right", "top", "bottom")
 """Order of the planes in :attr:`Frustum.points` and :attr:`Frustum.normals`."""
@@ -341,3 +348,67 @@ class Frustum:
     def corners(self) -> np.ndarray:
         """All eight corners, ``(8, 3)``: the near four, then the far four."""
         return np.concatenate([self.near_corners, self.far_corners])
+
+    def expanded(self, margin: float) -> Frustum:
+        """The same frustum with every plane moved ``margin`` outwards (metres).
+
+        Used to keep things just outside the view, whose shadows or reflections can
+        still reach it. ``margin`` 0 returns an equal frustum.
+        """
+        if not margin >= 0.0:
+            raise ValueError(f"margin = {margin!r}: must be >= 0")
+        return dataclasses.replace(self, points=self.points - self.normals * margin)
+
+
+def spheres_in_any(
+    frusta: list[Frustum], centres: np.ndarray, radii: np.ndarray | float, chunk: int = 65536
+) -> np.ndarray:
+    """Whether each sphere may touch at least one of ``frusta`` (e.g. one per frame).
+
+    Parameters
+    ----------
+    frusta:
+        The camera's frusta over the frames that will be rendered.
+    centres:
+        ``(n, 3)``.
+    radii:
+        ``(n,)`` or a scalar.
+    chunk:
+        Spheres per batch, to bound the temporary ``(chunk, 6)`` arrays.
+
+    Returns
+    -------
+    numpy.ndarray
+        bool ``(n,)``; False = outside every frustum (safe to cull).
+    """
+    c = np.asarray(centres, dtype=float).reshape(-1, 3)
+    r = np.broadcast_to(np.asarray(radii, dtype=float), (c.shape[0],))
+    keep = np.zeros(c.shape[0], dtype=bool)
+    for f in frusta:
+        for s in range(0, c.shape[0], chunk):
+            todo = ~keep[s : s + chunk]
+            if not todo.any():
+                continue
+            idx = np.nonzero(todo)[0] + s
+            keep[idx] = f.intersects_spheres(c[idx], r[idx])
+    return keep
+
+
+def aabbs_in_any(frusta: list[Frustum], mins: np.ndarray, maxs: np.ndarray) -> np.ndarray:
+    """Whether each box may touch at least one frustum of the list; boxes may differ
+    per frustum (``mins``/``maxs`` of shape ``(len(frusta), n, 3)``) or be shared
+    (``(n, 3)``).
+
+    Returns
+    -------
+    numpy.ndarray
+        bool ``(n,)``.
+    """
+    lo = np.asarray(mins, dtype=float)
+    hi = np.asarray(maxs, dtype=float)
+    per_frame = lo.ndim == 3
+    n = lo.shape[-2]
+    keep = np.zeros(n, dtype=bool)
+    for i, f in enumerate(frusta):
+        keep |= f.intersects_aabbs(lo[i] if per_frame else lo, hi[i] if per_frame else hi)
+    return keep

@@ -10,11 +10,17 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from .gimbal import HierarchyParams
 from .params import field_specs, from_mapping
+from .scatter import ScatterParams
+from .staging import CameraParams
 from .terrain import TerrainParams
 
 PARTS: dict[str, type] = {
     "terrain": TerrainParams,
+    "camera": CameraParams,
+    "hierarchy": HierarchyParams,
+    "scatter": ScatterParams,
 }
 """Part name → its frozen params dataclass, in panel order."""
 

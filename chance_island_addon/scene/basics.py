@@ -35,29 +35,6 @@ def land_bounds(maps: TerrainMaps) -> tuple[Vector, float]:
     return centre, max(radius, cell)
 
 
-def build_camera(scene: bpy.types.Scene, maps: TerrainMaps) -> bpy.types.Object:
-    """A camera that frames the whole island from 30° above the horizon, from the south."""
-    cam_data = bpy.data.cameras.get(f"{PREFIX}Camera") or bpy.data.cameras.new(f"{PREFIX}Camera")
-    cam_data.lens = 35.0
-    ob = collections.ensure_object(scene, "Camera", "camera", f"{PREFIX}Camera", cam_data)
-    centre, radius = land_bounds(maps)
-    # The narrower field of view decides the distance at which the bounding sphere fits.
-    aspect = scene.render.resolution_x / max(scene.render.resolution_y, 1)
-    fov_x = 2.0 * math.atan(cam_data.sensor_width / (2.0 * cam_data.lens))
-    fov_y = 2.0 * math.atan(math.tan(fov_x / 2.0) / aspect) if aspect >= 1 else fov_x
-    fov = min(fov_x, fov_y)
-    distance = radius / math.sin(fov / 2.0) * 0.95
-    elevation = math.radians(30.0)
-    offset = Vector((0.0, -math.cos(elevation), math.sin(elevation))) * distance
-    ob.location = centre + offset
-    ob.rotation_euler = (-offset).to_track_quat("-Z", "Y").to_euler()
-    cam_data.clip_start = max(distance / 1000.0, 0.01)
-    cam_data.clip_end = distance + maps.params.extent * 3.0
-    if scene.camera is None or scene.camera.get(collections.ROLE_KEY):
-        scene.camera = ob
-    return ob
-
-
 def build_sun(scene: bpy.types.Scene) -> bpy.types.Object:
     """A warm sun 35° above the horizon."""
     light = bpy.data.lights.get(f"{PREFIX}Sun") or bpy.data.lights.new(f"{PREFIX}Sun", "SUN")

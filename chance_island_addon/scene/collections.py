@@ -26,6 +26,7 @@ _DATA_COLLECTIONS = (
     (bpy.types.NodeTree, "node_groups"),
     (bpy.types.World, "worlds"),
     (bpy.types.PointCloud, "pointclouds"),
+    (bpy.types.Action, "actions"),
 )
 
 
@@ -123,6 +124,8 @@ def remove_island(scene: bpy.types.Scene) -> None:
     datas = []
     for ob in list(root.all_objects):
         datas.append(ob.data)
+        if ob.animation_data is not None:  # keyframed moves: free their actions too
+            datas.append(ob.animation_data.action)
         materials = [s.material for s in ob.material_slots if s.material]
         bpy.data.objects.remove(ob)
         datas.extend(materials)

@@ -1,0 +1,258 @@
+"""The hierarchy part (seed 4.5): gimbal, orbiting light and lighthouse, as numbers.
+
+Pure numpy: the settings, where each node sits and how it moves, all scaled from the
+island's bounds. ``scene/hierarchy.py`` turns this into real Blender parenting with
+simple-expression drivers, and the tests compare Blender's world matrices with
+:mod:`.hierarchy` evaluated on the same local transforms.
+
+Every animated channel is ``amplitude * f(2 pi * cycles * phase + offset)`` with an
+integer number of ``cycles`` per loop and ``phase`` = :data:`.staging.LOOP_EXPRESSION`,
+so the frame after the last equals the first: the animation loops seamlessly.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .params import param, validate_fields
+from .staging import IslandBounds
+from .terrain import TerrainMaps
+
+__all__ = ["HierarchyParams", "Channel", "Node", "gimbal_nodes", "lighthouse_site", "AXES"]
+
+AXES = "XYZ"
+
+
+@dataclasses.dataclass(frozen=True)
+class HierarchyParams:
+    """Gimbal with scaling spheres, a light orbiting the camera, and a lighthouse."""
+
+    enabled: bool = param(
+        True,
+        "Hierarchy",
+        "Build the gimbal, the orbiting light and the lighthouse",
+        cli="hierarchy",
+    )
+    rings: int = param(
+        3, "Rings", "Nested gimbal rings; each turns about a different axis", minimum=3, maximum=6
+    )
+    size: float = param(
+        0.12,
+        "Gimbal Size",
+        "Outer ring radius as a fraction of the island radius",
+        minimum=0.01,
+        maximum=1.0,
+    )
+    clearance: float = param(
+        1.6,
+        "Clearance",
+        "Height of the gimbal's centre above the highest peak, in outer ring radii",
+        minimum=1.05,
+        maximum=20.0,
+    )
+    turns: int = param(
+        1,
+        "Ring Turns",
+        "Turns of the outer ring per loop; each inner ring adds one",
+        minimum=1,
+        maximum=10,
+    )
+    pulse: float = param(
+        0.35,
+        "Sphere Pulse",
+        "How far the spheres scale in and out (fraction of their size)",
+        minimum=0.0,
+        maximum=0.9,
+    )
+    pulses: int = param(2, "Pulses", "Scale pulses of the spheres per loop", minimum=1, maximum=20)
+    orbit_light: bool = param(
+        True, "Orbiting Light", "A point light on a sphere orbiting the camera"
+    )
+    orbit_radius: float = param(
+        0.06,
+        "Orbit Radius",
+        "Radius of the light's orbit round the camera, fraction of the camera distance",
+        minimum=0.005,
+        maximum=0.5,
+    )
+    orbit_turns: int = param(
+        2, "Orbit Turns", "Orbits of the light per loop", minimum=1, maximum=20
+    )
+    light_power: float = param(
+        1.0,
+        "Light Power",
+        "Brightness of the orbiting point light and the lighthouse (1 = about a quarter "
+        "of the sun on the island)",
+        minimum=0.0,
+        maximum=100.0,
+    )
+    lighthouse: bool = param(True, "Lighthouse", "A lighthouse on the coast with a sweeping spot")
+    lighthouse_turns: int = param(
+        4, "Beam Turns", "Sweeps of the lighthouse beam per loop", minimum=1, maximum=40
+    )
+
+    def __post_init__(self) -> None:
+        validate_fields(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class Channel:
+    """One animated value: ``base + amplitude * wave(2 pi (cycles * phase) + offset)``.
+
+    ``wave`` is ``"linear"`` (the angle itself: a full turn per cycle, amplitude 2 pi)
+    or ``"sin"``.
+    """
+
+    path: str  # "rotation_euler" or "scale"
+    index: int  # -1 = all three components (uniform scale)
+    wave: str
+    cycles: int
+    base: float = 0.0
+    amplitude: float = 1.0
+    offset: float = 0.0
+
+    def expression(self) -> str:
+        """The driver's simple expression (variables ``fs``, ``fe``; ``frame``, ``pi``)."""
+        from .staging import LOOP_EXPRESSION
+
+        arg = f"2 * pi * ({self.cycles} * {LOOP_EXPRESSION}) + {self.offset!r}"
+        if self.wave == "linear":
+            return f"{self.base!r} + {arg}"
+        return f"{self.base!r} + {self.amplitude!r} * sin({arg})"
+
+    def value(self, phase: np.ndarray | float) -> np.ndarray:
+        """The same value in numpy, for a loop phase (see :func:`.staging.loop_phase`)."""
+        arg = 2 * np.pi * (self.cycles * np.asarray(phase, float)) + self.offset
+        if self.wave == "linear":
+            return self.base + arg
+        return self.base + self.amplitude * np.sin(arg)
+
+
+@dataclasses.dataclass(frozen=True)
+class Node:
+    """One node of the gimbal: where it sits in its parent, its shape and motion."""
+
+    name: str
+    parent: str | None
+    kind: str  # "empty", "ring", "sphere"
+    location: tuple[float, float, float]
+    rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    scale: float = 1.0
+    radius: float = 0.0  # ring radius or sphere radius (metres)
+    tube: float = 0.0  # ring tube radius
+    channels: tuple[Channel, ...] = ()
+
+
+def gimbal_nodes(p: HierarchyParams, bounds: IslandBounds, maps: TerrainMaps) -> list[Node]:
+    """The gimbal's nodes, parents first, sized and placed from the island.
+
+    The root hangs above the mountains nearest the middle of the land. Ring 0 stands
+    upright and turns about Z; ring ``i`` (child of ring ``i - 1``, in its plane)
+    turns about local X, Y, X ... so all three axes are used. Each ring carries two
+    spheres that scale in and out, and the innermost ring a sphere at the centre.
+    """
+    outer = p.size * bounds.radius
+    cx, cy, top = _mountain_centre(maps, bounds)
+    z = top + p.clearance * outer
+    nodes = [Node("Gimbal", None, "empty", (cx, cy, z))]
+    parent = "Gimbal"
+    for i in range(p.rings):
+        radius = outer * 0.8**i
+        axis = 2 if i == 0 else (0 if i % 2 == 1 else 1)
+        # Ring 0 stands upright (90 degrees about X first, XYZ order), then turns about Z.
+        base = (math.pi / 2, 0.0, 0.0) if i == 0 else (0.0, 0.0, 0.0)
+        spin = Channel("rotation_euler", axis, "linear", p.turns + i, base=base[axis])
+        name = f"Ring {i + 1}"
+        nodes.append(
+            Node(name, parent, "ring", (0.0, 0.0, 0.0), base, 1.0, radius, outer * 0.035, (spin,))
+        )
+        sphere = outer * 0.07
+        # Two spheres on the ring, off its turning axis so they sweep out the motion.
+        on_ring = (
+            [(radius, 0.0, 0.0), (-radius, 0.0, 0.0)]
+            if axis != 0
+            else [
+                (0.0, radius, 0.0),
+                (0.0, -radius, 0.0),
+            ]
+        )
+        for j, loc in enumerate(on_ring):
+            # The scale is the sphere's radius (the mesh is a unit sphere), pulsing.
+            offset = math.pi * (j + i / p.rings)
+            pulse = Channel("scale", -1, "sin", p.pulses, sphere, sphere * p.pulse, offset)
+            nodes.append(
+                Node(
+                    f"{name} Sphere {j + 1}",
+                    name,
+                    "sphere",
+                    loc,
+                    scale=sphere,
+                    radius=sphere,
+                    channels=(pulse,),
+                )
+            )
+        parent = name
+    core_r = outer * 0.16
+    core = Channel("scale", -1, "sin", p.pulses, core_r, core_r * p.pulse, math.pi / 2)
+    nodes.append(
+        Node(
+            "Gimbal Core",
+            parent,
+            "sphere",
+            (0.0, 0.0, 0.0),
+            scale=core_r,
+            radius=core_r,
+            channels=(core,),
+        )
+    )
+    return nodes
+
+
+def _mountain_centre(maps: TerrainMaps, bounds: IslandBounds) -> tuple[float, float, float]:
+    """A point over the mountains near the middle of the land, and the highest land
+    under the gimbal's footprint (so the rings never cut into a peak)."""
+    h = maps.heights
+    n = h.shape[0]
+    extent = maps.params.extent
+    cell = maps.cell_size
+    ix0 = (bounds.centre[0] + extent / 2) / cell
+    iy0 = (bounds.centre[1] + extent / 2) / cell
+    yy, xx = np.mgrid[0:n, 0:n]
+    # Mountainous land, weighted towards the middle: the best spot within ~ half the radius.
+    dist = np.hypot(xx - ix0, yy - iy0) * cell
+    score = np.where(maps.land > 0.5, maps.mountain + 0.5 * h / max(h.max(), 1e-6), -1.0)
+    score = score - dist / max(bounds.radius, cell)
+    iy, ix = np.unravel_index(int(np.argmax(score)), h.shape)
+    x, y = ix * cell - extent / 2, iy * cell - extent / 2
+    return float(x), float(y), float(max(h.max(), 0.0))
+
+
+def lighthouse_site(
+    maps: TerrainMaps, bounds: IslandBounds, toward: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """A coastal land point facing ``toward`` (a world xy point, e.g. the camera).
+
+    Returns
+    -------
+    (position, outward)
+        The foot of the lighthouse (on the land, z = terrain height) and the unit xy
+        direction from the island centre out to sea there.
+    """
+    extent = maps.params.extent
+    cell = maps.cell_size
+    near_coast = (maps.land > 0.5) & (maps.coast_distance <= 3.0 * cell) & (maps.heights > 0)
+    iy, ix = np.nonzero(near_coast)
+    if iy.size == 0:
+        iy, ix = np.nonzero(maps.heights >= maps.heights.max())
+    xy = np.column_stack([ix * cell - extent / 2, iy * cell - extent / 2])
+    direction = np.asarray(toward, float)[:2] - bounds.centre[:2]
+    direction /= max(np.linalg.norm(direction), 1e-9)
+    # The coastal cell farthest out towards the camera: on the near shore, in view.
+    k = int(np.argmax((xy - bounds.centre[:2]) @ direction))
+    pos = np.array([xy[k, 0], xy[k, 1], float(maps.heights[iy[k], ix[k]])])
+    out = xy[k] - bounds.centre[:2]
+    out /= max(np.linalg.norm(out), 1e-9)
+    return pos, out

@@ -1,0 +1,165 @@
+"""Frustum culling against the frames that will be rendered (seed 4.6).
+
+For every rendered frame the scene camera's six planes are built with
+:class:`..core.frustum.Frustum` and widened by the cull margin (so shadows and
+reflections of things just outside the view survive). Then
+
+- scattered props outside every frustum are not generated (the scatter points are
+  regenerated and only the kept ones written);
+- island objects whose world bounding box is outside every frustum at its pose of
+  that frame are excluded from rendering (``hide_render``), and shown again by the
+  next culling pass if they come into view.
+
+Objects that are too big to matter (terrain, sea), lights, cameras, the scatter
+object (culled per instance) and anything with ``ci_keep_render`` set are left alone.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+
+import bpy
+import numpy as np
+
+from ..core.frustum import Frustum, aabbs_in_any, blender_fov_y, spheres_in_any
+from . import collections
+from . import scatter as scatter_scene
+
+SETTINGS_KEY = "ci_culling"
+CULLED_KEY = "ci_culled"
+KEEP_KEY = "ci_keep_render"
+NEVER_CULL_ROLES = frozenset({"terrain", "sea", "scatter", "scatter_rock", "scatter_bush"})
+
+
+@dataclasses.dataclass
+class CullReport:
+    """What one culling pass did (for the render log)."""
+
+    enabled: bool
+    frames: int
+    instances_total: int
+    instances_kept: int
+    objects_total: int
+    objects_culled: list[str]
+
+    @property
+    def instances_culled(self) -> int:
+        """Scatter instances not generated."""
+        return self.instances_total - self.instances_kept
+
+    def summary(self) -> str:
+        """One line for the log."""
+        if not self.enabled:
+            return (
+                f"culling off: {self.instances_total} scatter instances, "
+                f"{self.objects_total} objects rendered"
+            )
+        return (
+            f"culled {self.instances_culled} of {self.instances_total} scatter instances and "
+            f"{len(self.objects_culled)} of {self.objects_total} objects over {self.frames} frames"
+        )
+
+
+def store_settings(scene: bpy.types.Scene, enabled: bool, margin: float) -> None:
+    """Remember the culling settings of the last build (margin in metres)."""
+    scene[SETTINGS_KEY] = {"enabled": bool(enabled), "margin": float(margin)}
+
+
+def camera_frustum(scene: bpy.types.Scene, cam: bpy.types.Object, margin: float = 0.0) -> Frustum:
+    """The frustum of ``cam`` (at the current frame) rendering ``scene``, widened by margin."""
+    r = scene.render
+    aspect = (r.resolution_x * r.pixel_aspect_x) / max(r.resolution_y * r.pixel_aspect_y, 1e-9)
+    data = cam.data
+    if data.type != "PERSP":
+        raise ValueError(f"camera {cam.name!r} is {data.type}: only perspective cameras cull")
+    fov_y = blender_fov_y(data.angle, aspect, data.sensor_fit)
+    f = Frustum.from_matrix(
+        np.array(cam.matrix_world), fov_y, aspect, data.clip_start, data.clip_end
+    )
+    return f.expanded(margin) if margin > 0 else f
+
+
+def _cullable(scene: bpy.types.Scene) -> list[bpy.types.Object]:
+    root = collections.island_root(scene, create=False)
+    if root is None:
+        return []
+    return [
+        ob
+        for ob in root.all_objects
+        if ob.type in {"MESH", "CURVE", "CURVES", "POINTCLOUD", "VOLUME"}
+        and ob.get(collections.ROLE_KEY) not in NEVER_CULL_ROLES
+        and not ob.get(KEEP_KEY)
+        and (ob.get(CULLED_KEY) or not ob.hide_render)
+    ]
+
+
+def _world_aabb(ob: bpy.types.Object) -> tuple[np.ndarray, np.ndarray]:
+    corners = np.array([tuple(c) for c in ob.bound_box], dtype=float)
+    m = np.array(ob.matrix_world)
+    world = corners @ m[:3, :3].T + m[:3, 3]
+    return world.min(axis=0), world.max(axis=0)
+
+
+def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None) -> CullReport:
+    """Cull the island for the frames that will be rendered.
+
+    Parameters
+    ----------
+    scene:
+        A scene with an island and a camera.
+    frames:
+        The frames to render; default the scene's frame range.
+
+    Returns
+    -------
+    CullReport
+    """
+    settings = scene.get(SETTINGS_KEY, {"enabled": True, "margin": 0.0})
+    enabled = bool(settings["enabled"]) and scene.camera is not None
+    margin = float(settings["margin"])
+    frame_list = (
+        list(range(scene.frame_start, scene.frame_end + 1)) if frames is None else list(frames)
+    )
+    objects = _cullable(scene)
+    # Everything we hid before is back in play: visibility is decided afresh.
+    for ob in objects:
+        if ob.get(CULLED_KEY):
+            ob.hide_render = False
+            del ob[CULLED_KEY]
+
+    scatter_ob = collections.find_object(scene, scatter_scene.ROLE)
+    pts = scatter_scene.candidates(scene) if scatter_ob is not None else None
+    total = len(pts) if pts is not None else 0
+
+    if not enabled or not frame_list:
+        if pts is not None:
+            scatter_scene.write_points(scatter_ob, pts)
+        return CullReport(False, len(frame_list), total, total, len(objects), [])
+
+    frusta, mins, maxs = [], [], []
+    current = scene.frame_current, scene.frame_subframe
+    try:
+        for frame in frame_list:
+            scene.frame_set(frame)
+            frusta.append(camera_frustum(scene, scene.camera, margin))
+            boxes = [_world_aabb(ob) for ob in objects]
+            mins.append([b[0] for b in boxes])
+            maxs.append([b[1] for b in boxes])
+    finally:
+        scene.frame_set(current[0], subframe=current[1])
+
+    culled = []
+    if objects:
+        seen = aabbs_in_any(frusta, np.array(mins), np.array(maxs))
+        for ob, keep in zip(objects, seen, strict=True):
+            if not keep:
+                ob.hide_render = True
+                ob[CULLED_KEY] = True
+                culled.append(ob.name)
+    kept = 0
+    if pts is not None:
+        keep = spheres_in_any(frusta, pts.positions, pts.radii)
+        scatter_scene.write_points(scatter_ob, pts.subset(keep))
+        kept = int(keep.sum())
+    return CullReport(True, len(frame_list), total, kept, len(objects), culled)

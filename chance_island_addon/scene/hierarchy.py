@@ -1,0 +1,292 @@
+"""The hierarchy (seed 4.5): a gimbal with scaling spheres, a light orbiting the camera,
+and a lighthouse whose spot sweeps the sea. Real parenting, simple-expression drivers.
+
+Layout and motion come from :mod:`..core.gimbal`; each animated channel is a driver
+whose expression is :meth:`..core.gimbal.Channel.expression`, so numpy and Blender
+evaluate the same function (the tests check world matrices against
+:mod:`..core.hierarchy`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+from .. import nodes
+from ..core import gimbal, staging
+from ..core.island import IslandParams
+from ..core.scatter import icosphere
+from ..core.terrain import TerrainMaps
+from . import animation, collections
+from .collections import PREFIX
+
+PART = "Hierarchy"
+OWNER_KEY = "ci_owner"
+OWNER = "hierarchy"
+
+MATERIALS = {
+    "metal": (f"{PREFIX}Hierarchy Metal", "CI Hierarchy Metal"),
+    "glow": (f"{PREFIX}Hierarchy Glow", "CI Hierarchy Glow"),
+}
+
+# Orbiting light: height of its circle above the camera's view axis, as a fraction of
+# the orbit radius (so it crosses the upper part of the picture, not the middle).
+ORBIT_LIFT = 0.18
+# Blender's point-light irradiance at distance d is power / (4 pi^2 d^2): this power per
+# d^2 gives about a quarter of a strength-4 sun (before light_power).
+POWER_PER_D2 = 4.0 * math.pi**2 * 1.0
+
+
+def material(kind: str) -> bpy.types.Material:
+    """Our material of ``kind`` (``"metal"`` or ``"glow"``), built from its spec."""
+    name, spec = MATERIALS[kind]
+    mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
+    nodes.build_material(spec, mat)
+    return mat
+
+
+def mesh_from_arrays(
+    name: str, verts: np.ndarray, faces: np.ndarray, mat: bpy.types.Material
+) -> bpy.types.Mesh:
+    """A smooth mesh ``name`` (rewritten in place when it exists) with one material."""
+    me = bpy.data.meshes.get(name)
+    if me is None:
+        me = bpy.data.meshes.new(name)
+    else:
+        me.clear_geometry()
+    faces = faces.tolist() if isinstance(faces, np.ndarray) else [list(map(int, f)) for f in faces]
+    me.from_pydata(np.asarray(verts).tolist(), [], faces, shade_flat=False)
+    me.update()
+    if not me.materials:
+        me.materials.append(mat)
+    else:
+        me.materials[0] = mat
+    return me
+
+
+def torus(major: float, minor: float, seg: int = 64, ring: int = 12):
+    """Torus in the XY plane: ``(verts, quads)``."""
+    u = np.linspace(0, 2 * np.pi, seg, endpoint=False)[:, None]
+    v = np.linspace(0, 2 * np.pi, ring, endpoint=False)[None, :]
+    r = np.broadcast_to(major + minor * np.cos(v), (seg, ring))
+    z = np.broadcast_to(minor * np.sin(v), r.shape)
+    verts = np.stack([r * np.cos(u), r * np.sin(u), z], axis=-1).reshape(-1, 3)
+    i = np.arange(seg)[:, None]
+    j = np.arange(ring)[None, :]
+    a = i * ring + j
+    b = ((i + 1) % seg) * ring + j
+    c = ((i + 1) % seg) * ring + (j + 1) % ring
+    d = i * ring + (j + 1) % ring
+    return verts, np.stack([a, b, c, d], axis=-1).reshape(-1, 4)
+
+
+def tower(height: float, radius: float, seg: int = 24):
+    """A tapered round tower standing on z = 0 (open at the bottom): ``(verts, faces)``."""
+    a = np.linspace(0, 2 * np.pi, seg, endpoint=False)
+    bottom = np.column_stack([radius * np.cos(a), radius * np.sin(a), np.zeros(seg)])
+    top = np.column_stack(
+        [0.65 * radius * np.cos(a), 0.65 * radius * np.sin(a), np.full(seg, height)]
+    )
+    verts = np.vstack([bottom, top, [[0.0, 0.0, height]]])
+    i = np.arange(seg)
+    sides = np.column_stack([i, (i + 1) % seg, seg + (i + 1) % seg, seg + i])
+    cap = [[seg + k, seg + (k + 1) % seg, 2 * seg, 2 * seg] for k in range(seg)]
+    faces = [list(f) for f in sides] + [f[:3] for f in cap]
+    return verts, faces
+
+
+def _unit_sphere() -> bpy.types.Mesh:
+    v, f = icosphere(3)
+    return mesh_from_arrays(f"{PREFIX}Hierarchy Sphere", v, f, material("glow"))
+
+
+def _place(
+    scene: bpy.types.Scene,
+    role: str,
+    name: str,
+    data,
+    parent: bpy.types.Object | None,
+    location=(0.0, 0.0, 0.0),
+    rotation=(0.0, 0.0, 0.0),
+    scale: float = 1.0,
+    built: set | None = None,
+) -> bpy.types.Object:
+    ob = collections.ensure_object(scene, PART, role, f"{PREFIX}{name}", data)
+    ob[OWNER_KEY] = OWNER
+    animation.clear_animation(ob)
+    ob.parent = parent
+    # Identity parent inverse: the world matrix is exactly parent world x local (eq. 10).
+    ob.matrix_parent_inverse = Matrix.Identity(4)
+    ob.rotation_mode = "XYZ"
+    ob.location = tuple(float(x) for x in location)
+    ob.rotation_euler = tuple(float(x) for x in rotation)
+    ob.scale = (scale, scale, scale)
+    if built is not None:
+        built.add(role)
+    return ob
+
+
+def _drive(scene: bpy.types.Scene, ob: bpy.types.Object, channel: gimbal.Channel) -> None:
+    indices = range(3) if channel.index < 0 else [channel.index]
+    for i in indices:
+        animation.set_loop_driver(ob, channel.path, i, channel.expression(), scene)
+
+
+def role_of(name: str) -> str:
+    """Role key of a gimbal node name (``"Ring 2 Sphere 1"`` → ``"gimbal_ring_2_sphere_1"``)."""
+    key = name.lower().replace(" ", "_")
+    return key if key.startswith("gimbal") else f"gimbal_{key}"
+
+
+def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
+    """Build (or remove, when disabled) the gimbal, the orbiting light and the lighthouse.
+
+    Runs after the camera step: the orbiting light is parented to the island camera.
+    """
+    p = params.hierarchy
+    built: set[str] = set()
+    if p.enabled:
+        bounds = staging.island_bounds(maps)
+        sphere = _unit_sphere()
+        metal = material("metal")
+        _build_gimbal(scene, p, bounds, maps, sphere, metal, built)
+        if p.orbit_light:
+            _build_orbit_light(scene, p, bounds, sphere, built)
+        if p.lighthouse:
+            _build_lighthouse(scene, p, bounds, maps, sphere, metal, built)
+    _remove_stale(scene, built)
+
+
+def _build_gimbal(scene, p, bounds, maps, sphere, metal, built) -> None:
+    objects: dict[str, bpy.types.Object] = {}
+    for node in gimbal.gimbal_nodes(p, bounds, maps):
+        if node.kind == "ring":
+            v, f = torus(node.radius, node.tube)
+            data = mesh_from_arrays(f"{PREFIX}{node.name}", v, f, metal)
+        elif node.kind == "sphere":
+            data = sphere
+        else:
+            data = None
+        ob = _place(
+            scene,
+            role_of(node.name),
+            node.name,
+            data,
+            objects.get(node.parent) if node.parent else None,
+            node.location,
+            node.rotation,
+            node.scale,
+            built,
+        )
+        if data is None:
+            ob.empty_display_type = "PLAIN_AXES"
+            ob.empty_display_size = p.size * bounds.radius
+        for channel in node.channels:
+            _drive(scene, ob, channel)
+        objects[node.name] = ob
+
+
+def _build_orbit_light(scene, p, bounds, sphere, built) -> None:
+    cam = collections.find_object(scene, "camera")
+    if cam is None:
+        return
+    distance = float(cam.get("ci_distance", bounds.radius * 2.0))
+    radius = p.orbit_radius * distance
+    pivot = _place(scene, "light_orbit", "Light Orbit", None, cam, built=built)
+    pivot.empty_display_type = "CIRCLE"
+    pivot.empty_display_size = radius
+    spin = gimbal.Channel("rotation_euler", 1, "linear", p.orbit_turns)
+    _drive(scene, pivot, spin)
+    ball = _place(
+        scene,
+        "light_sphere",
+        "Light Sphere",
+        sphere,
+        pivot,
+        (radius, ORBIT_LIFT * radius, 0.0),
+        scale=0.04 * radius,
+        built=built,
+    )
+    # The light sits inside its sphere: the sphere must not shadow it.
+    ball.visible_shadow = False
+    light = bpy.data.lights.get(f"{PREFIX}Orbit Light")
+    if light is None or light.type != "POINT":
+        light = bpy.data.lights.new(f"{PREFIX}Orbit Light", "POINT")
+    light.color = (1.0, 0.72, 0.4)
+    light.energy = POWER_PER_D2 * distance**2 * p.light_power
+    light.shadow_soft_size = 0.03 * radius
+    lamp = _place(scene, "orbit_light", "Orbit Light", light, ball, built=built)
+    # Undo the sphere's scale so the light's own size is in metres.
+    lamp.scale = (1.0 / ball.scale[0],) * 3
+
+
+def _build_lighthouse(scene, p, bounds, maps, sphere, metal, built) -> None:
+    cam = collections.find_object(scene, "camera")
+    toward = np.array(cam.matrix_world.translation) if cam is not None else bounds.centre
+    foot, outward = gimbal.lighthouse_site(maps, bounds, toward)
+    height = 0.05 * bounds.radius
+    width = 0.012 * bounds.radius
+    v, f = tower(height, width)
+    me = mesh_from_arrays(f"{PREFIX}Lighthouse", v, f, metal)
+    base = _place(scene, "lighthouse", "Lighthouse", me, None, foot, built=built)
+    heading = math.atan2(outward[1], outward[0])
+    head = _place(
+        scene,
+        "lighthouse_head",
+        "Lighthouse Head",
+        None,
+        base,
+        (0, 0, height),
+        (0, 0, heading),
+        built=built,
+    )
+    head.empty_display_type = "SINGLE_ARROW"
+    head.empty_display_size = width * 3
+    sweep = gimbal.Channel("rotation_euler", 2, "linear", p.lighthouse_turns, base=heading)
+    _drive(scene, head, sweep)
+    _place(
+        scene, "lighthouse_lamp", "Lighthouse Lamp", sphere, head, scale=width * 0.8, built=built
+    )
+    spot = bpy.data.lights.get(f"{PREFIX}Lighthouse Beam")
+    if spot is None or spot.type != "SPOT":
+        spot = bpy.data.lights.new(f"{PREFIX}Lighthouse Beam", "SPOT")
+    spot.color = (1.0, 0.93, 0.75)
+    spot.spot_size = math.radians(18.0)
+    spot.spot_blend = 0.4
+    spot.shadow_soft_size = width * 0.5
+    reach = bounds.radius * 0.6
+    spot.energy = POWER_PER_D2 * reach**2 * p.light_power * 2.0
+    # A spot shines along its local -Z: turn -Z to +X (out of the head), 8 degrees down.
+    beam = _place(
+        scene,
+        "lighthouse_spot",
+        "Lighthouse Beam",
+        spot,
+        head,
+        (width, 0, 0),
+        (0.0, -math.radians(82.0), 0.0),
+        built=built,
+    )
+    beam.visible_shadow = False
+
+
+def _remove_stale(scene: bpy.types.Scene, built: set[str]) -> None:
+    """Remove hierarchy objects of an earlier build that this build did not make."""
+    root = collections.island_root(scene, create=False)
+    if root is None:
+        return
+    for ob in list(root.all_objects):
+        if ob.get(OWNER_KEY) == OWNER and ob.get(collections.ROLE_KEY) not in built:
+            data = ob.data
+            animation.clear_animation(ob)
+            bpy.data.objects.remove(ob)
+            collections.free_if_unused(data)
+    for kind in MATERIALS:
+        mat = bpy.data.materials.get(MATERIALS[kind][0])
+        if mat is not None and mat.users == 0:
+            bpy.data.materials.remove(mat)
+    for name in (f"{PREFIX}Hierarchy Sphere",):
+        collections.free_if_unused(bpy.data.meshes.get(name))
