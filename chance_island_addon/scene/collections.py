@@ -105,7 +105,10 @@ def ensure_object(
 
 def free_if_unused(data: bpy.types.ID | None) -> None:
     """Remove a data block when no user is left (so regeneration leaves no orphans)."""
-    if data is None or data.users > 0:
+    try:
+        if data is None or data.users > 0:
+            return
+    except ReferenceError:  # shared data listed twice: already freed
         return
     for id_type, attr in _DATA_COLLECTIONS:
         if isinstance(data, id_type):
