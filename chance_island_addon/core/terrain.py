@@ -76,9 +76,9 @@ _LOWLAND = 0.06
 _SHELF = -0.06
 _DEEP_SEA = 0.25  # extra depth far from land, so the sea floor falls away from the coast
 
-# Bytes per cell of the peak working set, measured with tracemalloc at 2048² and 4096²
-# (about 57 B/cell) plus a margin; used to refuse sizes the machine cannot hold.
-_BYTES_PER_CELL = 72
+# Bytes per cell of the peak working set: tracemalloc measured about 40 B/cell at
+# 2048² (160 MiB) and 4096² (640 MiB); 56 leaves a 40 % margin for allocator slack.
+_BYTES_PER_CELL = 56
 _FIXED_BYTES = 64 * 2**20
 
 
@@ -293,9 +293,8 @@ def estimate_memory_bytes(size: int) -> int:
         Bytes of the peak working set (output arrays included), slightly pessimistic.
     """
     # The coarse stages are tiny; everything that scales lives at full resolution, and
-    # the largest zoom level is at most 2x the size per side before cropping.
-    top = 1 << max(0, math.ceil(math.log2(max(size, 1) / BASE_SIZE))) if size > 0 else 1
-    top = max(top * BASE_SIZE, size)
+    # the largest zoom level (up to 2x the size per side) holds only two small masks.
+    top = BASE_SIZE << _zoom_levels(max(int(size), 1))
     cells = max(size * size, top * top // 2)
     return int(_FIXED_BYTES + _BYTES_PER_CELL * cells)
 
