@@ -114,7 +114,7 @@ class TerrainParams:
         "Height Scale",
         "Height of the highest peak above the generated zero level",
         unit="LENGTH",
-        minimum=0.0,
+        minimum=1.0,
         maximum=10000.0,
     )
     land_seeds: int = param(
@@ -997,6 +997,9 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     slope = _slope(h, cell)
     report(0.9, "coast distance")
     dist = coast_distance(land_f > 0, cell)
+    # A map without any coast (all sea) has no finite distance; the map diagonal keeps
+    # the array finite for shaders and mesh attributes.
+    np.clip(dist, -2.0 * p.extent, 2.0 * p.extent, out=dist)
     report(1.0, "done")
     return TerrainMaps(
         params=p, heights=h, slope=slope, land=land_f, mountain=mountain, coast_distance=dist

@@ -99,6 +99,12 @@ def test_shapes_dtypes_and_ranges(size: int) -> None:
     assert (m.coast_distance[m.land == 0] < 0).all()
 
 
+def test_an_island_without_land_stays_finite() -> None:
+    m = maps(size=64, seed=1, land_seeds=1, land_passes=0, zoom_growth_passes=0)
+    for name in ("heights", "slope", "land", "mountain", "coast_distance"):
+        assert np.isfinite(getattr(m, name)).all(), name
+
+
 def test_highest_peak_is_height_scale_and_can_carry_snow() -> None:
     m = maps(size=256, seed=2, height_scale=150.0)
     assert m.heights.max() == pytest.approx(150.0, rel=1e-5)
