@@ -934,7 +934,8 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     mountains_small: np.ndarray | None = None
     land_small: np.ndarray | None = None
     for level in range(1, levels + 1):
-        report(0.05 + 0.45 * level / levels, f"zooming to {BASE_SIZE << level}")
+        done = 0.05 + 0.45 * level / levels
+        report(done, f"zooming to {BASE_SIZE << level}")
         land, direction = _zoom(land, direction, p.coast_jitter, rng)
         f = _edge_falloff(land.shape[0], p.margin)
         for _ in range(p.zoom_growth_passes):
@@ -943,9 +944,9 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
             )
         if land.shape[0] == MOUNTAIN_SIZE:
             # Steps 3-4 here, before the finer levels draw, so ranges do not depend on N.
-            report(0.1, "seeding mountains")
+            report(done, "seeding mountains")
             ridge = _walk_mountains(land, p, rng)
-            report(0.15, "growing mountains")
+            report(done, "growing mountains")
             mountains_small = _grow_mountains(ridge, land, p, rng)
             land_small = land
     del direction
