@@ -40,6 +40,7 @@ __all__ = [
     "build_world",
     "export_tree",
     "export_group_to_file",
+    "spec_path",
     "find_tree",
 ]
 
@@ -963,6 +964,28 @@ def export_tree(
     return spec
 
 
+def spec_path(name: str, directory: str | None = None) -> str:
+    """The file that holds (or would hold) the spec called ``name``.
+
+    Parameters
+    ----------
+    name:
+        Spec name.
+    directory:
+        Spec folder (default :func:`spec_dir`).
+
+    Returns
+    -------
+    str
+        The existing file with that spec name, else ``directory/<snake_case>.json``.
+    """
+    directory = directory or spec_dir()
+    for path in ns.list_specs(directory):
+        if ns.load_spec(path)["name"] == name:
+            return path
+    return os.path.join(os.path.abspath(directory), ns.spec_filename(name))
+
+
 def export_group_to_file(
     tree: bpy.types.NodeTree,
     path: str | None = None,
@@ -994,12 +1017,8 @@ def export_group_to_file(
     str
         The path of the spec file.
     """
-    directory = directory or spec_dir()
     spec = export_tree(tree)
-    if path is None:
-        found = [p for p in ns.list_specs(directory) if ns.load_spec(p)["name"] == spec["name"]]
-        path = found[0] if found else os.path.join(directory, ns.spec_filename(spec["name"]))
-    path = os.path.abspath(path)
+    path = os.path.abspath(path or spec_path(spec["name"], directory))
     old = ns.load_spec(path) if os.path.exists(path) else None
     if old is not None:
         same = ns.normalize_spec({**spec, "version": old["version"]}) == ns.normalize_spec(old)
