@@ -695,18 +695,19 @@ def spec_hash(spec: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _dump(value: Any, indent: int, width: int) -> str:
+def _dump(value: Any, indent: int, width: int, used: int = 0) -> str:
+    # ``used``: characters already on this line before the value (key, indent, comma).
     flat = json.dumps(value, ensure_ascii=False)
-    if len(flat) + indent <= width or not isinstance(value, dict | list) or not value:
+    if len(flat) + used + 1 <= width or not isinstance(value, dict | list) or not value:
         return flat
     pad = " " * (indent + 2)
     if isinstance(value, dict):
-        items = [
-            f"{pad}{json.dumps(k, ensure_ascii=False)}: {_dump(v, indent + 2, width)}"
-            for k, v in value.items()
-        ]
+        items = []
+        for k, v in value.items():
+            key = f"{pad}{json.dumps(k, ensure_ascii=False)}: "
+            items.append(key + _dump(v, indent + 2, width, len(key)))
         return "{\n" + ",\n".join(items) + "\n" + " " * indent + "}"
-    items = [f"{pad}{_dump(v, indent + 2, width)}" for v in value]
+    items = [f"{pad}{_dump(v, indent + 2, width, len(pad))}" for v in value]
     return "[\n" + ",\n".join(items) + "\n" + " " * indent + "]"
 
 

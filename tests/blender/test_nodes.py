@@ -229,6 +229,8 @@ def test_example_specs_are_in_export_form(empty, name):
     spec = ns.load_spec(os.path.join(nodes.spec_dir(), name))
     exported = nodes.export_tree(build_any(spec))
     assert exported == {k: v for k, v in ns.round_value(spec).items() if k != "_source"}
+    with open(spec["_source"], encoding="utf-8") as fh:
+        assert fh.read() == ns.dump_spec(exported)  # an artist's export gives no diff
 
 
 def test_placeholder_terrain_material(empty):

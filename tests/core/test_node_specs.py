@@ -141,7 +141,7 @@ def test_dump_roundtrips(tmp_path):
     path = str(tmp_path / "ci_test.json")
     ns.write_spec(spec, path)
     assert ns.normalize_spec(ns.load_spec(path)) == ns.normalize_spec(spec)
-    assert max(len(line) for line in open(path)) <= 99
+    assert max(len(line.rstrip("\n")) for line in open(path)) <= 99
 
 
 def test_dependencies():
