@@ -101,15 +101,10 @@ def _mesh_times(size: int) -> dict:
     import bpy
 
     from chance_island_addon.scene import terrain_mesh
+    from chance_island_addon.scene.terrain import point_data as terrain_point_data
 
     maps = terrain.generate_terrain(terrain.TerrainParams(size=size))
-    point_data = {
-        "height": maps.heights,
-        "slope": maps.slope,
-        "land": maps.land,
-        "mountain": maps.mountain,
-        "coast_distance": maps.coast_distance,
-    }
+    point_data = terrain_point_data(maps)
     bpy.ops.wm.read_homefile(use_empty=True)
     t0 = time.perf_counter()
     me = terrain_mesh.build_grid_mesh("bench", size)

@@ -5,12 +5,18 @@ from __future__ import annotations
 import time
 
 import bpy
+import numpy as np
 
 from ..core.terrain import TerrainMaps
 from . import collections, terrain_mesh
 from .materials import ensure_material
 
 ROLE = "terrain"
+
+
+def point_data(maps: TerrainMaps) -> dict[str, np.ndarray]:
+    """The per-vertex attributes the terrain mesh carries, by attribute name."""
+    return {name: getattr(maps, field) for name, field in terrain_mesh.POINT_ATTRIBUTES.items()}
 
 
 def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.Object, float]:
@@ -37,14 +43,7 @@ def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.
     me = ob.data if ob is not None else None
     if not terrain_mesh.matches_grid(me, n):
         me = terrain_mesh.build_grid_mesh(f"{collections.PREFIX}Terrain", n)
-    point_data = {
-        "height": maps.heights,
-        "slope": maps.slope,
-        "land": maps.land,
-        "mountain": maps.mountain,
-        "coast_distance": maps.coast_distance,
-    }
-    terrain_mesh.write_heights(me, maps.heights, maps.params.extent, point_data)
+    terrain_mesh.write_heights(me, maps.heights, maps.params.extent, point_data(maps))
     seconds = time.perf_counter() - t0
     ob = collections.ensure_object(scene, "Terrain", ROLE, f"{collections.PREFIX}Terrain", me)
     mat = ensure_material("terrain")

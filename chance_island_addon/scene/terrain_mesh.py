@@ -13,7 +13,14 @@ import bpy
 import numpy as np
 
 GRID_KEY = "ci_grid_size"
-POINT_ATTRIBUTES = ("height", "slope", "land", "mountain", "coast_distance")
+# Mesh attribute name → TerrainMaps field.
+POINT_ATTRIBUTES = {
+    "height": "heights",
+    "slope": "slope",
+    "land": "land",
+    "mountain": "mountain",
+    "coast_distance": "coast_distance",
+}
 
 
 def grid_topology(n: int) -> dict[str, np.ndarray]:
