@@ -129,6 +129,7 @@ def remove_island(scene: bpy.types.Scene) -> None:
         datas.append(ob.data)
         if ob.animation_data is not None:  # keyframed moves: free their actions too
             datas.append(ob.animation_data.action)
+        datas.extend(m.node_group for m in ob.modifiers if m.type == "NODES")
         materials = [s.material for s in ob.material_slots if s.material]
         bpy.data.objects.remove(ob)
         datas.extend(materials)
