@@ -1,0 +1,216 @@
+"""Placement from the terrain (camera framing, coast flight, gimbal, loops) and scatter, no bpy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from chance_island_addon.core import gimbal, scatter, staging
+from chance_island_addon.core.frustum import Frustum, aabbs_in_any, spheres_in_any
+from chance_island_addon.core.terrain import TerrainParams, generate_terrain
+
+
+@pytest.fixture(scope="module")
+def maps():
+    return generate_terrain(TerrainParams(size=96, seed=4))
+
+
+def _bbox_corners(b: staging.IslandBounds) -> np.ndarray:
+    hx, hy = b.half
+    return np.array(
+        [
+            [b.centre[0] + sx * hx, b.centre[1] + sy * hy, z]
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+            for z in (0.0, b.top)
+        ]
+    )
+
+
+@pytest.mark.parametrize("extent", [200.0, 1000.0, 5000.0])
+@pytest.mark.parametrize("elevation,azimuth", [(30.0, 0.0), (55.0, 120.0), (12.0, -90.0)])
+def test_frame_island_fits_the_land_box_at_any_size(extent, elevation, azimuth):
+    m = generate_terrain(TerrainParams(size=64, seed=2, extent=extent, height_scale=extent / 8))
+    b = staging.island_bounds(m)
+    fov_x = math.radians(54.4)
+    aspect = 16 / 9
+    fov_y = 2 * math.atan(math.tan(fov_x / 2) / aspect)
+    pos, target, dist = staging.frame_island(b, fov_x, fov_y, elevation, azimuth, fill=0.9)
+    f = Frustum.from_camera(pos, target - pos, [0, 0, 1], fov_y, aspect, dist / 100, dist * 10)
+    corners = _bbox_corners(b)
+    assert f.contains_points(corners).all()
+    # Tight: a slightly narrower lens would cut a corner (the distance is the smallest).
+    tight = Frustum.from_camera(
+        pos, target - pos, [0, 0, 1], fov_y * 0.85, aspect, dist / 100, dist * 10
+    )
+    assert not tight.contains_points(corners).all()
+    # Elevation as asked.
+    d = pos - target
+    assert math.degrees(math.asin(d[2] / np.linalg.norm(d))) == pytest.approx(elevation)
+
+
+def test_framing_scales_with_the_map(maps):
+    big = generate_terrain(TerrainParams(size=96, seed=4, extent=3000.0, height_scale=360.0))
+    args = (math.radians(50), math.radians(30), 30.0, 0.0)
+    _, _, d1 = staging.frame_island(staging.island_bounds(maps), *args)
+    _, _, d3 = staging.frame_island(staging.island_bounds(big), *args)
+    assert d3 == pytest.approx(3.0 * d1, rel=1e-6)
+
+
+def test_look_rotation_is_a_blender_camera_basis():
+    pos, target = np.array([10.0, -50.0, 30.0]), np.array([0.0, 0.0, 5.0])
+    r = staging.look_rotation(pos, target)
+    np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-12)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+    look = (target - pos) / np.linalg.norm(target - pos)
+    np.testing.assert_allclose(-r[:, 2], look)  # camera looks along local -Z
+    assert r[2, 1] > 0  # local +Y is up-ish
+    assert abs(r[2, 0]) < 1e-12  # no roll: right stays horizontal
+
+
+def test_coast_path_stays_out_at_sea_and_closes(maps):
+    b = staging.island_bounds(maps)
+    pos, targets = staging.coast_path(maps, b, 96, offset=0.05, altitude=0.1)
+    land = scatter.sample_grid(maps, maps.land, pos[:, :2])
+    assert (land < 0.01).all()
+    # Counter-clockwise once round the centre.
+    ang = np.unwrap(np.arctan2(pos[:, 1] - b.centre[1], pos[:, 0] - b.centre[0]))
+    assert np.all(np.diff(ang) > 0)
+    assert ang[-1] - ang[0] == pytest.approx(2 * np.pi * 95 / 96, abs=1e-9)
+    np.testing.assert_allclose(pos[:, 2], 0.1 * b.radius)
+    # Each target is ahead of the camera and nearer the centre.
+    assert np.all(
+        np.linalg.norm(targets[:, :2] - b.centre[:2], axis=1)
+        < np.linalg.norm(pos[:, :2] - b.centre[:2], axis=1)
+    )
+
+
+def test_coast_radii_never_inside_the_coast(maps):
+    b = staging.island_bounds(maps)
+    radii = staging.coast_radii(maps, b, bins=72)
+    iy, ix = np.nonzero(maps.land > 0.5)
+    xy = staging.cell_positions(maps, iy, ix) - b.centre[:2]
+    k = np.round(np.mod(np.arctan2(xy[:, 1], xy[:, 0]), 2 * np.pi) / (2 * np.pi) * 72) % 72
+    assert np.all(np.hypot(xy[:, 0], xy[:, 1]) <= radii[k.astype(int)] + 1e-6)
+
+
+def test_channels_loop_and_match_their_expression(maps):
+    b = staging.island_bounds(maps)
+    nodes = gimbal.gimbal_nodes(gimbal.HierarchyParams(rings=4), b, maps)
+    channels = [c for n in nodes for c in n.channels]
+    assert channels
+    fs, fe = 1, 240
+    for c in channels:
+        for frame in (1, 17, 240, 241):
+            env = {"frame": frame, "fs": fs, "fe": fe, "pi": math.pi, "sin": math.sin}
+            got = eval(c.expression(), env)  # noqa: S307 - our own expression
+            assert got == pytest.approx(float(c.value(staging.loop_phase(frame, fs, fe))))
+        start, after = c.value(0.0), c.value(1.0)
+        if c.wave == "linear":
+            assert math.remainder(after - start, 2 * math.pi) == pytest.approx(0, abs=1e-9)
+        else:
+            assert after == pytest.approx(start)
+
+
+def test_gimbal_uses_all_three_axes_and_sits_above_the_peaks(maps):
+    b = staging.island_bounds(maps)
+    p = gimbal.HierarchyParams()
+    nodes = gimbal.gimbal_nodes(p, b, maps)
+    rings = [n for n in nodes if n.kind == "ring"]
+    assert len(rings) == 3
+    assert {c.index for n in rings for c in n.channels} == {0, 1, 2}
+    # Each ring is the child of the previous one.
+    assert [n.parent for n in rings] == ["Gimbal", "Ring 1", "Ring 2"]
+    root = nodes[0]
+    assert root.location[2] - rings[0].radius > maps.heights.max()
+    assert rings[0].radius == pytest.approx(p.size * b.radius)
+    spheres = [n for n in nodes if n.kind == "sphere"]
+    assert len(spheres) == 7 and all(c.path == "scale" for n in spheres for c in n.channels)
+
+
+def test_lighthouse_on_the_coast_facing_the_camera(maps):
+    b = staging.island_bounds(maps)
+    toward = b.centre + np.array([0.0, -5000.0, 0.0])
+    pos, out = gimbal.lighthouse_site(maps, b, toward)
+    assert pos[1] < b.centre[1]  # the southern shore, towards the camera
+    assert scatter.sample_grid(maps, maps.land, pos[None, :2])[0] > 0.5
+    assert np.linalg.norm(out) == pytest.approx(1.0)
+
+
+def test_scatter_is_deterministic_masked_and_scales_with_density(maps):
+    p = scatter.ScatterParams(density=2.0)
+    a = scatter.scatter_points(maps, p, 7)
+    b = scatter.scatter_points(maps, p, 7)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert len(a) > 100 and set(np.unique(a.kind)) == {0, 1}
+    # Only on land, on the terrain surface (sunk by a fraction of the size).
+    assert (scatter.sample_grid(maps, maps.land, a.positions[:, :2]) > 0.99).all()
+    ground = scatter.sample_grid(maps, maps.heights, a.positions[:, :2])
+    assert np.all(a.positions[:, 2] <= ground) and np.all(a.positions[:, 2] > ground - a.scale)
+    # Rocks on steep or high ground, bushes on the gentler, lower land.
+    top = maps.heights.max()
+    slope = scatter.sample_grid(maps, maps.slope, a.positions[:, :2])
+    rocks, bushes = a.kind == 0, a.kind == 1
+    assert np.all((slope[rocks] > 0.25) | (ground[rocks] > 0.55 * top))
+    assert np.all(ground[bushes] < 0.6 * top)
+    half = scatter.scatter_points(maps, scatter.ScatterParams(density=1.0), 7)
+    assert len(half) / len(a) == pytest.approx(0.5, rel=0.15)
+    assert len(scatter.scatter_points(maps, scatter.ScatterParams(density=0.0), 7)) == 0
+
+
+def test_prototype_meshes_fit_the_unit_sphere():
+    for verts, faces in (scatter.rock_mesh(), scatter.bush_mesh()):
+        assert np.linalg.norm(verts, axis=1).max() == pytest.approx(1.0)
+        assert faces.min() >= 0 and faces.max() < len(verts)
+
+
+def _random_frustum(rng) -> Frustum:
+    pos = rng.normal(size=3) * 10
+    return Frustum.from_camera(pos, rng.normal(size=3), [0, 0, 1], 0.8, 1.5, 0.5, 40.0)
+
+
+def test_spheres_in_any_is_the_union_over_frames():
+    rng = np.random.default_rng(3)
+    frusta = [_random_frustum(rng) for _ in range(5)]
+    c = rng.normal(size=(3000, 3)) * 25
+    r = rng.random(3000) * 2
+    expected = np.zeros(3000, bool)
+    for f in frusta:
+        expected |= f.intersects_spheres(c, r)
+    got = spheres_in_any(frusta, c, r, chunk=700)
+    np.testing.assert_array_equal(got, expected)
+    assert 0 < got.sum() < 3000
+
+
+def test_aabbs_in_any_per_frame_boxes():
+    rng = np.random.default_rng(4)
+    frusta = [_random_frustum(rng) for _ in range(3)]
+    lo = rng.normal(size=(3, 50, 3)) * 20
+    hi = lo + rng.random((3, 50, 3)) * 3
+    expected = np.zeros(50, bool)
+    for i, f in enumerate(frusta):
+        expected |= f.intersects_aabbs(lo[i], hi[i])
+    np.testing.assert_array_equal(aabbs_in_any(frusta, lo, hi), expected)
+
+
+def test_expanded_frustum_moves_every_plane_out_by_the_margin():
+    f = Frustum.from_camera([0, 0, 0], [0, 1, 0], [0, 0, 1], 0.9, 1.6, 1.0, 100.0)
+    g = f.expanded(2.5)
+    rng = np.random.default_rng(5)
+    p = rng.normal(size=(500, 3)) * 50
+    np.testing.assert_allclose(g.signed_distances(p), f.signed_distances(p) + 2.5)
+    with pytest.raises(ValueError, match="margin"):
+        f.expanded(-1.0)
+
+
+def test_camera_params_validate():
+    with pytest.raises(ValueError, match="move"):
+        staging.CameraParams(move="dolly")
+    with pytest.raises(ValueError, match="elevation"):
+        staging.CameraParams(elevation=90.0)
+    with pytest.raises(ValueError, match="rings"):
+        gimbal.HierarchyParams(rings=2)
+    with pytest.raises(ValueError, match="density"):
+        scatter.ScatterParams(density=-1.0)
