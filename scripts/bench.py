@@ -152,6 +152,68 @@ def bench_scene() -> dict:
     return {"work": "whole scene build", "size": params.terrain.size, "seconds": seconds}
 
 
+def bench_culling(quick: bool) -> list[dict]:
+    """Frustum culling: scatter instances and render time with and without it.
+
+    A coast flight (the camera sees part of the island) rendered for a few frames in
+    Cycles at a tiny size; the same scene with ``culling`` off is the reference.
+    """
+    import bpy
+
+    import chance_island_addon
+    from chance_island_addon import api
+    from chance_island_addon.core.island import IslandParams
+
+    if not hasattr(bpy.types.Scene, "chance_island"):
+        chance_island_addon.register()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    size, density, frames = (64, 3.0, [1, 2]) if quick else (256, 20.0, [1, 12, 24])
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = 1 if quick else 4
+    scene.cycles.use_denoising = False
+    scene.render.resolution_x, scene.render.resolution_y = (64, 36) if quick else (160, 90)
+    results = {}
+    for culling in (True, False):
+        params = IslandParams.from_values(
+            {
+                "terrain": {"size": size},
+                "camera": {"move": "coast", "culling": culling},
+                "scatter": {"density": density},
+            }
+        )
+        api.generate_island(scene, params)
+        t0 = time.perf_counter()
+        report = api.cull_for_frames(scene, frames)
+        cull_seconds = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for frame in frames:
+            scene.frame_set(frame)
+            bpy.ops.render.render(write_still=False)
+        results[culling] = (report, (time.perf_counter() - t0) / len(frames), cull_seconds)
+    on, off = results[True], results[False]
+    return [
+        {
+            "work": f"render culled ({on[0].instances_kept} inst.)",
+            "size": size,
+            "seconds": on[1],
+            "reference": f"unculled ({off[0].instances_kept} inst.)",
+            "reference_seconds": off[1],
+            "instances": on[0].instances_kept,
+            "instances_reference": off[0].instances_kept,
+            "objects_culled": len(on[0].objects_culled),
+            "frames": len(frames),
+        },
+        {
+            "work": "culling pass",
+            "size": size,
+            "seconds": on[2],
+            "note": on[0].summary(),
+        },
+    ]
+
+
 TARGETS = {
     ("heightmap", 1024): 0.5,
     ("heightmap", 4096): 8.0,
@@ -175,6 +237,7 @@ def main(argv: list[str]) -> int:
     rows.append(bench_peak_memory(peak_size))
     rows.extend(bench_mesh(mesh_sizes))
     rows.append(bench_scene())
+    rows.extend(bench_culling(args.quick))
     for row in rows:
         target = TARGETS.get((row["work"], row["size"]), TARGETS.get((row["work"], None)))
         if target is not None:
@@ -198,6 +261,8 @@ def main(argv: list[str]) -> int:
                 f"peak {row['peak_bytes'] / 2**30:.2f} GiB traced, "
                 f"RSS +{row['rss_growth_bytes'] / 2**30:.2f} GiB (target 1.5 GB)"
             )
+        if "note" in row:
+            ref = row["note"]
         print(f"{row['work']:28} {row['size']:>6} {row['seconds']:>8.3f} s {target:>8}  {ref}")
     return 0
 

@@ -287,6 +287,16 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> i
     for stage, seconds in report.timings.items():
         print(f"render.py: {stage}: {seconds:.3f} s")
 
+    # --- frustum culling for the frames actually rendered (hierarchy issue) ---------
+    # generate_island culled for the scene's whole frame range (what a saved .blend
+    # plays); rendering only some frames lets culling skip more.
+    if outputs:
+        rendered = [scene.frame_current if frame is None else frame for frame, _ in outputs]
+        print(f"render.py: {api.cull_for_frames(scene, rendered).summary()}")
+    elif report.culling is not None:
+        print(f"render.py: {report.culling.summary()}")
+    # --- end of culling block ----------------------------------------------------------
+
     if heightmap:
         data, mapping = heightmap_png16(report.maps.heights)
         write_atomically(heightmap, data)

@@ -52,8 +52,8 @@ class CullReport:
         """One line for the log."""
         if not self.enabled:
             return (
-                f"culling off: {self.instances_total} scatter instances, "
-                f"{self.objects_total} objects rendered"
+                f"culling off: all {self.instances_total} scatter instances and "
+                f"{self.objects_total} cullable objects rendered"
             )
         return (
             f"culled {self.instances_culled} of {self.instances_total} scatter instances and "
