@@ -11,10 +11,15 @@ import dataclasses
 from typing import Any
 
 from .params import field_specs, from_mapping
+from .post import EffectsParams, MinimapParams
+from .rain import RainParams
 from .terrain import TerrainParams
 
 PARTS: dict[str, type] = {
     "terrain": TerrainParams,
+    "rain": RainParams,
+    "effects": EffectsParams,
+    "minimap": MinimapParams,
 }
 """Part name → its frozen params dataclass, in panel order."""
 
