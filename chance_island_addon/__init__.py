@@ -10,12 +10,16 @@ from __future__ import annotations
 def register() -> None:
     """Register every Blender class and property of the add-on."""
     from . import ui
+    from .scene import compositor
 
     ui.register()
+    compositor.register_handlers()
 
 
 def unregister() -> None:
     """Undo :func:`register` in reverse order."""
     from . import ui
+    from .scene import compositor
 
+    compositor.unregister_handlers()
     ui.unregister()

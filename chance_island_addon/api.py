@@ -20,6 +20,7 @@ import bpy
 from .core.island import IslandParams
 from .core.terrain import TerrainMaps, generate_terrain
 from .scene import basics, collections, terrain
+from .scene import compositor as post_effects
 
 ProgressFn = Callable[[float, str], None]
 
@@ -102,10 +103,18 @@ def _build_basics(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
     basics.build_sea(scene, maps)
 
 
+def _build_post(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
+    # Rain, post effects and minimap: all live settings, applied from the scene's values.
+    scene["ci_terrain_top"] = float(maps.heights.max())
+    post_effects.clear_trail_history(scene)
+    post_effects.build_compositor(scene, seed=params.terrain.seed)
+
+
 BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
 
 BUILD_STEPS: list[tuple[str, BuildStep]] = [
     ("camera, lights and sea", _build_basics),
+    ("rain, effects and minimap", _build_post),
 ]
 """Stage name → builder, run in order after the terrain mesh. A part adds one line here."""
 
@@ -126,10 +135,26 @@ def apply_live(scene: bpy.types.Scene, part: str) -> None:
         handler(scene)
 
 
-LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {}
+def _apply_post(scene: bpy.types.Scene) -> None:
+    # Earlier frames of the trail were made with the old settings: forget them.
+    post_effects.clear_trail_history(scene)
+    post_effects.build_compositor(scene)
+
+
+LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {
+    "rain": _apply_post,
+    "effects": _apply_post,
+    "minimap": _apply_post,
+}
 """Part name → function that re-applies that part's live settings to a scene."""
+
+
+def prepare_frame(scene: bpy.types.Scene) -> None:
+    """Call after ``scene.frame_set(f)`` and before rendering it (the motion trail's history)."""
+    post_effects.prepare_frame(scene)
 
 
 def remove_island(scene: bpy.types.Scene) -> None:
     """Delete the island of ``scene`` and the data only it used."""
     collections.remove_island(scene)
+    post_effects.remove_compositor(scene)

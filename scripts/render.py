@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
+import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -79,6 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--overwrite", action="store_true", help="replace existing output files")
     out.add_argument("--no-render", action="store_true", help="build, save and export only")
 
+    add_effects_flags(parser)
     for part, cls in PARTS.items():
         group = parser.add_argument_group(f"{part} parameters")
         for f, spec in field_specs(cls):
@@ -149,6 +152,7 @@ def island_params(args: argparse.Namespace) -> IslandParams:
             if value is not None:
                 values[part][f.name] = value
     try:
+        apply_effects_list(args, values)
         return IslandParams.from_values(values)
     except ValueError as err:
         raise CliError(str(err)) from None
@@ -226,6 +230,60 @@ def render_frame(bpy, scene, frame: int, path: str) -> None:
             os.remove(tmp)
 
 
+# ---------------------------------------------------------------------------------------
+# Post effects: flags that do not map onto one parameter, and the motion trail's frames.
+# --effects bloom,sepia sets every effect toggle at once (unlisted ones off; "none" turns
+# all off); a single toggle flag such as --no-effects-bloom given as well still wins.
+# The trail blends earlier rendered frames: each run starts with an empty history, a
+# range is rendered in order, and a single still first renders its trail_length - 1
+# earlier frames into the history (not to the output), so the still shows a full trail.
+
+
+def add_effects_flags(parser: argparse.ArgumentParser) -> None:
+    """The ``--effects`` flag."""
+    from chance_island_addon.core.post import EFFECT_TOGGLES
+
+    parser.add_argument_group("effects").add_argument(
+        "--effects",
+        metavar="LIST",
+        default=None,
+        help=f"comma-separated effects to turn on ({', '.join(EFFECT_TOGGLES)}), or none",
+    )
+
+
+def apply_effects_list(args: argparse.Namespace, values: dict) -> None:
+    """Turn ``--effects`` into the effect toggles (ValueError for an unknown name)."""
+    if args.effects is None:
+        return
+    from chance_island_addon.core.post import parse_effects_list
+
+    for name, on in parse_effects_list(args.effects).items():
+        if getattr(args, _dest("effects", name)) is None:
+            values["effects"][name] = on
+
+
+def trail_preroll(params: IslandParams, frames: list[int | None]) -> list[int]:
+    """Frames to render into the trail history before a single still (else none)."""
+    effects = params.effects
+    if effects.motion_blur != "trail" or len(frames) != 1:
+        return []
+    return [f for f in range(frames[0] - effects.trail_length + 1, frames[0]) if f >= 0]
+
+
+def render_trail_preroll(bpy, scene, params: IslandParams, frame: int, folder: str) -> None:
+    """Render the still's earlier frames so its trail has a history (files discarded)."""
+    from chance_island_addon import api
+
+    for f in trail_preroll(params, [frame]):
+        scene.frame_set(f)
+        api.prepare_frame(scene)
+        render_frame(bpy, scene, f, os.path.join(folder, f"preroll_{f:04d}.png"))
+        print(f"render.py: trail history frame {f}")
+
+
+# ---------------------------------------------------------------------------------------
+
+
 def main(argv: list[str]) -> int:
     """Run the command line; returns the exit code."""
     parser = build_parser()
@@ -277,6 +335,8 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> i
     scene = bpy.context.scene
     configure_render(scene, args.engine, args.samples, resolution)
     props.write_params(scene, params)
+    history = tempfile.mkdtemp(prefix="ci_trail_")
+    scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
     report = api.generate_island(scene, params)
     terrain = params.terrain
@@ -295,13 +355,21 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> i
         os.makedirs(os.path.dirname(blend), exist_ok=True)
         bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False, copy=True)
         print(f"render.py: saved {blend}")
+    if outputs:
+        first = scene.frame_current if outputs[0][0] is None else outputs[0][0]
+        if len(outputs) == 1:
+            render_trail_preroll(bpy, scene, params, first, history)
     for frame, path in outputs:
         t0 = time.perf_counter()
-        render_frame(bpy, scene, scene.frame_current if frame is None else frame, path)
+        frame = scene.frame_current if frame is None else frame
+        scene.frame_set(frame)
+        api.prepare_frame(scene)
+        render_frame(bpy, scene, frame, path)
         print(
             f"render.py: rendered {path} ({args.engine}, {resolution[0]}x{resolution[1]}, "
             f"{args.samples} samples) in {time.perf_counter() - t0:.1f} s"
         )
+    shutil.rmtree(history, ignore_errors=True)
     print(f"render.py: total {time.perf_counter() - t_start:.1f} s")
     return 0
 
