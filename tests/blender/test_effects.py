@@ -1,0 +1,435 @@
+"""Post effects, rain and minimap: tiny Cycles renders read back as pixels.
+
+Each effect is rendered off and on; the "on" image is compared with the numpy
+reference of ``core.effects`` applied to the "off" image (the unprocessed pixels), or
+with the property that defines the effect. Renders are written as 32-bit EXR, so the
+pixels are the compositor's linear values (no 8-bit rounding, no view transform).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from chance_island_addon import api  # noqa: E402
+from chance_island_addon.core import effects as fx  # noqa: E402
+from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.core.post import EFFECT_TOGGLES, inset_layout  # noqa: E402
+from chance_island_addon.scene import compositor  # noqa: E402
+from chance_island_addon.ui import props  # noqa: E402
+
+BACKGROUND = (0.2, 0.3, 0.5)
+
+
+def _emission(name, colour, strength=1.0):
+    mat = bpy.data.materials.new(name)
+    nt = mat.node_tree
+    nt.nodes.clear()
+    em = nt.nodes.new("ShaderNodeEmission")
+    em.inputs["Color"].default_value = (*colour, 1.0)
+    em.inputs["Strength"].default_value = strength
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    return mat
+
+
+def _plane(scene, name, location, size, mat):
+    me = bpy.data.meshes.new(name)
+    sx, sy = (size, size) if np.isscalar(size) else size
+    sx, sy = sx / 2, sy / 2
+    me.from_pydata([(-sx, -sy, 0), (sx, -sy, 0), (sx, sy, 0), (-sx, sy, 0)], [], [(0, 1, 2, 3)])
+    me.materials.append(mat)
+    ob = bpy.data.objects.new(name, me)
+    ob.location = location
+    scene.collection.objects.link(ob)
+    return ob
+
+
+def _cycles(scene, samples=1):
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = samples
+    scene.cycles.use_denoising = False
+    scene.cycles.device = "CPU"
+    scene.cycles.seed = 1
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+
+
+def render(scene, path) -> np.ndarray:
+    """Render the scene's current frame to ``path`` and return its RGBA pixels (H, W, 4)."""
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True, scene=scene.name)
+    img = bpy.data.images.load(str(path))
+    buf = np.empty(len(img.pixels), dtype=np.float32)
+    img.pixels.foreach_get(buf)
+    w, h = img.size
+    bpy.data.images.remove(img)
+    os.remove(path)
+    return buf.reshape(h, w, 4).astype(float)
+
+
+@pytest.fixture
+def flat_scene(clean_scene):
+    """Emission-only scene seen from above: background, two squares, a hot spot."""
+    scene = clean_scene
+    _cycles(scene)
+    cam_data = bpy.data.cameras.new("TestCam")
+    cam_data.type = "ORTHO"
+    cam_data.ortho_scale = 8.0  # 64 px over 8 units: 8 px per unit
+    cam = bpy.data.objects.new("TestCam", cam_data)
+    cam.location = (0.0, 0.0, 10.0)
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    _plane(scene, "Back", (0, 0, -1), 40.0, _emission("Back", BACKGROUND))
+    _plane(scene, "Red", (-1.5, 0.0, 0.0), 2.0, _emission("Red", (0.9, 0.2, 0.1)))
+    _plane(scene, "Green", (1.2, 0.8, 0.0), (1.5, 1.0), _emission("Green", (0.1, 0.8, 0.2)))
+    _plane(scene, "Hot", (2.6, -2.0, 0.1), 0.5, _emission("Hot", (1.0, 1.0, 1.0), 20.0))
+    return scene
+
+
+def set_effects(scene, **values):
+    """Set effect settings (all toggles off unless named) and rebuild the chain."""
+    group = scene.chance_island.effects
+    for name in EFFECT_TOGGLES:
+        setattr(group, name, False)
+    for key, value in values.items():
+        setattr(group, key, value)
+    compositor.build_compositor(scene)
+
+
+def test_all_effects_off_is_the_plain_render(flat_scene, tmp_path):
+    scene = flat_scene
+    set_effects(scene)
+    chained = render(scene, tmp_path / "chain.exr")
+    scene.render.use_compositing = False
+    raw = render(scene, tmp_path / "raw.exr")
+    np.testing.assert_allclose(chained, raw, atol=1e-6)
+    assert raw[..., :3].max() > 10.0  # the hot spot is HDR: EXR keeps it
+
+
+@pytest.mark.parametrize("weights", ["BT601", "BT709"])
+def test_greyscale_matches_luma_formula(flat_scene, tmp_path, weights):
+    scene = flat_scene
+    set_effects(scene)
+    base = render(scene, tmp_path / "off.exr")
+    set_effects(scene, greyscale=True, grey_weights=weights)
+    grey = render(scene, tmp_path / "on.exr")
+    assert np.abs(grey[..., 0] - grey[..., 1]).max() < 1e-5
+    assert np.abs(grey[..., 1] - grey[..., 2]).max() < 1e-5
+    np.testing.assert_allclose(grey[..., :3], fx.greyscale(base, weights)[..., :3], atol=1e-4)
+    assert np.abs(grey - base).max() > 0.1  # it did something
+
+
+def test_sepia_is_greyscale_plus_offset_clamped(flat_scene, tmp_path):
+    scene = flat_scene
+    set_effects(scene)
+    base = render(scene, tmp_path / "off.exr")
+    set_effects(scene, sepia=True)
+    out = render(scene, tmp_path / "on.exr")
+    np.testing.assert_allclose(out[..., :3], fx.sepia(base)[..., :3], atol=1e-4)
+    assert out[..., :3].max() <= 1.0 and out[..., 2].min() >= 0.0
+
+
+def test_bloom_brightens_next_to_hot_spot_and_leaves_dark_areas(flat_scene, tmp_path):
+    scene = flat_scene
+    set_effects(scene)
+    base = render(scene, tmp_path / "off.exr")
+    set_effects(scene, bloom=True, bloom_cutoff=1.0, bloom_radius=6.0, bloom_strength=1.0)
+    out = render(scene, tmp_path / "on.exr")
+    hot = base[..., :3].max(axis=-1) > 1.0
+    ys, xs = np.nonzero(hot)
+    cy, cx = ys.mean(), xs.mean()
+    yy, xx = np.mgrid[: base.shape[0], : base.shape[1]]
+    dist = np.hypot(yy - cy, xx - cx)
+    ring = (~hot) & (dist > 3) & (dist < 5)
+    far = dist > 20
+    gain = (out - base)[..., :3].mean(axis=-1)
+    assert ring.any() and gain[ring].min() > 0.05
+    assert np.abs(out - base)[far][:, :3].max() < 1e-4
+    # Same glow as the reference kernel within the differences of the blur kernels.
+    ref = fx.bloom(base, cutoff=1.0, radius=6)
+    assert abs(gain[ring].mean() - (ref - base)[ring][:, :3].mean()) < 0.5 * gain[ring].mean()
+
+
+def test_blur_lowers_local_variance_and_keeps_mean(flat_scene, tmp_path):
+    scene = flat_scene
+    set_effects(scene)
+    base = render(scene, tmp_path / "off.exr")
+    set_effects(scene, blur=True, blur_range=4.0)
+    out = render(scene, tmp_path / "on.exr")
+
+    def local_var(img):
+        rgb = img[:, :40, :3]  # left of the HDR spot, which would dominate
+        box = np.full(7, 1.0 / 7.0)
+        mean = fx.separable_blur(rgb, box)
+        return (fx.separable_blur(rgb * rgb, box) - mean * mean).mean()
+
+    assert local_var(out) < 0.7 * local_var(base)
+    np.testing.assert_allclose(out[..., :3].mean(), base[..., :3].mean(), rtol=0.02)
+    # Close to the reference: a horizontal then a vertical Gaussian pass, sigma = range/3.
+    ref = fx.separable_blur(base, fx.gaussian_weights(4))
+    change = np.abs(out - base)[:, :40, :3].mean()
+    assert np.abs(out - ref)[:, :40, :3].mean() < 0.25 * change
+
+
+def test_edges_black_on_flat_regions_bright_on_edges(flat_scene, tmp_path):
+    scene = flat_scene
+    set_effects(scene)
+    base = render(scene, tmp_path / "off.exr")
+    set_effects(scene, edges=True, edge_range=1, edge_threshold=0.05)
+    out = render(scene, tmp_path / "on.exr")
+    ref = fx.edge_detect(base, 1, 0.05)
+    np.testing.assert_allclose(out[..., :3], ref[..., :3], atol=1e-4)
+    # The red square spans columns 12..28 (x -2.5..-0.5) and rows 16..32.
+    assert out[24, 20, :3].max() == 0.0  # inside the square
+    assert out[5, 5, :3].max() == 0.0  # background
+    assert out[24, 11:14, 0].max() > 0.06  # its left edge: |0.4 - 0.333|
+
+
+def test_cel_draws_black_outlines_over_the_image(flat_scene, tmp_path):
+    scene = flat_scene
+    set_effects(scene)
+    base = render(scene, tmp_path / "off.exr")
+    set_effects(scene, cel=True, edge_range=1, edge_threshold=0.05)
+    out = render(scene, tmp_path / "on.exr")
+    ref = fx.cel_shade(base, fx.edge_detect(base, 1, 0.05))
+    np.testing.assert_allclose(out[..., :3], ref[..., :3], atol=1e-4)
+    outline = out[..., :3].max(axis=-1) == 0.0
+    assert outline.sum() > 50 and outline[24, 11:14].any()
+    np.testing.assert_allclose(out[24, 20], base[24, 20], atol=1e-5)  # interior kept
+
+
+def test_cel_toon_bands_quantise_colours(flat_scene, tmp_path):
+    scene = flat_scene
+    set_effects(scene, cel=True, cel_bands=3)
+    out = render(scene, tmp_path / "on.exr")
+    interior = out[4:12, 4:12, :3]  # background, no edges
+    # Blender's Posterize: floor(v * steps) / steps.
+    np.testing.assert_allclose(interior - np.floor(np.array(BACKGROUND) * 3) / 3, 0.0, atol=1e-4)
+
+
+def _moving_square(scene):
+    mover = _plane(scene, "Mover", (-3.0, -2.0, 0.2), 1.0, _emission("White", (1, 1, 1)))
+    for frame, x in ((1, -3.0), (5, 1.0)):
+        mover.location.x = x
+        mover.keyframe_insert("location", index=0, frame=frame)
+    # Linear motion: one unit (8 px) per frame.
+    from bpy_extras import anim_utils
+
+    ad = mover.animation_data
+    bag = anim_utils.action_get_channelbag_for_slot(ad.action, ad.action_slot)
+    for key in bag.fcurves[0].keyframe_points:
+        key.interpolation = "LINEAR"
+    return mover
+
+
+def test_trail_is_weighted_sum_of_earlier_frames(flat_scene, tmp_path):
+    scene = flat_scene
+    _moving_square(scene)
+    set_effects(scene, motion_blur="off")
+    raw = {}
+    for f in (1, 2, 3, 4):
+        scene.frame_set(f)
+        raw[f] = render(scene, tmp_path / f"raw{f}.exr")
+    scene["ci_trail_dir"] = str(tmp_path / "history")
+    set_effects(scene, motion_blur="trail", trail_length=3)
+    compositor.clear_trail_history(scene)
+    trail = {}
+    for f in (1, 2, 3, 4):
+        scene.frame_set(f)
+        api.prepare_frame(scene)
+        trail[f] = render(scene, tmp_path / f"trail{f}.exr")
+    np.testing.assert_allclose(trail[1], raw[1], atol=1e-5)  # no history: itself
+    np.testing.assert_allclose(trail[2], fx.trail_blend([raw[2], raw[1]]), atol=1e-4)
+    np.testing.assert_allclose(trail[4], fx.trail_blend([raw[4], raw[3], raw[2]]), atol=1e-4)
+    assert np.abs(trail[4] - raw[4]).max() > 0.2  # the trail is visible
+    # Brightness is kept: the weights are normalised.
+    np.testing.assert_allclose(trail[4][..., :3].mean(), raw[4][..., :3].mean(), rtol=0.02)
+
+
+def test_shutter_motion_blur_smears_moving_object(flat_scene, tmp_path):
+    scene = flat_scene
+    scene.cycles.samples = 16  # one sample per pixel would pick one moment, not smear
+    _moving_square(scene)
+    scene.frame_set(3)
+    set_effects(scene, motion_blur="off")
+    sharp = render(scene, tmp_path / "sharp.exr")
+    set_effects(scene, motion_blur="shutter", shutter=1.0)
+    assert scene.render.use_motion_blur
+    blurred = render(scene, tmp_path / "blur.exr")
+    row = slice(4, 12)  # the mover's rows (y = -2.5..-1.5)
+
+    def partial(img):
+        v = img[row, :, 0]
+        return int(((v > 0.3) & (v < 0.95)).sum())
+
+    assert partial(blurred) > partial(sharp) + 20
+
+
+# ------------------------------------------------------------------ island scenes
+
+
+def _island(scene, res=(64, 48), **parts):
+    _cycles(scene, samples=2)
+    scene.render.resolution_x, scene.render.resolution_y = res
+    values = {"terrain": {"size": 48, "seed": 3}, **parts}
+    params = IslandParams.from_values(values)
+    props.write_params(scene, params)
+    api.generate_island(scene, params)
+    return params
+
+
+def _rain_layer_image(scene, tmp_path):
+    """Render once with a File Output node on the rain layer: (main result, rain layer)."""
+    tree = scene.compositing_node_group
+    rl = tree.nodes["Rain Layer"]
+    out = tree.nodes.new("CompositorNodeOutputFile")
+    out.directory = str(tmp_path) + os.sep
+    out.file_name = "rainlayer"
+    out.format.media_type = "IMAGE"
+    out.format.file_format = "OPEN_EXR"
+    out.format.color_depth = "32"
+    out.file_output_items.new("RGBA", "Image")
+    tree.links.new(rl.outputs["Image"], out.inputs["Image"])
+    result = render(scene, tmp_path / "on.exr")
+    path = next(str(tmp_path / p) for p in os.listdir(tmp_path) if p.startswith("rainlayer"))
+    img = bpy.data.images.load(path)
+    buf = np.empty(len(img.pixels), dtype=np.float32)
+    img.pixels.foreach_get(buf)
+    bpy.data.images.remove(img)
+    return result, buf.reshape(result.shape)[..., :3].mean(axis=-1)
+
+
+RAIN = {
+    "intensity": 1.0,
+    "max_drops": 3000,
+    "radius": 6.0,
+    "drop_width": 0.08,
+    "drop_length": 1.0,
+}
+
+
+def test_rain_changes_only_rainy_pixels_and_moves_content_up(clean_scene, tmp_path):
+    scene = clean_scene
+    _island(scene, rain={**RAIN, "enabled": False})
+    tree = scene.compositing_node_group
+    assert "Rain Layer" not in tree.nodes and not compositor.rain_scene.rain_layer(scene).use
+    dry = render(scene, tmp_path / "dry.exr")
+    rain = scene.chance_island.rain
+    rain.shift, rain.darken = 0.1, 0.0
+    rain.enabled = True  # live: rebuilds the chain
+    assert compositor.rain_scene.rain_layer(scene).use
+    wet, r = _rain_layer_image(scene, tmp_path)
+    dry_px = r < 1e-6
+    assert 0.02 < (r > 0.2).mean() < 0.9  # drops are there, not everywhere
+    np.testing.assert_allclose(wet[dry_px], dry[dry_px], atol=1e-6)  # no rain: untouched
+    changed = np.abs(wet - dry)[..., :3].max(axis=-1) > 1e-3
+    assert changed[~dry_px].mean() > 0.2
+    up = fx.rain_displace(dry, r, shift=0.1, darken=0.0)
+    down = fx.rain_displace(dry, r, shift=-0.1, darken=0.0)
+    err_up = np.abs(wet - up)[~dry_px].mean()
+    assert err_up < 0.5 * np.abs(wet - down)[~dry_px].mean()
+    assert err_up < 0.5 * np.abs(wet - dry)[~dry_px].mean()
+
+
+def test_rain_darkens_and_plain_mode_does_not_distort(clean_scene, tmp_path):
+    scene = clean_scene
+    _island(scene, rain={**RAIN, "enabled": True, "shift": 0.0, "darken": 0.5})
+    dark, r = _rain_layer_image(scene, tmp_path / "a")
+    scene.chance_island.rain.enabled = False
+    dry = render(scene, tmp_path / "dry.exr")
+    np.testing.assert_allclose(
+        dark[..., :3], fx.rain_displace(dry, r, shift=0.0, darken=0.5)[..., :3], atol=1e-4
+    )
+    scene.chance_island.rain.mode = "plain"
+    scene.chance_island.rain.enabled = True
+    plain, r2 = _rain_layer_image(scene, tmp_path / "b")
+    from chance_island_addon.core.rain import rain_plain
+
+    np.testing.assert_allclose(plain[..., :3], rain_plain(dry, r2)[..., :3], atol=1e-4)
+
+
+def _inset_box(scene, size, corner):
+    w, h = scene.render.resolution_x, scene.render.resolution_y
+    ox, oy = inset_layout(size, corner)
+    cx, cy = (0.5 + ox) * w, (0.5 + oy) * h
+    iw, ih = size * w, size * h
+    cols = slice(int(np.ceil(cx - iw / 2)) + 1, int(cx + iw / 2) - 1)
+    rows = slice(int(np.ceil(cy - ih / 2)) + 1, int(cy + ih / 2) - 1)
+    return rows, cols, ih
+
+
+def test_minimap_shows_island_from_above_and_follows_camera(clean_scene, tmp_path):
+    scene = clean_scene
+    size = 0.45
+    params = _island(scene, res=(160, 120), minimap={"enabled": False, "size": size})
+    plain = render(scene, tmp_path / "plain.exr")
+    cam = scene.camera
+    start = cam.location.copy()
+    extent = params.terrain.extent
+    cam.location = (0.0, -0.2 * extent, start.z)
+    cam.keyframe_insert("location", frame=1)
+    cam.location = (0.2 * extent, -0.2 * extent, start.z)
+    cam.keyframe_insert("location", frame=10)
+    scene.frame_set(1)
+    plain = render(scene, tmp_path / "plain.exr")
+    scene.chance_island.minimap.enabled = True
+    with_map = render(scene, tmp_path / "map.exr")
+
+    rows, cols, ih = _inset_box(scene, size, "TOP_RIGHT")
+    inside = np.zeros(plain.shape[:2], bool)
+    inside[rows.start - 3 : rows.stop + 3, cols.start - 3 : cols.stop + 3] = True
+    diff = np.abs(with_map - plain)[..., :3].max(axis=-1)
+    np.testing.assert_allclose(with_map[~inside], plain[~inside], atol=1e-6)
+    assert diff[rows, cols].mean() > 0.05
+
+    # Land in the inset where the heightmap has land (top view, +y up, north up).
+    inset = np.minimum(with_map[rows, cols, :3], 1.0)
+    sea = np.median(np.concatenate([inset[0], inset[-1], inset[:, 0], inset[:, -1]]), axis=0)
+    land_px = np.abs(inset - sea).max(axis=-1) > 0.1
+    from chance_island_addon.core.terrain import generate_terrain
+
+    heights = generate_terrain(params.terrain).heights
+    n = heights.shape[0]
+    iy, ix = np.mgrid[rows, cols]
+    # Pixel centre -> world metres: the inset spans the map's extent vertically.
+    wy = (iy + 0.5 - (rows.start + rows.stop) / 2) / ih * extent
+    wx = (ix + 0.5 - (cols.start + cols.stop) / 2) / ih * extent
+    gx = np.clip(((wx + extent / 2) / extent * n).astype(int), 0, n - 1)
+    gy = np.clip(((wy + extent / 2) / extent * n).astype(int), 0, n - 1)
+    land_map = heights[gy, gx] > 0
+    red = (inset[..., 0] > 0.8) & (inset[..., 1] < 0.2) & (inset[..., 2] < 0.2)
+    agree = (land_px == land_map)[~red].mean()
+    assert land_map.mean() > 0.05 and agree > 0.85
+
+    def marker_x(img):
+        ins = img[rows, cols, :3]
+        m = (ins[..., 0] > 0.8) & (ins[..., 1] < 0.2) & (ins[..., 2] < 0.2)
+        assert m.sum() > 0
+        return np.nonzero(m)[1].mean()
+
+    x1 = marker_x(with_map)
+    scene.frame_set(10)
+    x10 = marker_x(render(scene, tmp_path / "map10.exr"))
+    assert x10 - x1 == pytest.approx(0.2 * ih, abs=2.0)
+
+
+def test_effects_settings_regenerate_cleanly(clean_scene):
+    scene = clean_scene
+    _island(
+        scene,
+        rain={"enabled": True},
+        minimap={"enabled": True},
+        effects={"bloom": True, "sepia": True, "motion_blur": "trail"},
+    )
+    counts = {k: len(getattr(bpy.data, k)) for k in ("node_groups", "scenes", "objects")}
+    for seed in (4, 5):
+        bpy.ops.chance_island.generate(size=32, seed=seed)
+    assert {k: len(getattr(bpy.data, k)) for k in counts} == counts
+    api.remove_island(scene)
+    assert len(bpy.data.scenes) == 1 and len(scene.view_layers) == 1
+    assert not [g for g in bpy.data.node_groups if g.name.startswith("CI ")]
