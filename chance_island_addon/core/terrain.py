@@ -76,9 +76,9 @@ _LOWLAND = 0.06
 _SHELF = -0.06
 _DEEP_SEA = 0.25  # extra depth far from land, so the sea floor falls away from the coast
 
-# Bytes per cell of the peak working set, measured with tracemalloc at 2048² and 4096²
-# (about 57 B/cell) plus a margin; used to refuse sizes the machine cannot hold.
-_BYTES_PER_CELL = 72
+# Bytes per cell of the peak working set: tracemalloc measured about 40 B/cell at
+# 2048² (160 MiB) and 4096² (640 MiB); 56 leaves a 40 % margin for allocator slack.
+_BYTES_PER_CELL = 56
 _FIXED_BYTES = 64 * 2**20
 
 
@@ -114,7 +114,7 @@ class TerrainParams:
         "Height Scale",
         "Height of the highest peak above the generated zero level",
         unit="LENGTH",
-        minimum=0.0,
+        minimum=1.0,
         maximum=10000.0,
     )
     land_seeds: int = param(
@@ -293,9 +293,8 @@ def estimate_memory_bytes(size: int) -> int:
         Bytes of the peak working set (output arrays included), slightly pessimistic.
     """
     # The coarse stages are tiny; everything that scales lives at full resolution, and
-    # the largest zoom level is at most 2x the size per side before cropping.
-    top = 1 << max(0, math.ceil(math.log2(max(size, 1) / BASE_SIZE))) if size > 0 else 1
-    top = max(top * BASE_SIZE, size)
+    # the largest zoom level (up to 2x the size per side) holds only two small masks.
+    top = BASE_SIZE << _zoom_levels(max(int(size), 1))
     cells = max(size * size, top * top // 2)
     return int(_FIXED_BYTES + _BYTES_PER_CELL * cells)
 
@@ -935,7 +934,8 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     mountains_small: np.ndarray | None = None
     land_small: np.ndarray | None = None
     for level in range(1, levels + 1):
-        report(0.05 + 0.45 * level / levels, f"zooming to {BASE_SIZE << level}")
+        done = 0.05 + 0.45 * level / levels
+        report(done, f"zooming to {BASE_SIZE << level}")
         land, direction = _zoom(land, direction, p.coast_jitter, rng)
         f = _edge_falloff(land.shape[0], p.margin)
         for _ in range(p.zoom_growth_passes):
@@ -944,9 +944,9 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
             )
         if land.shape[0] == MOUNTAIN_SIZE:
             # Steps 3-4 here, before the finer levels draw, so ranges do not depend on N.
-            report(0.1, "seeding mountains")
+            report(done, "seeding mountains")
             ridge = _walk_mountains(land, p, rng)
-            report(0.15, "growing mountains")
+            report(done, "growing mountains")
             mountains_small = _grow_mountains(ridge, land, p, rng)
             land_small = land
     del direction
@@ -998,6 +998,9 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     slope = _slope(h, cell)
     report(0.9, "coast distance")
     dist = coast_distance(land_f > 0, cell)
+    # A map without any coast (all sea) has no finite distance; the map diagonal keeps
+    # the array finite for shaders and mesh attributes.
+    np.clip(dist, -2.0 * p.extent, 2.0 * p.extent, out=dist)
     report(1.0, "done")
     return TerrainMaps(
         params=p, heights=h, slope=slope, land=land_f, mountain=mountain, coast_distance=dist
