@@ -97,6 +97,7 @@ def _set_inputs(ob: bpy.types.Object, rain: RainParams, seed: int) -> None:
         "Speed": rain.speed,
         "Length": rain.drop_length,
         "Width": rain.drop_width,
+        "Material": bpy.data.materials.get(MATERIAL_SPEC),
     }
     for name, value in values.items():
         mod[items[name].identifier] = value

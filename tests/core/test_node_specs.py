@@ -88,12 +88,10 @@ def test_placeholder_terrain_reads_height():
 
 def test_greyscale_uses_bt601_weights():
     spec = ns.load_spec(os.path.join(SPEC_DIR, "ci_greyscale.json"))
-    weights = sorted(
-        n["inputs"]["Value_001"]
-        for n in spec["nodes"].values()
-        if n["bl_idname"] == "ShaderNodeMath"
-    )
-    assert weights == [0.114, 0.299, 0.587]
+    # Version 2 exposes the weights as inputs (BT.709 is an option); BT.601 by default.
+    defaults = {it["name"]: it.get("default") for it in spec["interface"]}
+    weights = [defaults[f"{c} Weight"] for c in ("Red", "Green", "Blue")]
+    assert weights == [0.299, 0.587, 0.114]
 
 
 def test_valid_group_passes_and_normalizes():
