@@ -1,0 +1,95 @@
+"""scripts/render.py: --effects, --motion-blur trail and rain flags as a user runs them."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SCRIPT = os.path.join(ROOT, "scripts", "render.py")
+BASE = ("--size", "40", "--seed", "2", "--engine", "cycles", "--samples", "1")
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, SCRIPT, *BASE, *args], capture_output=True, text=True, timeout=300
+    )
+
+
+def pixels(path) -> np.ndarray:
+    img = bpy.data.images.load(str(path), check_existing=False)
+    px = np.empty(len(img.pixels), dtype=np.float32)
+    img.pixels.foreach_get(px)
+    w, h = img.size
+    bpy.data.images.remove(img)
+    return px.reshape(h, w, 4)
+
+
+def test_effects_flag_greyscale_and_none(tmp_path):
+    grey = run_cli(
+        "--resolution",
+        "48x32",
+        "--effects",
+        "greyscale",
+        "--render-output",
+        str(tmp_path / "g.png"),
+    )
+    assert grey.returncode == 0, grey.stderr
+    px = pixels(tmp_path / "g.png")
+    assert np.abs(px[..., 0] - px[..., 2]).max() <= 1 / 255
+    plain = run_cli(
+        "--resolution", "48x32", "--effects", "none", "--render-output", str(tmp_path / "p.png")
+    )
+    assert plain.returncode == 0, plain.stderr
+    assert (
+        np.abs(pixels(tmp_path / "p.png")[..., 0] - pixels(tmp_path / "p.png")[..., 2]).max()
+        > 0.05
+    )
+
+
+def test_bad_effect_name_is_exit_2(tmp_path):
+    proc = run_cli("--effects", "bloom,glow", "--render-output", str(tmp_path / "x.png"))
+    assert proc.returncode == 2
+    assert "unknown effect 'glow'" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    proc = run_cli("--motion-blur", "smear", "--render-output", str(tmp_path / "x.png"))
+    assert proc.returncode == 2
+
+
+def test_trail_still_prerolls_and_range_renders_in_order(tmp_path):
+    still = run_cli(
+        "--resolution",
+        "32x24",
+        "--motion-blur",
+        "trail",
+        "--render-frame",
+        "5",
+        "--rain",
+        "--rain-intensity",
+        "0.2",
+        "--minimap",
+        "--render-output",
+        str(tmp_path / "still.png"),
+    )
+    assert still.returncode == 0, still.stderr
+    # trail_length 4: frames 2, 3, 4 go to the history first, only frame 5 is written.
+    assert [f"trail history frame {f}" in still.stdout for f in (2, 3, 4)] == [True] * 3
+    assert os.listdir(tmp_path) == ["still.png"]
+    rng = run_cli(
+        "--resolution",
+        "32x24",
+        "--motion-blur",
+        "trail",
+        "--render-frame",
+        "1..2",
+        "--render-output",
+        str(tmp_path / "r_####.png"),
+    )
+    assert rng.returncode == 0, rng.stderr
+    assert "trail history frame" not in rng.stdout
+    assert sorted(os.listdir(tmp_path)) == ["r_0001.png", "r_0002.png", "still.png"]
