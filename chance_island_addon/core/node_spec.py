@@ -217,9 +217,20 @@ def load_specs(directory: str) -> dict[str, dict[str, Any]]:
     NodeSpecError
         If a file is invalid, or two files share a name (a build by name would be
         ambiguous).
+
+    Notes
+    -----
+    Results are cached per directory until a file is added, removed or modified
+    (builders look specs up by name many times per generation). The specs returned are
+    shared: treat them as read-only.
     """
+    paths = list_specs(directory)
+    signature = tuple((p, os.stat(p).st_mtime_ns, os.stat(p).st_size) for p in paths)
+    cached = _SPEC_CACHE.get(directory)
+    if cached is not None and cached[0] == signature:
+        return dict(cached[1])
     specs: dict[str, dict[str, Any]] = {}
-    for path in list_specs(directory):
+    for path in paths:
         spec = load_spec(path)
         other = specs.get(spec["name"])
         if other is not None:
@@ -227,7 +238,11 @@ def load_specs(directory: str) -> dict[str, dict[str, Any]]:
                 f"name {spec['name']!r} is also used by {other['_source']}", source=path
             )
         specs[spec["name"]] = spec
-    return specs
+    _SPEC_CACHE[directory] = (signature, specs)
+    return dict(specs)
+
+
+_SPEC_CACHE: dict[str, tuple[tuple, dict[str, dict[str, Any]]]] = {}
 
 
 def spec_source(spec: Mapping[str, Any]) -> str:

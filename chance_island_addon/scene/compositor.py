@@ -121,6 +121,10 @@ def clear_trail_history(scene: bpy.types.Scene) -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
+TRAIL_COUNT_KEY = "ci_trail_history_count"
+"""Tree property: how many earlier frames the trail chain was built to read."""
+
+
 def history_count(scene: bpy.types.Scene, frame: int, length: int) -> int:
     """Number of consecutive earlier frames (``frame-1``, ``frame-2`` ...) on disk."""
     n = 0
@@ -288,6 +292,7 @@ def _build_trail(scene, tree, image, length: int, location):
 
     frame = scene.frame_current
     n_prev = history_count(scene, frame, length)
+    tree[TRAIL_COUNT_KEY] = n_prev
     factors = post.trail_mix_factors(n_prev + 1)
     node = _group_node(tree, SPECS["trail"], location)
     node.inputs["Current Mix"].default_value = factors[0]
@@ -309,11 +314,24 @@ def _build_trail(scene, tree, image, length: int, location):
 
 
 def prepare_frame(scene: bpy.types.Scene) -> None:
-    """Before rendering the scene's current frame: re-count the trail history."""
-    if our_tree(scene) is None:
+    """Before rendering the scene's current frame: re-count the trail history.
+
+    The chain reads earlier frames relative to the current one, so it only has to be
+    rebuilt when the number of earlier frames on disk changes; a frame change that
+    keeps the count (playback, culling's walk over the frame range) costs a few
+    ``os.path.exists`` calls.
+    """
+    tree = our_tree(scene)
+    if tree is None:
         return
-    if read_part(scene, "effects").motion_blur == "trail":
-        build_compositor(scene)
+    effects = read_part(scene, "effects")
+    if effects.motion_blur != "trail":
+        return
+    if tree.get(TRAIL_COUNT_KEY) == history_count(
+        scene, scene.frame_current, effects.trail_length
+    ):
+        return
+    build_compositor(scene)
 
 
 def remove_compositor(scene: bpy.types.Scene) -> None:

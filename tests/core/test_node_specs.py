@@ -290,3 +290,16 @@ def test_dict_spec_error_names_spec():
 def test_core_does_not_import_bpy():
     source = open(ns.__file__, encoding="utf-8").read()
     assert "import bpy" not in source and "mathutils" not in source
+
+
+def test_load_specs_cache_sees_changed_added_and_removed_files(tmp_path):
+    spec = _group()
+    path = _write(tmp_path, spec, "one.json")
+    assert ns.load_specs(str(tmp_path))[spec["name"]]["version"] == spec["version"]
+    changed = dict(spec, version=spec["version"] + 1, description="a longer description")
+    _write(tmp_path, changed, "one.json")
+    assert ns.load_specs(str(tmp_path))[spec["name"]]["version"] == spec["version"] + 1
+    _write(tmp_path, dict(spec, name="CI Second"), "two.json")
+    assert set(ns.load_specs(str(tmp_path))) == {spec["name"], "CI Second"}
+    os.remove(path)
+    assert set(ns.load_specs(str(tmp_path))) == {"CI Second"}
