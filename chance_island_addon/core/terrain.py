@@ -229,6 +229,14 @@ class TerrainParams:
         minimum=0.25,
         maximum=16.0,
     )
+    lagoon: float = param(
+        0.0,
+        "Lagoon",
+        "Floods this fraction of the island's interior (by distance to the coast), leaving "
+        "a ring of land around a shallow lagoon as in an atoll; 0 = off",
+        minimum=0.0,
+        maximum=0.95,
+    )
     sea_level: float = param(
         0.0,
         "Sea Level",
@@ -879,6 +887,23 @@ def coast_box_dimension(land: np.ndarray) -> float:
 # ---------------------------------------------------------------------------
 
 
+def _flood_lagoon(h: np.ndarray, land_small: np.ndarray, lagoon: float) -> np.ndarray:
+    """Sink the island's interior to a shallow lagoon, leaving an outer ring (an atoll).
+
+    The interior is measured on the ``MOUNTAIN_SIZE`` land mask (so the ring has the
+    same shape at every size): cells whose distance to the coast exceeds
+    ``1 - lagoon`` of the largest distance become shelf-deep water.
+    """
+    inner = coast_distance(land_small, 1.0)
+    top = float(inner.max())
+    if top <= 0.0:
+        return h
+    depth = _resample_linear(
+        np.clip(inner / np.float32(top), 0.0, 1.0).astype(np.float32), h.shape[0]
+    )
+    return np.where(depth > np.float32(1.0 - lagoon), np.minimum(h, np.float32(_SHELF)), h)
+
+
 def _zoom_levels(size: int) -> int:
     """Doublings from BASE_SIZE to the first power-of-two multiple >= size (and >= 128)."""
     levels = 0
@@ -971,6 +996,8 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     depth -= np.float32(_DEEP_SEA - _SHELF)
     h = np.where(land, h, np.minimum(depth, np.float32(_SHELF)))
     del depth
+    if p.lagoon > 0.0:
+        h = _flood_lagoon(h, land_small, p.lagoon)
 
     # Step 5: smoothing, radius measured in cells of a REFERENCE_SIZE map.
     report(0.65, "smoothing")

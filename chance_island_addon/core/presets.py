@@ -1,0 +1,139 @@
+"""Built-in terrain presets: one place for the panel's preset menu, the CLI and the tests.
+
+A preset is a name and a dict of :class:`~chance_island_addon.core.terrain.TerrainParams`
+overrides; every field it does not name takes its default, so applying a preset always
+gives the same island style whatever was set before. ``seed`` and ``size`` are never part
+of a preset: a preset changes the kind of island, not which one nor its resolution.
+
+The add-on ships each preset as a Blender preset script (``presets/terrain/<Name>.py``,
+the format ``bpy.types.AddPresetBase`` writes); those files are generated from this module
+by :func:`preset_script` and a test checks they are current.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from .params import field_specs
+from .terrain import TerrainParams
+
+__all__ = [
+    "KEPT_FIELDS",
+    "PRESETS",
+    "PRESET_DEFINE",
+    "apply_preset",
+    "preset_names",
+    "preset_script",
+    "preset_values",
+]
+
+KEPT_FIELDS = ("seed", "size")
+"""Terrain fields a preset never changes."""
+
+PRESET_DEFINE = "settings = bpy.context.scene.chance_island.terrain"
+"""The line a preset script starts with; ``settings.<field> = value`` lines follow."""
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # The generator's defaults: one continent with bays, a few snaking ranges.
+    "Default": {},
+    # Many seeds that barely grow: a scatter of islets, mostly low, with sea between.
+    "Archipelago": {
+        "land_seeds": 48,
+        "land_passes": 4,
+        "land_growth": 0.3,
+        "coast_jitter": 1.0,
+        "mountain_seeds": 4,
+        "mountain_length": 0.12,
+        "sea_level": 0.03,
+    },
+    # A small island that is mostly one tall, steep cone.
+    "Volcanic": {
+        "land_seeds": 3,
+        "land_passes": 10,
+        "mountain_seeds": 1,
+        "mountain_length": 0.1,
+        "child_range_chance": 0.0,
+        "mountain_passes": 16,
+        "mountain_growth": 0.8,
+        "height_scale": 350.0,
+        "smooth_passes": 2,
+    },
+    # A low ring of land around a shallow lagoon, no mountains.
+    "Atoll": {
+        "land_seeds": 4,
+        "land_passes": 18,
+        "mountain_seeds": 0,
+        "height_scale": 25.0,
+        "lagoon": 0.72,
+    },
+    # A large island crossed by long, high, branching ranges.
+    "Alpine": {
+        "land_passes": 20,
+        "mountain_seeds": 10,
+        "mountain_length": 0.6,
+        "mountain_passes": 10,
+        "child_range_chance": 0.08,
+        "height_scale": 400.0,
+    },
+}
+"""Preset name → TerrainParams overrides (fields not named take their defaults)."""
+
+
+def preset_names() -> list[str]:
+    """The built-in preset names, in menu order."""
+    return list(PRESETS)
+
+
+def preset_values(name: str) -> dict[str, Any]:
+    """Every preset-controlled terrain field of preset ``name`` (defaults filled in).
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is not a built-in preset (the message lists the names).
+    """
+    key = _lookup(name)
+    values = {}
+    for f, _ in field_specs(TerrainParams):
+        if f.name in KEPT_FIELDS:
+            continue
+        values[f.name] = PRESETS[key].get(f.name, f.default)
+    return values
+
+
+def apply_preset(params: TerrainParams, name: str) -> TerrainParams:
+    """``params`` with every preset-controlled field taken from preset ``name``.
+
+    ``seed`` and ``size`` are kept from ``params``.
+    """
+    return dataclasses.replace(params, **preset_values(name))
+
+
+def preset_script(name: str) -> str:
+    """The Blender preset script of preset ``name`` (what the preset menu executes)."""
+    lines = ["import bpy", "", PRESET_DEFINE, ""]
+    for field, value in preset_values(name).items():
+        lines.append(f"settings.{field} = {value!r}")
+    return "\n".join(lines) + "\n"
+
+
+def _lookup(name: str) -> str:
+    for key in PRESETS:
+        if key.lower() == str(name).lower():
+            return key
+    raise ValueError(f"unknown preset {name!r}: choose one of {', '.join(PRESETS)}")
+
+
+def _check_presets() -> None:
+    # Fail at import (and so in every test run) if a preset names a field that does not
+    # exist or a value out of range: presets can never silently go stale.
+    names = {f.name for f, _ in field_specs(TerrainParams)}
+    for key, overrides in PRESETS.items():
+        unknown = set(overrides) - names
+        if unknown or set(overrides) & set(KEPT_FIELDS):
+            raise ValueError(f"preset {key!r} names bad fields: {sorted(unknown)}")
+        TerrainParams(**overrides)
+
+
+_check_presets()

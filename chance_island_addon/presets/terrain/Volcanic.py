@@ -1,0 +1,24 @@
+import bpy
+
+settings = bpy.context.scene.chance_island.terrain
+
+settings.extent = 1000.0
+settings.height_scale = 350.0
+settings.land_seeds = 3
+settings.land_passes = 10
+settings.land_growth = 0.4
+settings.direction_bias = 0.5
+settings.margin = 0.1
+settings.coast_jitter = 0.8
+settings.zoom_growth_passes = 1
+settings.mountain_seeds = 1
+settings.mountain_passes = 16
+settings.mountain_length = 0.1
+settings.mountain_growth = 0.8
+settings.child_range_chance = 0.0
+settings.trend_keep = 0.85
+settings.heading_keep = 0.8
+settings.smooth_passes = 2
+settings.smooth_range = 1.0
+settings.lagoon = 0.0
+settings.sea_level = 0.0
