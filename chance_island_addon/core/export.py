@@ -102,7 +102,7 @@ def heightmap_format(path: str) -> str:
 
 def unity_size(n: int) -> int:
     """The smallest ``2**k + 1`` that is >= ``n`` (Unity terrain heightmap resolutions)."""
-    k = max(0, int(n) - 1).bit_length()
+    k = max(0, int(n) - 2).bit_length()
     return (1 << k) + 1
 
 
