@@ -12,14 +12,17 @@ Typical use from a script::
 from __future__ import annotations
 
 import dataclasses
+import json
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import bpy
+import numpy as np
 
 from .core.island import IslandParams
 from .core.terrain import TerrainMaps, generate_terrain
-from .scene import basics, collections, terrain
+from .scene import basics, collections, selfcontained, terrain, terrain_mesh, transaction
 
 ProgressFn = Callable[[float, str], None]
 
@@ -47,8 +50,10 @@ def generate_island(
 ) -> GenerationReport:
     """Build (or rebuild) the island of ``scene`` from ``params``.
 
-    The heightmap is computed before anything in the scene changes, so a failure there
-    leaves the previous island as it was. Only our own collection tree is modified.
+    The heightmap is computed before anything in the scene changes, and the new island is
+    built beside the previous one and swapped in only when every build step succeeded
+    (``scene/transaction.py``): a failure anywhere leaves the previous island as it was.
+    Only our own collection tree and data are modified.
 
     Parameters
     ----------
@@ -62,37 +67,187 @@ def generate_island(
     Returns
     -------
     GenerationReport
+
+    Raises
+    ------
+    ValueError, MemoryError
+        Bad parameters or a size too large for this machine (nothing changed).
+    GenerationError
+        A build step failed (the previous island was restored).
+    """
+    build = IslandBuild(scene, params, progress=progress)
+    for _ in build.stages():
+        pass
+    assert build.report is not None
+    return build.report
+
+
+class GenerationError(RuntimeError):
+    """A build step failed; the previous island was restored. The message names the step."""
+
+
+class HeightmapCancelledError(Exception):
+    """Raised inside the heightmap thread to stop it between two of its stages."""
+
+
+class IslandBuild:
+    """One generation, run as a sequence of stages that can be stopped between any two.
+
+    :meth:`stages` is a generator of ``(fraction, stage name)``; iterating it to the end
+    builds the island and sets :attr:`report`. Closing it early (``gen.close()``, what
+    the modal operator does on Esc) or a failure in any stage leaves the scene exactly as
+    it was. With ``threaded=True`` the heightmap (pure numpy, no bpy) is computed in a
+    worker thread and the generator yields while it runs, so a modal operator can keep
+    the UI responsive; every bpy call stays on the calling thread.
+
+    Parameters
+    ----------
+    scene:
+        Target scene.
+    params:
+        Validated settings of every part.
+    progress:
+        Optional ``progress(fraction, stage)`` callback, called on the calling thread.
+    threaded:
+        Compute the heightmap in a worker thread.
+    poll:
+        With ``threaded``, seconds each resume waits for the worker before yielding.
     """
 
-    def report_progress(fraction: float, stage: str) -> None:
-        if progress is not None:
-            progress(fraction, stage)
+    HEIGHTMAP_SHARE = 0.8
+    """Fraction of the progress bar the heightmap takes."""
 
-    timings: dict[str, float] = {}
-    t0 = time.perf_counter()
-    maps = generate_terrain(
-        params.terrain, progress=lambda f, stage: report_progress(0.8 * f, stage)
-    )
-    timings["heightmap"] = time.perf_counter() - t0
+    def __init__(
+        self,
+        scene: bpy.types.Scene,
+        params: IslandParams,
+        progress: ProgressFn | None = None,
+        threaded: bool = False,
+        poll: float = 0.05,
+    ) -> None:
+        self.scene = scene
+        self.params = params
+        self.progress = progress
+        self.threaded = threaded
+        self.poll = poll
+        self.report: GenerationReport | None = None
+        self.fraction = 0.0
+        self.stage = "starting"
+        self.heightmap_done = False
+        self._cancel = threading.Event()
 
-    report_progress(0.8, "terrain mesh")
-    _, timings["mesh"] = terrain.build_terrain(scene, maps)
+    def _report(self, fraction: float, stage: str) -> tuple[float, str]:
+        self.fraction, self.stage = fraction, stage
+        if self.progress is not None:
+            self.progress(fraction, stage)
+        return fraction, stage
 
-    for index, (stage, step) in enumerate(BUILD_STEPS):
-        report_progress(0.85 + 0.15 * index / len(BUILD_STEPS), stage)
+    def cancel(self) -> None:
+        """Ask a running heightmap thread to stop at its next stage."""
+        self._cancel.set()
+
+    def _heightmap(self) -> Iterator[tuple[float, str]]:
+        share = self.HEIGHTMAP_SHARE
+        if not self.threaded:
+            self._maps = generate_terrain(
+                self.params.terrain, progress=lambda f, s: self._report(share * f, s)
+            )
+            return
+        latest: list[tuple[float, str]] = [(0.0, "heightmap")]
+        result: dict[str, object] = {}
+
+        def worker_progress(fraction: float, stage: str) -> None:
+            if self._cancel.is_set():
+                raise HeightmapCancelledError()
+            latest.append((share * fraction, stage))
+
+        def worker() -> None:
+            try:
+                result["maps"] = generate_terrain(self.params.terrain, progress=worker_progress)
+            except BaseException as err:  # handed to the main thread below
+                result["error"] = err
+
+        thread = threading.Thread(target=worker, name="chance-island-heightmap", daemon=True)
+        thread.start()
+        try:
+            while thread.is_alive():
+                thread.join(self.poll)
+                yield self._report(*latest[-1])
+        finally:
+            if thread.is_alive():  # closed early: stop the worker, wait for it to end
+                self._cancel.set()
+                thread.join()
+        if "error" in result:
+            raise result["error"]  # type: ignore[misc]
+        self._maps = result["maps"]  # type: ignore[assignment]
+
+    def stages(self) -> Iterator[tuple[float, str]]:
+        """Run the generation, yielding ``(fraction, stage)`` between stages.
+
+        Raises
+        ------
+        ValueError, MemoryError
+            From the heightmap (nothing changed).
+        GenerationError
+            A build step failed (the previous island was restored).
+        """
+        params, scene = self.params, self.scene
+        timings: dict[str, float] = {}
         t0 = time.perf_counter()
-        step(scene, params, maps)
-        timings[stage] = time.perf_counter() - t0
-    report_progress(1.0, "done")
+        yield self._report(0.0, "heightmap")
+        yield from self._heightmap()
+        maps: TerrainMaps = self._maps
+        self.heightmap_done = True
+        timings["heightmap"] = time.perf_counter() - t0
 
-    scene["ci_last_seed"] = params.terrain.seed
-    return GenerationReport(
-        seed=params.terrain.seed,
-        size=params.terrain.size,
-        land_fraction=float((maps.heights > 0).mean()),
-        timings=timings,
-        maps=maps,
-    )
+        steps: list[tuple[str, BuildStep]] = [("terrain mesh", _build_terrain_step)]
+        steps += list(BUILD_STEPS)
+        steps.append(("packing images", _finish_scene))
+        done = False
+        txn = transaction.IslandTransaction(scene)
+        txn.begin()
+        try:
+            for index, (stage, step) in enumerate(steps):
+                share = self.HEIGHTMAP_SHARE
+                yield self._report(share + (1.0 - share) * index / len(steps), stage)
+                t0 = time.perf_counter()
+                try:
+                    result = step(scene, params, maps)
+                except (ValueError, MemoryError):
+                    raise
+                except Exception as err:
+                    raise GenerationError(
+                        f"building {stage} failed ({type(err).__name__}: {err}); "
+                        "the previous island was kept"
+                    ) from err
+                timings[stage] = time.perf_counter() - t0
+                if stage == "terrain mesh" and isinstance(result, float):
+                    timings["mesh"] = result
+            txn.commit()
+            done = True
+        finally:
+            if not done:
+                txn.rollback()
+        scene["ci_last_seed"] = params.terrain.seed
+        scene["ci_last_terrain"] = json.dumps(dataclasses.asdict(params.terrain))
+        self._report(1.0, "done")
+        self.report = GenerationReport(
+            seed=params.terrain.seed,
+            size=params.terrain.size,
+            land_fraction=float((maps.heights > 0).mean()),
+            timings=timings,
+            maps=maps,
+        )
+
+
+def _build_terrain_step(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> float:
+    _, seconds = terrain.build_terrain(scene, maps)
+    return seconds
+
+
+def _finish_scene(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
+    # A saved .blend must render without the add-on: pack every image the island uses.
+    selfcontained.pack_island_images(scene)
 
 
 def _build_basics(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
@@ -133,3 +288,66 @@ LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {}
 def remove_island(scene: bpy.types.Scene) -> None:
     """Delete the island of ``scene`` and the data only it used."""
     collections.remove_island(scene)
+
+
+# ---------------------------------------------------------------------------
+# Exports of the island in the scene (what the panel's Export sub-panel calls)
+# ---------------------------------------------------------------------------
+
+
+def island_heights(scene: bpy.types.Scene) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Heights and slope of the scene's terrain, read from its mesh, and its settings.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, dict)
+        Heights and slope ``[iy, ix]`` in metres / rise over run, and ``extent``,
+        ``seed`` and ``height_scale`` of the generation that built it.
+
+    Raises
+    ------
+    ValueError
+        When the scene has no island.
+    """
+    ob = collections.find_object(scene, terrain.ROLE)
+    if ob is None or ob.data is None:
+        raise ValueError("this scene has no island: generate one first")
+    me = ob.data
+    n = int(me.get(terrain_mesh.GRID_KEY, 0))
+    out = []
+    for name in ("height", "slope"):
+        values = np.empty(len(me.vertices), dtype=np.float32)
+        me.attributes[name].data.foreach_get("value", values)
+        out.append(values.reshape(n, n))
+    last = json.loads(scene.get("ci_last_terrain", "{}"))
+    info = {
+        "extent": float(ob.get("ci_extent", last.get("extent", 1000.0))),
+        "seed": int(scene.get("ci_last_seed", 0)),
+        "height_scale": float(last.get("height_scale", ob.get("ci_height_max", 1.0))),
+    }
+    return out[0], out[1], info
+
+
+def export_heightmap(scene: bpy.types.Scene, path: str, size: int | None = None) -> list[str]:
+    """Write the island's heightmap (format from the extension) and its JSON sidecar.
+
+    Returns
+    -------
+    list of str
+        The files written.
+    """
+    from .core.export import export_heightmap_files
+
+    heights, _, info = island_heights(scene)
+    files, _ = export_heightmap_files(
+        path, heights, extent=info["extent"], seed=info["seed"], size=size
+    )
+    return files
+
+
+def export_splat(scene: bpy.types.Scene, path: str, size: int | None = None) -> None:
+    """Write the island's RGBA splat map (sand, grass, rock, snow weights) as a PNG."""
+    from .core.export import export_splat_file
+
+    heights, slope, info = island_heights(scene)
+    export_splat_file(path, heights, slope, info["height_scale"], size=size)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
 import struct
 import zlib
 
@@ -395,3 +397,90 @@ def sidecar(
     if fmt == "exr32":
         info["channel"] = "Y (metres above sea level)"
     return info
+
+
+def write_file_atomically(path: str, data: bytes) -> None:
+    """Write ``data`` via a temporary file in the same folder: never a partial ``path``."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    tmp = f"{path}.partial"
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def sidecar_path(path: str) -> str:
+    """Where the JSON sidecar of the heightmap ``path`` goes (``<path>.json``)."""
+    return f"{path}.json"
+
+
+def export_heightmap_files(
+    path: str,
+    heights: np.ndarray,
+    *,
+    extent: float,
+    seed: int,
+    size: int | None = None,
+) -> tuple[list[str], dict]:
+    """Write a heightmap (format from the extension) and its JSON sidecar.
+
+    Parameters
+    ----------
+    path:
+        Target file: ``.png`` (16-bit), ``.r16``/``.raw`` (16-bit little-endian) or
+        ``.exr`` (32-bit float).
+    heights:
+        Metres above sea level, indexed ``[iy, ix]``.
+    extent, seed:
+        Written to the sidecar.
+    size:
+        Samples per side of the written map (bilinear resampling); None keeps the size.
+
+    Returns
+    -------
+    (list of str, dict)
+        The files written, and the sidecar's content.
+    """
+    fmt = heightmap_format(path)
+    source = heights.shape[0]
+    if size is not None and size != source:
+        heights = resample(heights.astype(np.float32), int(size))
+    data, mapping = heightmap_file(heights, fmt)
+    info = sidecar(heights, fmt, extent=extent, seed=seed, source_size=source, mapping=mapping)
+    write_file_atomically(path, data)
+    side = sidecar_path(path)
+    try:
+        write_file_atomically(side, (json.dumps(info, indent=2) + "\n").encode())
+    except BaseException:
+        os.remove(path)  # never leave half of an export behind
+        raise
+    return [path, side], info
+
+
+def export_splat_file(
+    path: str,
+    heights: np.ndarray,
+    slope: np.ndarray,
+    height_scale: float,
+    size: int | None = None,
+) -> np.ndarray:
+    """Write the RGBA splat map (sand, grass, rock, snow) of a heightmap as a PNG.
+
+    Returns
+    -------
+    numpy.ndarray
+        The weights written, ``(n, n, 4)`` float32, rows as in ``heights``.
+    """
+    from .splat import splat_weights
+
+    if not path.lower().endswith(".png"):
+        raise ValueError(f"{path!r}: the splat map is written as PNG, use a .png path")
+    weights = splat_weights(heights, slope, height_scale)
+    if size is not None and size != heights.shape[0]:
+        weights = resample(weights, int(size))
+    write_file_atomically(path, splat_png(weights))
+    return weights

@@ -8,7 +8,7 @@ import bpy
 import numpy as np
 
 from ..core.terrain import TerrainMaps
-from . import collections, terrain_mesh
+from . import collections, terrain_mesh, transaction
 from .materials import ensure_material
 
 ROLE = "terrain"
@@ -41,6 +41,13 @@ def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.
     t0 = time.perf_counter()
     ob = collections.find_object(scene, ROLE)
     me = ob.data if ob is not None else None
+    if ob is None:
+        # While regenerating, the previous island is set aside (scene/transaction.py):
+        # copy its grid when the size matches (keeps the fast same-size path).
+        previous = transaction.previous_object(scene, ROLE)
+        if previous is not None and terrain_mesh.matches_grid(previous.data, n):
+            me = previous.data.copy()
+            me.name = f"{collections.PREFIX}Terrain"
     if not terrain_mesh.matches_grid(me, n):
         me = terrain_mesh.build_grid_mesh(f"{collections.PREFIX}Terrain", n)
     terrain_mesh.write_heights(me, maps.heights, maps.params.extent, point_data(maps))

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import bpy
 
-from . import operators, panel, props
+from . import export, operators, panel, presets, props
 
-_MODULES = (props, operators, panel)
+_MODULES = (props, operators, panel, presets, export)
 
 
 def register() -> None:
@@ -20,6 +20,11 @@ def register() -> None:
 def unregister() -> None:
     """Undo :func:`register` in reverse order."""
     props.unregister_properties()
+    operators.RUNNING.runner = None
+    try:
+        bpy.types.STATUSBAR_HT_header.remove(operators.draw_status_progress)
+    except ValueError:
+        pass
     for module in reversed(_MODULES):
         for cls in reversed(module.CLASSES):
             bpy.utils.unregister_class(cls)

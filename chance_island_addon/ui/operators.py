@@ -45,14 +45,45 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
     __annotations__ = _operator_annotations()
 
     def invoke(self, context, event):
-        """Start from the scene's settings, so the redo panel shows them."""
+        """Start from the scene's settings, then generate in the background (Esc cancels).
+
+        Without a window (background mode, scripts) this is a plain :meth:`execute`.
+        """
         settings = context.scene.chance_island
         for part, name, op_name in OPERATOR_FIELDS:
             setattr(self, op_name, getattr(getattr(settings, part), name))
-        return self.execute(context)
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        if RUNNING.runner is not None:
+            self.report({"WARNING"}, "Chance Island: a generation is already running")
+            return {"CANCELLED"}
+        params = self._store_and_read(context)
+        if params is None:
+            return {"CANCELLED"}
+        wm = context.window_manager
+        self._runner = GenerateRunner(context.scene, params)
+        self._timer = wm.event_timer_add(TIMER_STEP, window=context.window)
+        RUNNING.start(self._runner, context)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
 
-    def execute(self, context):
-        """Store the operator's values in the scene settings, then generate."""
+    def modal(self, context, event):
+        """Advance the generation on timer events; Esc cancels (the old island stays)."""
+        result = self._runner.handle(event.type)
+        if result in {"FINISHED", "CANCELLED"}:
+            context.window_manager.event_timer_remove(self._timer)
+            RUNNING.stop(context)
+            if self._runner.error is not None:
+                self.report({"ERROR"}, f"Chance Island: {self._runner.error}")
+            elif result == "CANCELLED":
+                self.report({"WARNING"}, "Chance Island: cancelled, the previous island was kept")
+            else:
+                self.report({"INFO"}, self._runner.build.report.summary())
+            return {result}
+        RUNNING.update(context)
+        return {result}
+
+    def _store_and_read(self, context):
         scene = context.scene
         settings = scene.chance_island
         for part, name, op_name in OPERATOR_FIELDS:
@@ -62,9 +93,16 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
             else:
                 setattr(self, op_name, getattr(group, name))
         try:
-            params = props.read_params(scene)
+            return props.read_params(scene)
         except ValueError as err:
             self.report({"ERROR"}, f"Chance Island: {err}")
+            return None
+
+    def execute(self, context):
+        """Store the operator's values in the scene settings, then generate (blocking)."""
+        scene = context.scene
+        params = self._store_and_read(context)
+        if params is None:
             return {"CANCELLED"}
 
         wm = context.window_manager
@@ -78,7 +116,7 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
 
         try:
             report = api.generate_island(scene, params, progress=progress)
-        except (ValueError, MemoryError) as err:
+        except (ValueError, MemoryError, api.GenerationError) as err:
             self.report({"ERROR"}, f"Chance Island: {err}")
             return {"CANCELLED"}
         finally:
@@ -87,6 +125,123 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
                 workspace.status_text_set(None)
         self.report({"INFO"}, report.summary())
         return {"FINISHED"}
+
+
+TIMER_STEP = 0.05
+"""Seconds between two modal steps of a running generation."""
+
+
+class GenerateRunner:
+    """The modal operator's logic, free of Blender events so tests can drive it.
+
+    ``handle(event_type)`` gets Blender's event type string: ``"TIMER"`` advances the
+    generation, ``"ESC"`` cancels it, anything else passes through to the UI. Returns the
+    operator result (``"RUNNING_MODAL"``, ``"PASS_THROUGH"``, ``"FINISHED"``,
+    ``"CANCELLED"``). The heightmap runs in a worker thread; once it is done, the build
+    steps run in one go on this thread (bpy is not thread-safe, and doing them in one
+    step means no undo or edit can slip in between two of them).
+    """
+
+    def __init__(self, scene: bpy.types.Scene, params) -> None:
+        self.build = api.IslandBuild(scene, params, threaded=True, poll=0.0)
+        self._stages = self.build.stages()
+        self.error: str | None = None
+
+    @property
+    def fraction(self) -> float:
+        """Progress of the running generation, 0..1."""
+        return self.build.fraction
+
+    @property
+    def stage(self) -> str:
+        """Name of the current stage."""
+        return self.build.stage
+
+    def handle(self, event_type: str) -> str:
+        """React to one event (see the class docstring)."""
+        if event_type == "ESC":
+            self.cancel()
+            return "CANCELLED"
+        if event_type != "TIMER":
+            return "PASS_THROUGH"
+        try:
+            next(self._stages)
+            if self.build.heightmap_done:
+                for _ in self._stages:  # heightmap done: build everything now
+                    pass
+            else:
+                return "RUNNING_MODAL"
+        except StopIteration:
+            pass
+        except (ValueError, MemoryError, api.GenerationError) as err:
+            self.error = str(err)
+            return "CANCELLED"
+        return "FINISHED"
+
+    def cancel(self) -> None:
+        """Stop the generation; the scene is left as it was before it started."""
+        self.build.cancel()
+        self._stages.close()
+
+
+class _Running:
+    """The generation in progress (one at a time), for the panel and the status bar."""
+
+    def __init__(self) -> None:
+        self.runner: GenerateRunner | None = None
+
+    def start(self, runner: GenerateRunner, context) -> None:
+        self.runner = runner
+        bpy.types.STATUSBAR_HT_header.prepend(draw_status_progress)
+        self.update(context)
+
+    def update(self, context) -> None:
+        runner = self.runner
+        if runner is None:
+            return
+        if context.workspace is not None:
+            context.workspace.status_text_set(
+                f"Chance Island: {runner.stage} ({runner.fraction:.0%}), Esc to cancel"
+            )
+        context.window_manager.progress_update(int(runner.fraction * 1000))
+        for window in context.window_manager.windows:
+            for area in window.screen.areas:
+                if area.type in {"VIEW_3D", "STATUSBAR"}:
+                    area.tag_redraw()
+
+    def stop(self, context) -> None:
+        self.runner = None
+        try:
+            bpy.types.STATUSBAR_HT_header.remove(draw_status_progress)
+        except ValueError:
+            pass
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+        self.update(context)
+
+
+RUNNING = _Running()
+
+
+def draw_progress(layout) -> bool:
+    """Draw the running generation's progress bar into ``layout``; False when none runs."""
+    runner = RUNNING.runner
+    if runner is None:
+        return False
+    layout.progress(
+        factor=runner.fraction, type="BAR", text=f"{runner.stage} ({runner.fraction:.0%})"
+    )
+    layout.label(text="Esc to cancel", icon="CANCEL")
+    return True
+
+
+def draw_status_progress(self, context) -> None:
+    """Status bar: a progress bar while an island is being generated."""
+    runner = RUNNING.runner
+    if runner is not None:
+        self.layout.progress(
+            factor=runner.fraction, type="BAR", text=f"Chance Island: {runner.stage}"
+        )
 
 
 class CHANCE_ISLAND_OT_randomize_seed(bpy.types.Operator):

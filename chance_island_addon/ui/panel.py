@@ -21,15 +21,24 @@ class CHANCE_ISLAND_PT_generate(bpy.types.Panel):
     bl_region_type = "UI"
     bl_category = CATEGORY
 
+    def draw_header_preset(self, context):
+        """Terrain presets in the header: menu, add, remove."""
+        from .presets import draw_preset_header
+
+        draw_preset_header(self.layout)
+
     def draw(self, context):
-        """Draw seed (with randomize), size and the Generate button."""
+        """Draw seed (with randomize), size and the Generate button (or its progress)."""
+        from .operators import draw_progress
+
         layout = self.layout
         terrain = context.scene.chance_island.terrain
         row = layout.row(align=True)
         row.prop(terrain, "seed")
         row.operator("chance_island.randomize_seed", text="", icon="FILE_REFRESH")
         layout.prop(terrain, "size")
-        layout.operator("chance_island.generate", icon="WORLD")
+        if not draw_progress(layout):
+            layout.operator("chance_island.generate", icon="WORLD")
 
 
 def _sub_panel(part: str, skip: tuple[str, ...] = ()) -> type:

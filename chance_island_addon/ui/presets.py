@@ -1,0 +1,70 @@
+"""Terrain presets through Blender's preset mechanism: a menu plus add/remove buttons.
+
+The built-in presets ship inside the add-on (``presets/terrain/*.py``, generated from
+``core/presets.py``); presets the user adds are written by ``AddPresetBase`` to the user's
+``scripts/presets/chance_island/terrain`` folder. The menu lists both.
+"""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+from bl_operators.presets import AddPresetBase
+
+from ..core import presets
+
+PRESET_SUBDIR = os.path.join("chance_island", "terrain")
+SHIPPED_DIR = os.path.join(os.path.dirname(os.path.dirname(__file__)), "presets", "terrain")
+
+
+def search_paths() -> list[str]:
+    """Folders the preset menu lists: the shipped presets first, then the user's."""
+    return [SHIPPED_DIR, *bpy.utils.preset_paths(PRESET_SUBDIR)]
+
+
+class CHANCE_ISLAND_MT_terrain_presets(bpy.types.Menu):
+    """Terrain presets (built-in and your own)"""
+
+    bl_label = "Terrain Presets"
+    bl_idname = "CHANCE_ISLAND_MT_terrain_presets"
+    preset_subdir = PRESET_SUBDIR
+    preset_operator = "script.execute_preset"
+
+    def draw(self, context):
+        """List the preset files of every search path; choosing one runs it."""
+        self.path_menu(
+            search_paths(),
+            self.preset_operator,
+            props_default={"menu_idname": self.bl_idname},
+            filter_ext=lambda ext: ext.lower() == ".py",
+        )
+
+
+class CHANCE_ISLAND_OT_terrain_preset_add(AddPresetBase, bpy.types.Operator):
+    """Add a terrain preset from the current settings, or remove the active one"""
+
+    bl_idname = "chance_island.terrain_preset_add"
+    bl_label = "Add Terrain Preset"
+    preset_menu = CHANCE_ISLAND_MT_terrain_presets.bl_idname
+    preset_subdir = PRESET_SUBDIR
+    preset_defines = [presets.PRESET_DEFINE]
+    # Generated from the parameters, so new terrain fields are saved automatically.
+    preset_values = [f"settings.{name}" for name in presets.preset_values("Default")]
+
+
+def draw_preset_header(layout) -> None:
+    """The preset row of the panel header: menu, add and remove."""
+    row = layout.row(align=True)
+    row.menu(CHANCE_ISLAND_MT_terrain_presets.bl_idname, text="", icon="PRESET")
+    row.operator(CHANCE_ISLAND_OT_terrain_preset_add.bl_idname, text="", icon="ADD")
+    remove = row.operator(CHANCE_ISLAND_OT_terrain_preset_add.bl_idname, text="", icon="REMOVE")
+    remove.remove_active = True
+
+
+def shipped_path(name: str) -> str:
+    """Path of the shipped preset file of built-in preset ``name``."""
+    return os.path.join(SHIPPED_DIR, f"{name}.py")
+
+
+CLASSES = (CHANCE_ISLAND_MT_terrain_presets, CHANCE_ISLAND_OT_terrain_preset_add)
