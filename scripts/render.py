@@ -22,6 +22,7 @@ if ROOT not in sys.path:
 
 from chance_island_addon.core.island import PARTS, IslandParams  # noqa: E402
 from chance_island_addon.core.params import field_specs  # noqa: E402
+from chance_island_addon.core.presets import preset_names, preset_values  # noqa: E402
 
 ENGINES = {"eevee": "BLENDER_EEVEE", "cycles": "CYCLES"}
 DEFAULT_OUTPUT = os.path.join("renders", "island.png")
@@ -46,6 +47,33 @@ def _flag(part: str, name: str, spec) -> str:
 
 def _dest(part: str, name: str) -> str:
     return f"{part}__{name}"
+
+
+def _preset_name(text: str) -> str:
+    """argparse type of --preset: a built-in preset name, any case."""
+    for name in preset_names():
+        if name.lower() == text.strip().lower():
+            return name
+    raise argparse.ArgumentTypeError(
+        f"unknown preset {text!r} (choose from {', '.join(preset_names())})"
+    )
+
+
+def parse_export_size(text: str | None, source: int) -> int | None:
+    """``None`` → None (keep), ``"unity"`` → next 2^n+1 of ``source``, ``"513"`` → 513."""
+    from chance_island_addon.core.export import unity_size
+
+    if text is None:
+        return None
+    if text.strip().lower() == "unity":
+        return unity_size(source)
+    try:
+        size = int(text)
+    except ValueError:
+        raise CliError(f"--export-size {text!r}: expected a whole number or 'unity'") from None
+    if not 2 <= size <= 16385:
+        raise CliError(f"--export-size {text!r}: allowed range is 2..16385")
+    return size
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -74,7 +102,28 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--engine", choices=sorted(ENGINES), default="eevee")
     out.add_argument("--save-blend", metavar="PATH", help="save the built scene as a .blend")
     out.add_argument(
-        "--export-heightmap", metavar="PATH", help="write the heightmap as a 16-bit greyscale PNG"
+        "--export-heightmap",
+        metavar="PATH",
+        help="write the heightmap; format by extension: .png (16-bit), .r16/.raw (16-bit "
+        "little-endian), .exr (32-bit float); the height range goes to PATH.json",
+    )
+    # --- engine exports and presets (issue 6): flags that map to no single parameter ---
+    out.add_argument(
+        "--export-splat",
+        metavar="PATH",
+        help="write the splat map: RGBA PNG of sand, grass, rock and snow weights",
+    )
+    out.add_argument(
+        "--export-size",
+        metavar="N|unity",
+        help="samples per side of the exported maps: a number, or 'unity' for the next "
+        "2^n+1 (default: the heightmap size)",
+    )
+    parser.add_argument(
+        "--preset",
+        metavar="NAME",
+        type=_preset_name,
+        help=f"terrain preset, applied before the other flags: {', '.join(preset_names())}",
     )
     out.add_argument("--overwrite", action="store_true", help="replace existing output files")
     out.add_argument("--no-render", action="store_true", help="build, save and export only")
@@ -144,6 +193,8 @@ def island_params(args: argparse.Namespace) -> IslandParams:
     values = {}
     for part, cls in PARTS.items():
         values[part] = {}
+        if part == "terrain" and getattr(args, "preset", None):
+            values[part].update(preset_values(args.preset))
         for f, _ in field_specs(cls):
             value = getattr(args, _dest(part, f.name))
             if value is not None:
@@ -202,6 +253,10 @@ def configure_render(scene, engine: str, samples: int, resolution: tuple[int, in
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
     scene.render.use_file_extension = False
+    # Farm-friendly files: no wall-clock or machine metadata, so a frame's bytes depend
+    # only on the scene (the same on every worker).
+    for flag in ("date", "time", "render_time", "memory", "hostname"):
+        setattr(scene.render, f"use_stamp_{flag}", False)
     if engine == "eevee":
         scene.eevee.taa_render_samples = samples
     else:
@@ -248,12 +303,13 @@ def main(argv: list[str]) -> int:
             if args.export_heightmap
             else None
         )
+        exports = check_exports(args, params, heightmap)
     except CliError as err:
         print(f"render.py: error: {err}", file=sys.stderr)
         return 2
 
     try:
-        return _run(args, params, resolution, outputs, blend, heightmap)
+        return _run(args, params, resolution, outputs, blend, heightmap, exports)
     except (ValueError, MemoryError) as err:
         print(f"render.py: error: {err}", file=sys.stderr)
         return 2
@@ -262,12 +318,30 @@ def main(argv: list[str]) -> int:
         return 1
 
 
-def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> int:
+def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
+    """Validate the export flags before anything is built; CliError on a problem."""
+    from chance_island_addon.core.export import heightmap_format, sidecar_path
+
+    out: dict = {"size": parse_export_size(args.export_size, params.terrain.size)}
+    if heightmap:
+        try:
+            out["format"] = heightmap_format(heightmap)
+        except ValueError as err:
+            raise CliError(f"--export-heightmap: {err}") from None
+        out["sidecar"] = check_writable(sidecar_path(heightmap), args.overwrite)
+    if args.export_splat:
+        if not args.export_splat.lower().endswith(".png"):
+            raise CliError(f"--export-splat {args.export_splat!r}: the splat map is a .png")
+        out["splat"] = check_writable(args.export_splat, args.overwrite)
+    return out
+
+
+def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
     import bpy
 
     import chance_island_addon
     from chance_island_addon import api
-    from chance_island_addon.core.export import heightmap_png16
+    from chance_island_addon.core.export import export_heightmap_files, export_splat_file
     from chance_island_addon.ui import props
 
     t_start = time.perf_counter()
@@ -287,10 +361,25 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> i
     for stage, seconds in report.timings.items():
         print(f"render.py: {stage}: {seconds:.3f} s")
 
+    exports = exports or {}
     if heightmap:
-        data, mapping = heightmap_png16(report.maps.heights)
-        write_atomically(heightmap, data)
-        print(f"render.py: heightmap {heightmap} (16-bit PNG, {mapping.describe()})")
+        _, info = export_heightmap_files(
+            heightmap,
+            report.maps.heights,
+            extent=terrain.extent,
+            seed=terrain.seed,
+            size=exports.get("size"),
+        )
+        print(
+            f"render.py: heightmap {heightmap} ({info['format']}, {info['width']}x"
+            f"{info['height']}, {info['min_height_m']:.3f}..{info['max_height_m']:.3f} m)"
+        )
+    if exports.get("splat"):
+        maps = report.maps
+        export_splat_file(
+            exports["splat"], maps.heights, maps.slope, terrain.height_scale, exports.get("size")
+        )
+        print(f"render.py: splat map {exports['splat']} (RGBA = sand, grass, rock, snow)")
     if blend:
         os.makedirs(os.path.dirname(blend), exist_ok=True)
         bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False, copy=True)

@@ -29,10 +29,16 @@ ASIDE = " \u2022prev"  # appended to set-aside names; never produced by Blender 
 
 
 def id_collections() -> list[bpy.types.bpy_prop_collection]:
-    """Every ``bpy.data`` collection of data blocks (objects, meshes, node groups ...).
+    """Every ``bpy.data`` collection of data blocks (see :func:`named_id_collections`)."""
+    return [coll for _, coll in named_id_collections()]
 
-    Read from RNA, so kinds of data added by newer Blender versions are included; screens,
-    window managers and workspaces (the UI, never ours) are left out.
+
+def named_id_collections() -> list[tuple[str, bpy.types.bpy_prop_collection]]:
+    """``(name, collection)`` of every ``bpy.data`` collection of data blocks.
+
+    Objects, meshes, node groups ...: read from RNA, so kinds of data added by newer
+    Blender versions are included; screens, window managers and workspaces (the UI,
+    never ours) are left out.
     """
     out = []
     for prop in bpy.data.bl_rna.properties:
@@ -42,7 +48,7 @@ def id_collections() -> list[bpy.types.bpy_prop_collection]:
         cls = getattr(bpy.types, fixed.identifier, None) if fixed is not None else None
         if cls is None or not issubclass(cls, bpy.types.ID):
             continue
-        out.append(getattr(bpy.data, prop.identifier))
+        out.append((prop.identifier, getattr(bpy.data, prop.identifier)))
     return out
 
 
@@ -157,8 +163,8 @@ def scene_fingerprint(scene: bpy.types.Scene) -> dict[str, Any]:
             tuple(s.material.name if s.material else None for s in ob.material_slots),
             tuple(sorted(c.name for c in ob.users_collection)),
         )
-    counts = {coll.rna_type.identifier: len(coll) for coll in id_collections()}
-    names = {coll.rna_type.identifier: sorted(i.name for i in coll) for coll in id_collections()}
+    counts = {name: len(coll) for name, coll in named_id_collections()}
+    names = {name: sorted(i.name for i in coll) for name, coll in named_id_collections()}
     return {"settings": flat, "objects": objects, "counts": counts, "names": names}
 
 

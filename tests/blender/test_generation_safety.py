@@ -1,0 +1,189 @@
+"""Nothing lost: failed, cancelled and undone generations; leaks; unregistering."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from chance_island_addon import api  # noqa: E402
+from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.scene import transaction  # noqa: E402
+from chance_island_addon.ui import operators  # noqa: E402
+
+
+def params(**terrain):
+    return IslandParams.from_values({"terrain": {"size": 32, **terrain}})
+
+
+def fingerprint(scene):
+    fp = transaction.scene_fingerprint(scene)
+    ob = next(o for o in scene.objects if o.get("ci_role") == "terrain")
+    pos = np.empty(len(ob.data.vertices) * 3, dtype=np.float32)
+    ob.data.attributes["position"].data.foreach_get("vector", pos)
+    fp["terrain_positions"] = pos.tobytes()
+    return fp
+
+
+def with_user_data(scene):
+    user = bpy.data.objects.new("UserObject", bpy.data.meshes.new("UserMesh"))
+    scene.collection.objects.link(user)
+    user.location = (1, 2, 3)
+    return user
+
+
+def failing_step(scene, p, maps):
+    # Half-way: it creates data and changes scene settings before failing.
+    ob = bpy.data.objects.new("CI Half Built", bpy.data.meshes.new("CI Half Built"))
+    from chance_island_addon.scene import collections
+
+    collections.part_collection(scene, "Broken").objects.link(ob)
+    scene.frame_end = 999
+    scene.world = bpy.data.worlds.new("CI Broken World")
+    raise RuntimeError("disk on fire")
+
+
+@pytest.mark.parametrize("position", ["first", "last"])
+def test_failing_build_step_restores_previous_island(clean_scene, monkeypatch, position):
+    with_user_data(clean_scene)
+    api.generate_island(clean_scene, params(seed=1))
+    before = fingerprint(clean_scene)
+    steps = list(api.BUILD_STEPS)
+    steps.insert(0 if position == "first" else len(steps), ("broken step", failing_step))
+    monkeypatch.setattr(api, "BUILD_STEPS", steps)
+    with pytest.raises(api.GenerationError, match="building broken step failed.*disk on fire"):
+        api.generate_island(clean_scene, params(seed=2, size=40))
+    after = fingerprint(clean_scene)
+    assert after == before
+
+
+def test_failing_step_through_operator_is_an_error_report(clean_scene, monkeypatch):
+    bpy.ops.chance_island.generate(size=32, seed=3)
+    before = fingerprint(clean_scene)
+    monkeypatch.setattr(api, "BUILD_STEPS", [*api.BUILD_STEPS, ("broken step", failing_step)])
+    with pytest.raises(RuntimeError, match="Chance Island: building broken step failed"):
+        bpy.ops.chance_island.generate(seed=4)
+    assert fingerprint(clean_scene) == before
+
+
+def test_first_generation_failing_leaves_empty_scene(clean_scene, monkeypatch):
+    before = transaction.scene_fingerprint(clean_scene)
+    monkeypatch.setattr(api, "BUILD_STEPS", [("broken step", failing_step)])
+    with pytest.raises(api.GenerationError):
+        api.generate_island(clean_scene, params())
+    assert transaction.scene_fingerprint(clean_scene) == before
+
+
+def test_stages_can_be_stopped_between_any_two(clean_scene):
+    api.generate_island(clean_scene, params(seed=5))
+    before = fingerprint(clean_scene)
+    total = len(list(api.IslandBuild(bpy.context.scene, params(seed=6)).stages()))
+    # The run above succeeded: restore seed 5, then stop a run at every stage in turn.
+    api.generate_island(clean_scene, params(seed=5))
+    assert fingerprint(clean_scene) == before
+    for stop_at in range(total):
+        build = api.IslandBuild(clean_scene, params(seed=6, size=48))
+        stages = build.stages()
+        for _ in range(stop_at + 1):
+            next(stages)
+        stages.close()
+        assert build.report is None
+        assert fingerprint(clean_scene) == before, f"stopped after stage {stop_at}"
+
+
+def test_threaded_heightmap_cancel_keeps_previous_island(clean_scene):
+    api.generate_island(clean_scene, params(seed=7))
+    before = fingerprint(clean_scene)
+    # Big enough that the worker is still busy when Esc arrives.
+    runner = operators.GenerateRunner(clean_scene, params(seed=8, size=1024))
+    assert runner.handle("TIMER") == "RUNNING_MODAL"
+    assert runner.handle("MOUSEMOVE") == "PASS_THROUGH"
+    assert runner.handle("ESC") == "CANCELLED"
+    assert runner.build.report is None
+    assert fingerprint(clean_scene) == before
+
+
+def test_modal_runner_finishes_with_same_island_as_execute(clean_scene):
+    runner = operators.GenerateRunner(clean_scene, params(seed=9, size=64))
+    seen = []
+    result = "RUNNING_MODAL"
+    for _ in range(100000):
+        result = runner.handle("TIMER")
+        seen.append((runner.fraction, runner.stage))
+        if result != "RUNNING_MODAL":
+            break
+    assert result == "FINISHED", runner.error
+    fractions = [f for f, _ in seen]
+    assert fractions == sorted(fractions) and fractions[-1] == 1.0
+    modal = fingerprint(clean_scene)["terrain_positions"]
+    api.generate_island(clean_scene, params(seed=9, size=64))
+    assert fingerprint(clean_scene)["terrain_positions"] == modal
+
+
+def test_panel_shows_progress_while_running(clean_scene):
+    log = []
+
+    class Layout:
+        def __getattr__(self, name):
+            def record(*args, **kw):
+                log.append((name, kw.get("text", args[0] if args else None)))
+                return self
+
+            return record
+
+    runner = operators.GenerateRunner(clean_scene, params(seed=1, size=1024))
+    runner.handle("TIMER")
+    operators.RUNNING.runner = runner
+    try:
+        bpy.types.CHANCE_ISLAND_PT_generate.draw(
+            type("P", (), {"layout": Layout()})(), bpy.context
+        )
+        draw_status = type("S", (), {"layout": Layout()})()
+        operators.draw_status_progress(draw_status, bpy.context)
+    finally:
+        operators.RUNNING.runner = None
+        runner.cancel()
+    names = [n for n, _ in log]
+    assert names.count("progress") == 2  # panel and status bar
+    assert ("operator", "chance_island.generate") not in log  # the bar replaces the button
+    assert any(n == "label" and "Esc" in str(t) for n, t in log)
+
+
+def test_undo_after_generate_restores_scene_exactly(clean_scene):
+    with_user_data(clean_scene)
+    bpy.ops.chance_island.generate("EXEC_DEFAULT", True, size=32, seed=1)
+    bpy.ops.ed.undo_push(message="after first island")
+    before = fingerprint(bpy.context.scene)
+    bpy.ops.chance_island.generate("EXEC_DEFAULT", True, size=40, seed=2)
+    assert fingerprint(bpy.context.scene) != before
+    bpy.ops.ed.undo()
+    assert fingerprint(bpy.context.scene) == before
+
+
+def rss_bytes() -> int:
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def test_regenerating_fifty_times_keeps_memory_and_data_flat(clean_scene):
+    for seed in range(5):  # warm up caches and allocator pools
+        bpy.ops.chance_island.generate(size=96, seed=seed)
+    counts = transaction.scene_fingerprint(clean_scene)["counts"]
+    rss = rss_bytes()
+    for seed in range(50):
+        bpy.ops.chance_island.generate(size=96 + 8 * (seed % 2), seed=seed)
+    assert transaction.scene_fingerprint(clean_scene)["counts"] == counts
+    # One leaked 96² island is about 1 MB of mesh data; 50 of them would show.
+    grown = rss_bytes() - rss
+    assert grown < 24 * 2**20, f"memory grew by {grown / 2**20:.1f} MiB over 50 generations"
+
+
+def test_regenerating_same_size_copies_grid_and_leaves_no_set_aside_names(clean_scene):
+    bpy.ops.chance_island.generate(size=40, seed=1)
+    bpy.ops.chance_island.generate(size=40, seed=2)
+    names = [i.name for i in transaction.all_ids()]
+    assert not [n for n in names if transaction.ASIDE in n]
+    assert "CI Terrain" in bpy.data.meshes and "CI Terrain" in bpy.data.objects
