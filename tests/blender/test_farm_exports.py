@@ -170,8 +170,12 @@ def test_farm_render_without_addon_and_stable_hashes(tmp_path):
     def sha(path):
         return hashlib.sha256(path.read_bytes()).hexdigest()
 
+    def pixel_sha(path):
+        # The pixels, not the file: Cycles writes its render times into PNG metadata.
+        return hashlib.sha256(blender_pixels(str(path)).tobytes()).hexdigest()
+
     assert sha(a / "h.r16") == sha(b / "h.r16")
-    assert sha(a / "frame_0003.png") == sha(b / "frame_0003.png")
+    assert pixel_sha(a / "frame_0003.png") == pixel_sha(b / "frame_0003.png")
 
     # The saved .blend in a fresh process with no add-on: the same pixels.
     fresh = tmp_path / "fresh.png"
