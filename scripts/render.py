@@ -26,6 +26,7 @@ from chance_island_addon.core.presets import preset_names, preset_values  # noqa
 
 ENGINES = {"eevee": "BLENDER_EEVEE", "cycles": "CYCLES"}
 DEFAULT_OUTPUT = os.path.join("renders", "island.png")
+MAX_FRAME = 1048574  # Blender's largest frame number (MAXFRAME)
 
 
 class CliError(Exception):
@@ -172,8 +173,8 @@ def parse_frames(text: str | None) -> list[int] | None:
             first = last = int(text)
     except ValueError:
         raise CliError(f"--render-frame {text!r}: expected F or F..L with whole numbers") from None
-    if first < 0 or last < first or last - first > 100000:
-        raise CliError(f"--render-frame {text!r}: need 0 <= F <= L")
+    if first < 0 or last < first or last > MAX_FRAME:
+        raise CliError(f"--render-frame {text!r}: need 0 <= F <= L <= {MAX_FRAME}")
     return list(range(first, last + 1))
 
 
@@ -217,19 +218,24 @@ def frame_path(pattern: str, frame: int, many: bool) -> str:
     return pattern
 
 
-def check_writable(path: str, overwrite: bool) -> str:
-    """Absolute path if it may be written; CliError when it exists or its folder cannot hold it."""
+def check_writable(path: str, overwrite: bool, flag: str = "output") -> str:
+    """Absolute path if it may be written; CliError when it exists or its folder cannot hold it.
+
+    ``flag`` names the option in the messages (e.g. ``--save-blend``).
+    """
+    if not path or not path.strip():
+        raise CliError(f"{flag}: empty path, expected a file path")
     path = os.path.abspath(path)
     if os.path.isdir(path):
-        raise CliError(f"{path} is a folder, expected a file path")
+        raise CliError(f"{flag}: {path} is a folder, expected a file path")
     if os.path.exists(path) and not overwrite:
-        raise CliError(f"{path} exists (pass --overwrite to replace it)")
+        raise CliError(f"{flag}: {path} exists (pass --overwrite to replace it)")
     folder = os.path.dirname(path)
     probe = folder
     while not os.path.exists(probe):
         probe = os.path.dirname(probe)
     if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
-        raise CliError(f"cannot write {path}: {probe} is not a writable folder")
+        raise CliError(f"{flag}: cannot write {path}: {probe} is not a writable folder")
     return path
 
 
@@ -296,13 +302,13 @@ def main(argv: list[str]) -> int:
             many = frames is not None and len(frames) > 1
             for frame in frames or [None]:
                 path = frame_path(args.render_output, frame or 1, many)
-                outputs.append((frame, check_writable(path, args.overwrite)))
-        blend = check_writable(args.save_blend, args.overwrite) if args.save_blend else None
-        heightmap = (
-            check_writable(args.export_heightmap, args.overwrite)
-            if args.export_heightmap
-            else None
-        )
+                outputs.append((frame, check_writable(path, args.overwrite, "--render-output")))
+        blend = None
+        if args.save_blend is not None:
+            blend = check_writable(args.save_blend, args.overwrite, "--save-blend")
+        heightmap = None
+        if args.export_heightmap is not None:
+            heightmap = check_writable(args.export_heightmap, args.overwrite, "--export-heightmap")
         exports = check_exports(args, params, heightmap)
     except CliError as err:
         print(f"render.py: error: {err}", file=sys.stderr)
@@ -328,11 +334,13 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
             out["format"] = heightmap_format(heightmap)
         except ValueError as err:
             raise CliError(f"--export-heightmap: {err}") from None
-        out["sidecar"] = check_writable(sidecar_path(heightmap), args.overwrite)
-    if args.export_splat:
+        out["sidecar"] = check_writable(
+            sidecar_path(heightmap), args.overwrite, "--export-heightmap (sidecar)"
+        )
+    if args.export_splat is not None:
+        out["splat"] = check_writable(args.export_splat, args.overwrite, "--export-splat")
         if not args.export_splat.lower().endswith(".png"):
             raise CliError(f"--export-splat {args.export_splat!r}: the splat map is a .png")
-        out["splat"] = check_writable(args.export_splat, args.overwrite)
     return out
 
 

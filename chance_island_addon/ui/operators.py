@@ -86,15 +86,20 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
     def _store_and_read(self, context):
         scene = context.scene
         settings = scene.chance_island
+        previous = []
         for part, name, op_name in OPERATOR_FIELDS:
             group = getattr(settings, part)
             if self.properties.is_property_set(op_name):
+                previous.append((group, name, getattr(group, name)))
                 setattr(group, name, getattr(self, op_name))
             else:
                 setattr(self, op_name, getattr(group, name))
         try:
             return props.read_params(scene)
         except ValueError as err:
+            # A bad value (NaN ...) never stays in the scene's settings.
+            for group, name, value in previous:
+                setattr(group, name, value)
             self.report({"ERROR"}, f"Chance Island: {err}")
             return None
 
