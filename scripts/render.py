@@ -378,9 +378,15 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
             seed=terrain.seed,
             size=exports.get("size"),
         )
+        lo, hi = info["min_height_m"], info["max_height_m"]
+        scale = (
+            f"0 = {lo:.3f} m, {info['value_max']} = {hi:.3f} m (linear)"
+            if "value_max" in info
+            else f"metres as 32-bit float, {lo:.3f}..{hi:.3f} m"
+        )
         print(
-            f"render.py: heightmap {heightmap} ({info['format']}, {info['width']}x"
-            f"{info['height']}, {info['min_height_m']:.3f}..{info['max_height_m']:.3f} m)"
+            f"render.py: heightmap {heightmap} ({info['format']}, "
+            f"{info['width']}x{info['height']}, {scale}; range in {heightmap}.json)"
         )
     if exports.get("splat"):
         maps = report.maps
