@@ -22,7 +22,18 @@ import numpy as np
 
 from .core.island import IslandParams
 from .core.terrain import TerrainMaps, generate_terrain
-from .scene import basics, collections, selfcontained, terrain, terrain_mesh, transaction
+from .scene import (
+    basics,
+    camera,
+    collections,
+    culling,
+    hierarchy,
+    scatter,
+    selfcontained,
+    terrain,
+    terrain_mesh,
+    transaction,
+)
 
 ProgressFn = Callable[[float, str], None]
 
@@ -36,6 +47,7 @@ class GenerationReport:
     land_fraction: float
     timings: dict[str, float]
     maps: TerrainMaps
+    culling: culling.CullReport | None = None
 
     def summary(self) -> str:
         """One line: seed, size, land fraction and the time of each stage."""
@@ -202,6 +214,16 @@ class IslandBuild:
 
         steps: list[tuple[str, BuildStep]] = [("terrain mesh", _build_terrain_step)]
         steps += list(BUILD_STEPS)
+        cull: list = []
+
+        def cull_step(scene, params, maps):
+            # Culling last: it needs every object in place (see cull_for_frames).
+            culling.store_settings(
+                scene, params.camera.culling, params.camera.cull_margin * params.terrain.extent
+            )
+            cull.append(cull_for_frames(scene))
+
+        steps.append(("culling", cull_step))
         steps.append(("packing images", _finish_scene))
         done = False
         txn = transaction.IslandTransaction(scene)
@@ -237,6 +259,7 @@ class IslandBuild:
             land_fraction=float((maps.heights > 0).mean()),
             timings=timings,
             maps=maps,
+            culling=cull[0] if cull else None,
         )
 
 
@@ -251,7 +274,6 @@ def _finish_scene(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
 
 
 def _build_basics(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
-    basics.build_camera(scene, maps)
     basics.build_sun(scene)
     basics.build_world(scene)
     basics.build_sea(scene, maps)
@@ -261,6 +283,9 @@ BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
 
 BUILD_STEPS: list[tuple[str, BuildStep]] = [
     ("camera, lights and sea", _build_basics),
+    ("camera", camera.build_camera),
+    ("hierarchy", hierarchy.build_hierarchy),
+    ("scatter", scatter.build_scatter),
 ]
 """Stage name → builder, run in order after the terrain mesh. A part adds one line here."""
 
@@ -283,6 +308,27 @@ def apply_live(scene: bpy.types.Scene, part: str) -> None:
 
 LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {}
 """Part name → function that re-applies that part's live settings to a scene."""
+
+
+def cull_for_frames(scene: bpy.types.Scene, frames: list[int] | None = None) -> culling.CullReport:
+    """Frustum-cull the island for the frames that will be rendered.
+
+    ``generate_island`` culls for the scene's frame range; a front end that renders
+    other frames (``scripts/render.py --render-frame``) calls this again with them.
+
+    Parameters
+    ----------
+    scene:
+        A scene with an island.
+    frames:
+        Frames to be rendered (default: the scene's frame range).
+
+    Returns
+    -------
+    culling.CullReport
+        Counts for the log (``report.summary()``).
+    """
+    return culling.cull_for_frames(scene, frames)
 
 
 def remove_island(scene: bpy.types.Scene) -> None:

@@ -26,6 +26,7 @@ _DATA_COLLECTIONS = (
     (bpy.types.NodeTree, "node_groups"),
     (bpy.types.World, "worlds"),
     (bpy.types.PointCloud, "pointclouds"),
+    (bpy.types.Action, "actions"),
 )
 
 
@@ -104,7 +105,10 @@ def ensure_object(
 
 def free_if_unused(data: bpy.types.ID | None) -> None:
     """Remove a data block when no user is left (so regeneration leaves no orphans)."""
-    if data is None or data.users > 0:
+    try:
+        if data is None or data.users > 0:
+            return
+    except ReferenceError:  # shared data listed twice: already freed
         return
     for id_type, attr in _DATA_COLLECTIONS:
         if isinstance(data, id_type):
@@ -123,6 +127,9 @@ def remove_island(scene: bpy.types.Scene) -> None:
     datas = []
     for ob in list(root.all_objects):
         datas.append(ob.data)
+        if ob.animation_data is not None:  # keyframed moves: free their actions too
+            datas.append(ob.animation_data.action)
+        datas.extend(m.node_group for m in ob.modifiers if m.type == "NODES")
         materials = [s.material for s in ob.material_slots if s.material]
         bpy.data.objects.remove(ob)
         datas.extend(materials)

@@ -1,19 +1,9 @@
-"""Build a new island beside the old one, then swap: a failure restores the previous island.
+"""Generation as a transaction: a failure or a cancel restores the previous island exactly.
 
-While a generation runs, the previous island stays in the scene but is set aside:
-
-- its root collection loses the root marker (so :func:`collections.island_root` creates a
-  fresh root and every builder writes new objects into it), and
-- every data block named with our ``CI `` prefix is renamed out of the way, so builders that
-  look their data up by name (``bpy.data.cameras.get("CI Camera")``) create new data
-  instead of editing what the previous island uses.
-
-:meth:`IslandTransaction.commit` deletes the previous island and every set-aside data
-block nothing uses any more, and gives the rest their names back.
-:meth:`IslandTransaction.rollback` deletes everything created since :meth:`begin`, restores
-the names, the root marker and the scene settings (world, camera, frame range, render
-settings ...) captured at the start. Builders must therefore find their own objects through
-``scene/collections.py`` (never by scanning ``scene.objects``).
+Before the builders run, :class:`IslandTransaction` copies every data block the island
+owns and the scene settings; the builders then edit the island in place as usual. On
+success the copies are dropped; on failure the copies take the originals' place and
+everything the builders created is deleted. Builders need to know nothing about it.
 """
 
 from __future__ import annotations
@@ -23,9 +13,6 @@ from typing import Any
 import bpy
 
 from . import collections
-
-PREVIOUS_KEY = "ci_previous_root"
-ASIDE = " \u2022prev"  # appended to set-aside names; never produced by Blender itself
 
 
 def id_collections() -> list[bpy.types.bpy_prop_collection]:
@@ -159,7 +146,9 @@ def scene_fingerprint(scene: bpy.types.Scene) -> dict[str, Any]:
         objects[ob.name] = (
             ob.get(collections.ROLE_KEY),
             ob.data.name if ob.data is not None else None,
-            tuple(round(v, 6) for row in ob.matrix_world for v in row),
+            # Local transform and parent: matrix_world may be stale until a depsgraph update.
+            tuple(round(v, 5) for row in ob.matrix_basis for v in row),
+            ob.parent.name if ob.parent is not None else None,
             tuple(s.material.name if s.material else None for s in ob.material_slots),
             tuple(sorted(c.name for c in ob.users_collection)),
         )
@@ -174,58 +163,79 @@ def scene_fingerprint(scene: bpy.types.Scene) -> dict[str, Any]:
 
 
 class IslandTransaction:
-    """Keep the previous island of ``scene`` intact until the new one is complete.
+    """Keep a restorable copy of the previous island while the builders rewrite it.
 
-    Use as ``begin()``, then run the builders, then ``commit()``; on any failure (or a
-    cancel) call ``rollback()`` instead.
+    Builders keep editing the island in place (objects keep their identity, so a user's
+    constraints, parents or scripts that point at our camera survive a regeneration, and
+    same-size meshes keep their topology). :meth:`begin` copies every data block the
+    island owns (its objects and their data, and everything named with our ``CI `` prefix)
+    and records the collection membership; :meth:`commit` drops the copies;
+    :meth:`rollback` deletes what the builders created, puts the copies in place of the
+    originals (``ID.user_remap``, so every reference follows), gives them their names back
+    and restores the scene settings captured by :func:`snapshot_scene`.
     """
 
     def __init__(self, scene: bpy.types.Scene) -> None:
         self.scene = scene
-        self.old_root: bpy.types.Collection | None = None
-        self.aside: list[tuple[bpy.types.ID, str]] = []
+        self.backups: list[tuple[bpy.types.ID, bpy.types.ID, str]] = []
+        self.membership: list[tuple[bpy.types.Collection, list[str]]] = []
         self.before: set[int] = set()
         self.snapshot: dict[str, dict[str, Any]] = {}
         self.active = False
 
+    def _owned(self) -> list[bpy.types.ID]:
+        root = collections.island_root(self.scene, create=False)
+        owned: dict[int, bpy.types.ID] = {}
+        if root is not None:
+            for ob in root.all_objects:
+                owned[ob.session_uid] = ob
+                if ob.data is not None:
+                    owned[ob.data.session_uid] = ob.data
+        for data in all_ids():
+            if (
+                data.name.startswith(collections.PREFIX)
+                and data.library is None
+                and not isinstance(data, bpy.types.Scene | bpy.types.Collection)
+            ):
+                owned[data.session_uid] = data
+        return list(owned.values())
+
     def begin(self) -> None:
-        """Set the previous island aside; from now on builders create a new island."""
+        """Copy the previous island; from now on the builders may change it freely."""
         scene = self.scene
         self.snapshot = snapshot_scene(scene)
         self.before = {i.session_uid for i in all_ids()}
-        self.old_root = collections.island_root(scene, create=False)
-        if self.old_root is not None:
-            del self.old_root[collections.ROOT_KEY]
-            self.old_root[PREVIOUS_KEY] = True
-        for coll in id_collections():
-            for data in list(coll):
-                name = data.name
-                owned = name.startswith(collections.PREFIX) or data == self.old_root
-                if owned and data.library is None and not isinstance(data, bpy.types.Scene):
-                    self.aside.append((data, name))
-                    data.name = (name[: 63 - len(ASIDE.encode())] + ASIDE)[:63]
+        owned = self._owned()
+        for data in owned:
+            copy = data.copy()
+            self.backups.append((data, copy, data.name))
+        self.before |= {copy.session_uid for _, copy, _ in self.backups}
+        root = collections.island_root(scene, create=False)
+        if root is not None:
+            for coll in collections._walk(root):
+                self.membership.append((coll, [ob.name for ob in coll.objects]))
         self.active = True
 
     def commit(self) -> None:
-        """Delete the previous island and the set-aside data nothing uses any more."""
+        """Drop the copies, then free what the builders left without users."""
         if not self.active:
             return
         self.active = False
-        if self.old_root is not None:
-            _remove_tree(self.old_root)
-        aside = [(data, name) for data, name in self.aside if _alive(data)]
-        # Free unused set-aside data, repeatedly: freeing a material frees its node groups.
+        copies = [copy for _, copy, _ in self.backups]
+        originals = [orig for orig, _, _ in self.backups]
+        if copies:
+            bpy.data.batch_remove(copies)
+        # A copy may have been the last user of data a builder replaced: free it now.
         changed = True
         while changed:
             changed = False
-            for data, name in list(aside):
-                if data.users == 0 and not data.use_fake_user:
+            for data in list(originals):
+                if not _alive(data):
+                    originals.remove(data)
+                elif data.users == 0 and not data.use_fake_user:
+                    originals.remove(data)
                     _remove(data)
-                    aside.remove((data, name))
                     changed = True
-        # Still used (e.g. the user's world, or our material on a user's object): name back.
-        for data, name in aside:
-            data.name = name
 
     def rollback(self) -> None:
         """Delete everything created since :meth:`begin` and put the previous island back."""
@@ -237,23 +247,22 @@ class IslandTransaction:
         new = [i for i in new if not isinstance(i, bpy.types.Scene | bpy.types.Screen)]
         if new:
             bpy.data.batch_remove(new)
-        for data, name in self.aside:
-            if _alive(data):
-                data.name = name
-        if self.old_root is not None and _alive(self.old_root):
-            if PREVIOUS_KEY in self.old_root:
-                del self.old_root[PREVIOUS_KEY]
-            self.old_root[collections.ROOT_KEY] = True
-
-
-def previous_object(scene: bpy.types.Scene, role: str) -> bpy.types.Object | None:
-    """The set-aside previous island's object with ``role`` (a template to copy), or None."""
-    for coll in scene.collection.children:
-        if coll.get(PREVIOUS_KEY):
-            for ob in coll.all_objects:
-                if ob.get(collections.ROLE_KEY) == role:
-                    return ob
-    return None
+        for orig, copy, _ in self.backups:
+            if _alive(orig):
+                orig.user_remap(copy)
+        alive = [orig for orig, _, _ in self.backups if _alive(orig)]
+        if alive:
+            bpy.data.batch_remove(alive)
+        for _, copy, name in self.backups:
+            copy.name = name
+        # Objects a builder had removed come back into the collections they were in.
+        for coll, names in self.membership:
+            if not _alive(coll):
+                continue
+            for name in names:
+                ob = bpy.data.objects.get(name)
+                if ob is not None and name not in coll.objects:
+                    coll.objects.link(ob)
 
 
 def _alive(data: bpy.types.ID) -> bool:
