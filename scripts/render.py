@@ -203,7 +203,13 @@ def island_params(args: argparse.Namespace) -> IslandParams:
     try:
         return IslandParams.from_values(values)
     except ValueError as err:
-        raise CliError(str(err)) from None
+        # Name the flag the user typed ("--camera-lens: CameraParams.lens = 7.0: ...").
+        text = str(err)
+        for part, cls in PARTS.items():
+            for f, spec in field_specs(cls):
+                if text.startswith(f"{cls.__name__}.{f.name} = "):
+                    text = f"{_flag(part, f.name, spec)}: {text}"
+        raise CliError(text) from None
 
 
 def frame_path(pattern: str, frame: int, many: bool) -> str:

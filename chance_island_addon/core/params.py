@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import struct
 from typing import Any
 
 __all__ = [
@@ -119,6 +120,23 @@ def _fmt(x: float | None) -> str:
     return f"{x:g}"
 
 
+def _snap_float32(default: Any, spec: ParamSpec, value: Any) -> Any:
+    """The float32 image of a bound (what a Blender property returns) → the bound itself."""
+    if not isinstance(default, float) or not isinstance(value, float) or math.isnan(value):
+        return value
+    for bound in (spec.minimum, spec.maximum):
+        if bound is not None and value != bound and value == _float32(bound):
+            return float(bound)
+    return value
+
+
+def _float32(x: float) -> float:
+    try:
+        return struct.unpack("<f", struct.pack("<f", x))[0]
+    except OverflowError:
+        return x
+
+
 def validate_fields(obj: Any) -> None:
     """Check every declared field of ``obj`` against its spec.
 
@@ -133,6 +151,10 @@ def validate_fields(obj: Any) -> None:
     owner = type(obj).__name__
     for f, spec in field_specs(obj):
         value = getattr(obj, f.name)
+        snapped = _snap_float32(f.default, spec, value)
+        if snapped is not value:
+            object.__setattr__(obj, f.name, snapped)
+            value = snapped
         _check_one(owner, f, spec, value)
         if (
             isinstance(f.default, int)

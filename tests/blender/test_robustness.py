@@ -171,12 +171,16 @@ def test_operator_property_bad_value(clean_scene, monkeypatch, name, value):
     try:
         result = bpy.ops.chance_island.generate(**{name: value})
     except (TypeError, ValueError) as err:
-        # Refused by Blender's property system: the message names the property.
-        assert name in str(err)
+        # Refused by Blender's property system (its own message; for enums it does not
+        # name the property, which is Blender's wording, not ours).
+        assert name in str(err) or "Converting py args to operator properties" in str(err)
         result = None
     except RuntimeError as err:
         # Refused by our validation: an error report naming the parameter.
-        assert "Chance Island:" in str(err) and name in str(err)
+        from chance_island_addon.ui.operators import OPERATOR_FIELDS
+
+        field = next((f for _, f, op in OPERATOR_FIELDS if op == name), name)
+        assert "Chance Island:" in str(err) and f".{field} = " in str(err), str(err)
         result = None
     if result is None:
         assert calls == []
