@@ -12,6 +12,8 @@ from typing import Any
 
 from .gimbal import HierarchyParams
 from .params import field_specs, from_mapping
+from .post import EffectsParams, MinimapParams
+from .rain import RainParams
 from .scatter import ScatterParams
 from .staging import CameraParams
 from .terrain import TerrainParams
@@ -21,6 +23,9 @@ PARTS: dict[str, type] = {
     "camera": CameraParams,
     "hierarchy": HierarchyParams,
     "scatter": ScatterParams,
+    "rain": RainParams,
+    "effects": EffectsParams,
+    "minimap": MinimapParams,
 }
 """Part name → its frozen params dataclass, in panel order."""
 

@@ -37,8 +37,12 @@ def pack_island_images(scene: bpy.types.Scene) -> int:
     return packed
 
 
-def problems(scene: bpy.types.Scene) -> list[str]:
+def problems(scene: bpy.types.Scene, include_handlers: bool = False) -> list[str]:
     """What would make a saved copy of ``scene`` render differently without the add-on.
+
+    ``include_handlers`` also lists the app handlers this add-on has registered: they do
+    not travel with a .blend, so a scene that depends on one renders differently on a farm
+    (whether it depends on one is up to the handler; the fresh-process render test checks).
 
     Returns
     -------
@@ -66,7 +70,7 @@ def problems(scene: bpy.types.Scene) -> list[str]:
             for path, driver in _drivers(data):
                 if driver.type == "SCRIPTED" and not driver.is_simple_expression:
                     out.append(f"driver {data.name!r} {path} needs Python: {driver.expression!r}")
-    for name in dir(bpy.app.handlers):
+    for name in dir(bpy.app.handlers) if include_handlers else ():
         handlers = getattr(bpy.app.handlers, name)
         if not isinstance(handlers, list):
             continue
