@@ -225,6 +225,10 @@ def _build_orbit_light(scene, p, bounds, sphere, built) -> None:
 
 def _build_lighthouse(scene, p, bounds, maps, sphere, metal, built) -> None:
     cam = collections.find_object(scene, "camera")
+    if cam is not None:
+        # A camera placed in this build has a stale matrix_world until the view layer is
+        # evaluated; without this the first build of a file faced another way.
+        scene.view_layers[0].update()
     toward = np.array(cam.matrix_world.translation) if cam is not None else bounds.centre
     foot, outward = gimbal.lighthouse_site(maps, bounds, toward)
     height = 0.05 * bounds.radius

@@ -80,8 +80,6 @@ def test_first_generation_failing_leaves_empty_scene(clean_scene, monkeypatch):
 def test_stages_can_be_stopped_between_any_two(clean_scene):
     api.generate_island(clean_scene, params(seed=5))
     total = len(list(api.IslandBuild(bpy.context.scene, params(seed=6)).stages()))
-    # (A first generation in a file places the lighthouse differently from later ones
-    # with the same seed: a hierarchy issue, so the baseline is a regeneration.)
     api.generate_island(clean_scene, params(seed=5))
     before = fingerprint(clean_scene)
     for stop_at in range(total):

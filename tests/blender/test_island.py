@@ -274,3 +274,21 @@ def test_register_unregister_register(addon):
         addon.register()
     assert hasattr(bpy.types, "CHANCE_ISLAND_OT_generate")
     assert hasattr(bpy.types.Scene, "chance_island")
+
+
+def island_pose(scene) -> dict[str, tuple]:
+    scene.view_layers[0].update()
+    return {
+        ob["ci_role"]: tuple(round(v, 4) for row in ob.matrix_world for v in row)
+        for ob in scene.objects
+        if ob.get("ci_role")
+    }
+
+
+def test_same_seed_same_scene_on_first_and_later_generations(clean_scene):
+    bpy.ops.chance_island.generate(size=48, seed=5)
+    first = island_pose(clean_scene)
+    bpy.ops.chance_island.generate(size=48, seed=6)
+    bpy.ops.chance_island.generate(size=48, seed=5)
+    assert island_pose(clean_scene) == first
+    assert len(first) >= 5
