@@ -330,24 +330,25 @@ def test_render_with_culling_matches_render_without(clean_scene, tmp_path):
     on = _partial_view(scene)
     assert on.instances_culled > 0 and on.objects_culled
     scene.frame_set(2)
-    a = _render(scene, os.path.join(tmp_path, "on.png"), samples=16)
+    a = _render(scene, os.path.join(tmp_path, "on.png"), samples=48)
     # The noise floor: the same scene with another sampling seed. (A rebuilt scene is
     # not bit-exact at 2 samples either: the BVH changes the paths.)
     noise = np.abs(
-        a - _render(scene, os.path.join(tmp_path, "on2.png"), seed=1, samples=16)
+        a - _render(scene, os.path.join(tmp_path, "on2.png"), seed=1, samples=48)
     ).mean()
     assert noise > 0
     off = _partial_view(scene, camera={"culling": False})
     assert off.instances_kept > on.instances_kept
     scene.frame_set(2)
-    b = _render(scene, os.path.join(tmp_path, "off.png"), samples=16)
+    b = _render(scene, os.path.join(tmp_path, "off.png"), samples=48)
     diff = np.abs(a - b).mean()
     assert diff <= 1.2 * noise
     # ... while the scatter itself is clearly in the picture: without it the image changes.
     build(scene, camera={"move": "coast"}, scatter={"enabled": False})
     scene.frame_set(2)
-    c = _render(scene, os.path.join(tmp_path, "none.png"), samples=16)
+    c = _render(scene, os.path.join(tmp_path, "none.png"), samples=48)
     effect = np.abs(a - c).mean()
+    print(f"noise {noise:.4f} culled-vs-unculled {diff:.4f} scatter effect {effect:.4f}")
     assert effect > 1.5 * noise and effect > 2.5 * diff
 
 
