@@ -249,19 +249,6 @@ def check_writable(path: str, overwrite: bool, flag: str = "output") -> str:
     return path
 
 
-def write_atomically(path: str, data: bytes) -> None:
-    """Write via a temporary file in the same folder, so no partial file is ever left."""
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    tmp = f"{path}.partial"
-    try:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
 def configure_render(scene, engine: str, samples: int, resolution: tuple[int, int]) -> None:
     """Engine, samples and resolution for the render."""
     scene.render.engine = ENGINES[engine]
