@@ -28,14 +28,27 @@ _PEAK_SCRIPT = """
 import sys, time, tracemalloc, resource
 sys.path.insert(0, {root!r})
 from chance_island_addon.core import terrain
-rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+def high_water_bytes():
+    # VmHWM restarts at exec; ru_maxrss would include the parent's peak, inherited at fork.
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+rss0 = high_water_bytes()
 tracemalloc.start()
 t = time.perf_counter()
 terrain.generate_terrain(terrain.TerrainParams(size={size}))
 dt = time.perf_counter() - t
 _, peak = tracemalloc.get_traced_memory()
-rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(dt, peak, (rss1 - rss0) * 1024)
+print(dt, peak, high_water_bytes() - rss0)
 """
 
 
