@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
+import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -22,9 +24,11 @@ if ROOT not in sys.path:
 
 from chance_island_addon.core.island import PARTS, IslandParams  # noqa: E402
 from chance_island_addon.core.params import field_specs  # noqa: E402
+from chance_island_addon.core.presets import preset_names, preset_values  # noqa: E402
 
 ENGINES = {"eevee": "BLENDER_EEVEE", "cycles": "CYCLES"}
 DEFAULT_OUTPUT = os.path.join("renders", "island.png")
+MAX_FRAME = 1048574  # Blender's largest frame number (MAXFRAME)
 
 
 class CliError(Exception):
@@ -46,6 +50,33 @@ def _flag(part: str, name: str, spec) -> str:
 
 def _dest(part: str, name: str) -> str:
     return f"{part}__{name}"
+
+
+def _preset_name(text: str) -> str:
+    """argparse type of --preset: a built-in preset name, any case."""
+    for name in preset_names():
+        if name.lower() == text.strip().lower():
+            return name
+    raise argparse.ArgumentTypeError(
+        f"unknown preset {text!r} (choose from {', '.join(preset_names())})"
+    )
+
+
+def parse_export_size(text: str | None, source: int) -> int | None:
+    """``None`` → None (keep), ``"unity"`` → next 2^n+1 of ``source``, ``"513"`` → 513."""
+    from chance_island_addon.core.export import unity_size
+
+    if text is None:
+        return None
+    if text.strip().lower() == "unity":
+        return unity_size(source)
+    try:
+        size = int(text)
+    except ValueError:
+        raise CliError(f"--export-size {text!r}: expected a whole number or 'unity'") from None
+    if not 2 <= size <= 16385:
+        raise CliError(f"--export-size {text!r}: allowed range is 2..16385")
+    return size
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -74,11 +105,33 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--engine", choices=sorted(ENGINES), default="eevee")
     out.add_argument("--save-blend", metavar="PATH", help="save the built scene as a .blend")
     out.add_argument(
-        "--export-heightmap", metavar="PATH", help="write the heightmap as a 16-bit greyscale PNG"
+        "--export-heightmap",
+        metavar="PATH",
+        help="write the heightmap; format by extension: .png (16-bit), .r16/.raw (16-bit "
+        "little-endian), .exr (32-bit float); the height range goes to PATH.json",
+    )
+    # --- engine exports and presets (issue 6): flags that map to no single parameter ---
+    out.add_argument(
+        "--export-splat",
+        metavar="PATH",
+        help="write the splat map: RGBA PNG of sand, grass, rock and snow weights",
+    )
+    out.add_argument(
+        "--export-size",
+        metavar="N|unity",
+        help="samples per side of the exported maps: a number, or 'unity' for the next "
+        "2^n+1 (default: the heightmap size)",
+    )
+    parser.add_argument(
+        "--preset",
+        metavar="NAME",
+        type=_preset_name,
+        help=f"terrain preset, applied before the other flags: {', '.join(preset_names())}",
     )
     out.add_argument("--overwrite", action="store_true", help="replace existing output files")
     out.add_argument("--no-render", action="store_true", help="build, save and export only")
 
+    add_effects_flags(parser)
     for part, cls in PARTS.items():
         group = parser.add_argument_group(f"{part} parameters")
         for f, spec in field_specs(cls):
@@ -123,8 +176,8 @@ def parse_frames(text: str | None) -> list[int] | None:
             first = last = int(text)
     except ValueError:
         raise CliError(f"--render-frame {text!r}: expected F or F..L with whole numbers") from None
-    if first < 0 or last < first or last - first > 100000:
-        raise CliError(f"--render-frame {text!r}: need 0 <= F <= L")
+    if first < 0 or last < first or last > MAX_FRAME:
+        raise CliError(f"--render-frame {text!r}: need 0 <= F <= L <= {MAX_FRAME}")
     return list(range(first, last + 1))
 
 
@@ -144,14 +197,23 @@ def island_params(args: argparse.Namespace) -> IslandParams:
     values = {}
     for part, cls in PARTS.items():
         values[part] = {}
+        if part == "terrain" and getattr(args, "preset", None):
+            values[part].update(preset_values(args.preset))
         for f, _ in field_specs(cls):
             value = getattr(args, _dest(part, f.name))
             if value is not None:
                 values[part][f.name] = value
     try:
+        apply_effects_list(args, values)
         return IslandParams.from_values(values)
     except ValueError as err:
-        raise CliError(str(err)) from None
+        # Name the flag the user typed ("--camera-lens: CameraParams.lens = 7.0: ...").
+        text = str(err)
+        for part, cls in PARTS.items():
+            for f, spec in field_specs(cls):
+                if text.startswith(f"{cls.__name__}.{f.name} = "):
+                    text = f"{_flag(part, f.name, spec)}: {text}"
+        raise CliError(text) from None
 
 
 def frame_path(pattern: str, frame: int, many: bool) -> str:
@@ -166,33 +228,25 @@ def frame_path(pattern: str, frame: int, many: bool) -> str:
     return pattern
 
 
-def check_writable(path: str, overwrite: bool) -> str:
-    """Absolute path if it may be written; CliError when it exists or its folder cannot hold it."""
+def check_writable(path: str, overwrite: bool, flag: str = "output") -> str:
+    """Absolute path if it may be written; CliError when it exists or its folder cannot hold it.
+
+    ``flag`` names the option in the messages (e.g. ``--save-blend``).
+    """
+    if not path or not path.strip():
+        raise CliError(f"{flag}: empty path, expected a file path")
     path = os.path.abspath(path)
     if os.path.isdir(path):
-        raise CliError(f"{path} is a folder, expected a file path")
+        raise CliError(f"{flag}: {path} is a folder, expected a file path")
     if os.path.exists(path) and not overwrite:
-        raise CliError(f"{path} exists (pass --overwrite to replace it)")
+        raise CliError(f"{flag}: {path} exists (pass --overwrite to replace it)")
     folder = os.path.dirname(path)
     probe = folder
     while not os.path.exists(probe):
         probe = os.path.dirname(probe)
     if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
-        raise CliError(f"cannot write {path}: {probe} is not a writable folder")
+        raise CliError(f"{flag}: cannot write {path}: {probe} is not a writable folder")
     return path
-
-
-def write_atomically(path: str, data: bytes) -> None:
-    """Write via a temporary file in the same folder, so no partial file is ever left."""
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    tmp = f"{path}.partial"
-    try:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def configure_render(scene, engine: str, samples: int, resolution: tuple[int, int]) -> None:
@@ -202,6 +256,10 @@ def configure_render(scene, engine: str, samples: int, resolution: tuple[int, in
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
     scene.render.use_file_extension = False
+    # Farm-friendly files: no wall-clock or machine metadata, so a frame's bytes depend
+    # only on the scene (the same on every worker).
+    for flag in ("date", "time", "render_time", "memory", "hostname"):
+        setattr(scene.render, f"use_stamp_{flag}", False)
     if engine == "eevee":
         scene.eevee.taa_render_samples = samples
     else:
@@ -226,6 +284,60 @@ def render_frame(bpy, scene, frame: int, path: str) -> None:
             os.remove(tmp)
 
 
+# ---------------------------------------------------------------------------------------
+# Post effects: flags that do not map onto one parameter, and the motion trail's frames.
+# --effects bloom,sepia sets every effect toggle at once (unlisted ones off; "none" turns
+# all off); a single toggle flag such as --no-effects-bloom given as well still wins.
+# The trail blends earlier rendered frames: each run starts with an empty history, a
+# range is rendered in order, and a single still first renders its trail_length - 1
+# earlier frames into the history (not to the output), so the still shows a full trail.
+
+
+def add_effects_flags(parser: argparse.ArgumentParser) -> None:
+    """The ``--effects`` flag."""
+    from chance_island_addon.core.post import EFFECT_TOGGLES
+
+    parser.add_argument_group("effects").add_argument(
+        "--effects",
+        metavar="LIST",
+        default=None,
+        help=f"comma-separated effects to turn on ({', '.join(EFFECT_TOGGLES)}), or none",
+    )
+
+
+def apply_effects_list(args: argparse.Namespace, values: dict) -> None:
+    """Turn ``--effects`` into the effect toggles (ValueError for an unknown name)."""
+    if args.effects is None:
+        return
+    from chance_island_addon.core.post import parse_effects_list
+
+    for name, on in parse_effects_list(args.effects).items():
+        if getattr(args, _dest("effects", name)) is None:
+            values["effects"][name] = on
+
+
+def trail_preroll(params: IslandParams, frames: list[int | None]) -> list[int]:
+    """Frames to render into the trail history before a single still (else none)."""
+    effects = params.effects
+    if effects.motion_blur != "trail" or len(frames) != 1:
+        return []
+    return [f for f in range(frames[0] - effects.trail_length + 1, frames[0]) if f >= 0]
+
+
+def render_trail_preroll(bpy, scene, params: IslandParams, frame: int, folder: str) -> None:
+    """Render the still's earlier frames so its trail has a history (files discarded)."""
+    from chance_island_addon import api
+
+    for f in trail_preroll(params, [frame]):
+        scene.frame_set(f)
+        api.prepare_frame(scene)
+        render_frame(bpy, scene, f, os.path.join(folder, f"preroll_{f:04d}.png"))
+        print(f"render.py: trail history frame {f}")
+
+
+# ---------------------------------------------------------------------------------------
+
+
 def main(argv: list[str]) -> int:
     """Run the command line; returns the exit code."""
     parser = build_parser()
@@ -241,19 +353,20 @@ def main(argv: list[str]) -> int:
             many = frames is not None and len(frames) > 1
             for frame in frames or [None]:
                 path = frame_path(args.render_output, frame or 1, many)
-                outputs.append((frame, check_writable(path, args.overwrite)))
-        blend = check_writable(args.save_blend, args.overwrite) if args.save_blend else None
-        heightmap = (
-            check_writable(args.export_heightmap, args.overwrite)
-            if args.export_heightmap
-            else None
-        )
+                outputs.append((frame, check_writable(path, args.overwrite, "--render-output")))
+        blend = None
+        if args.save_blend is not None:
+            blend = check_writable(args.save_blend, args.overwrite, "--save-blend")
+        heightmap = None
+        if args.export_heightmap is not None:
+            heightmap = check_writable(args.export_heightmap, args.overwrite, "--export-heightmap")
+        exports = check_exports(args, params, heightmap)
     except CliError as err:
         print(f"render.py: error: {err}", file=sys.stderr)
         return 2
 
     try:
-        return _run(args, params, resolution, outputs, blend, heightmap)
+        return _run(args, params, resolution, outputs, blend, heightmap, exports)
     except (ValueError, MemoryError) as err:
         print(f"render.py: error: {err}", file=sys.stderr)
         return 2
@@ -262,12 +375,32 @@ def main(argv: list[str]) -> int:
         return 1
 
 
-def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> int:
+def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
+    """Validate the export flags before anything is built; CliError on a problem."""
+    from chance_island_addon.core.export import heightmap_format, sidecar_path
+
+    out: dict = {"size": parse_export_size(args.export_size, params.terrain.size)}
+    if heightmap:
+        try:
+            out["format"] = heightmap_format(heightmap)
+        except ValueError as err:
+            raise CliError(f"--export-heightmap: {err}") from None
+        out["sidecar"] = check_writable(
+            sidecar_path(heightmap), args.overwrite, "--export-heightmap (sidecar)"
+        )
+    if args.export_splat is not None:
+        out["splat"] = check_writable(args.export_splat, args.overwrite, "--export-splat")
+        if not args.export_splat.lower().endswith(".png"):
+            raise CliError(f"--export-splat {args.export_splat!r}: the splat map is a .png")
+    return out
+
+
+def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
     import bpy
 
     import chance_island_addon
     from chance_island_addon import api
-    from chance_island_addon.core.export import heightmap_png16
+    from chance_island_addon.core.export import export_heightmap_files, export_splat_file
     from chance_island_addon.ui import props
 
     t_start = time.perf_counter()
@@ -277,6 +410,8 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> i
     scene = bpy.context.scene
     configure_render(scene, args.engine, args.samples, resolution)
     props.write_params(scene, params)
+    history = tempfile.mkdtemp(prefix="ci_trail_")
+    scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
     report = api.generate_island(scene, params)
     terrain = params.terrain
@@ -287,21 +422,60 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap) -> i
     for stage, seconds in report.timings.items():
         print(f"render.py: {stage}: {seconds:.3f} s")
 
+    exports = exports or {}
+    # --- frustum culling for the frames actually rendered (hierarchy issue) ---------
+    # generate_island culled for the scene's whole frame range (what a saved .blend
+    # plays); rendering only some frames lets culling skip more.
+    if outputs:
+        rendered = [scene.frame_current if frame is None else frame for frame, _ in outputs]
+        print(f"render.py: {api.cull_for_frames(scene, rendered).summary()}")
+    elif report.culling is not None:
+        print(f"render.py: {report.culling.summary()}")
+    # --- end of culling block ----------------------------------------------------------
+
     if heightmap:
-        data, mapping = heightmap_png16(report.maps.heights)
-        write_atomically(heightmap, data)
-        print(f"render.py: heightmap {heightmap} (16-bit PNG, {mapping.describe()})")
+        _, info = export_heightmap_files(
+            heightmap,
+            report.maps.heights,
+            extent=terrain.extent,
+            seed=terrain.seed,
+            size=exports.get("size"),
+        )
+        lo, hi = info["min_height_m"], info["max_height_m"]
+        scale = (
+            f"0 = {lo:.3f} m, {info['value_max']} = {hi:.3f} m (linear)"
+            if "value_max" in info
+            else f"metres as 32-bit float, {lo:.3f}..{hi:.3f} m"
+        )
+        print(
+            f"render.py: heightmap {heightmap} ({info['format']}, "
+            f"{info['width']}x{info['height']}, {scale}; range in {heightmap}.json)"
+        )
+    if exports.get("splat"):
+        maps = report.maps
+        export_splat_file(
+            exports["splat"], maps.heights, maps.slope, terrain.height_scale, exports.get("size")
+        )
+        print(f"render.py: splat map {exports['splat']} (RGBA = sand, grass, rock, snow)")
     if blend:
         os.makedirs(os.path.dirname(blend), exist_ok=True)
         bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False, copy=True)
         print(f"render.py: saved {blend}")
+    if outputs:
+        first = scene.frame_current if outputs[0][0] is None else outputs[0][0]
+        if len(outputs) == 1:
+            render_trail_preroll(bpy, scene, params, first, history)
     for frame, path in outputs:
         t0 = time.perf_counter()
-        render_frame(bpy, scene, scene.frame_current if frame is None else frame, path)
+        frame = scene.frame_current if frame is None else frame
+        scene.frame_set(frame)
+        api.prepare_frame(scene)
+        render_frame(bpy, scene, frame, path)
         print(
             f"render.py: rendered {path} ({args.engine}, {resolution[0]}x{resolution[1]}, "
             f"{args.samples} samples) in {time.perf_counter() - t0:.1f} s"
         )
+    shutil.rmtree(history, ignore_errors=True)
     print(f"render.py: total {time.perf_counter() - t_start:.1f} s")
     return 0
 

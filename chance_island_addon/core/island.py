@@ -10,17 +10,28 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from .gimbal import HierarchyParams
 from .params import field_specs, from_mapping
+from .post import EffectsParams, MinimapParams
+from .rain import RainParams
+from .scatter import ScatterParams
 from .shading import LightingParams
 from .sky import SkyParams
+from .staging import CameraParams
 from .terrain import TerrainParams
 from .water import WaterParams
 
 PARTS: dict[str, type] = {
     "terrain": TerrainParams,
+    "camera": CameraParams,
     "water": WaterParams,
     "sky": SkyParams,
     "lighting": LightingParams,
+    "hierarchy": HierarchyParams,
+    "scatter": ScatterParams,
+    "rain": RainParams,
+    "effects": EffectsParams,
+    "minimap": MinimapParams,
 }
 """Part name → its frozen params dataclass, in panel order."""
 

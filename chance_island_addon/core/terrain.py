@@ -76,9 +76,9 @@ _LOWLAND = 0.06
 _SHELF = -0.06
 _DEEP_SEA = 0.25  # extra depth far from land, so the sea floor falls away from the coast
 
-# Bytes per cell of the peak working set, measured with tracemalloc at 2048² and 4096²
-# (about 57 B/cell) plus a margin; used to refuse sizes the machine cannot hold.
-_BYTES_PER_CELL = 72
+# Bytes per cell of the peak working set: tracemalloc measured about 40 B/cell at
+# 2048² (160 MiB) and 4096² (640 MiB); 56 leaves a 40 % margin for allocator slack.
+_BYTES_PER_CELL = 56
 _FIXED_BYTES = 64 * 2**20
 
 
@@ -114,7 +114,7 @@ class TerrainParams:
         "Height Scale",
         "Height of the highest peak above the generated zero level",
         unit="LENGTH",
-        minimum=0.0,
+        minimum=1.0,
         maximum=10000.0,
     )
     land_seeds: int = param(
@@ -229,6 +229,14 @@ class TerrainParams:
         minimum=0.25,
         maximum=16.0,
     )
+    lagoon: float = param(
+        0.0,
+        "Lagoon",
+        "Floods this fraction of the island's interior (by distance to the coast), leaving "
+        "a ring of land around a shallow lagoon as in an atoll; 0 = off",
+        minimum=0.0,
+        maximum=0.95,
+    )
     sea_level: float = param(
         0.0,
         "Sea Level",
@@ -293,9 +301,8 @@ def estimate_memory_bytes(size: int) -> int:
         Bytes of the peak working set (output arrays included), slightly pessimistic.
     """
     # The coarse stages are tiny; everything that scales lives at full resolution, and
-    # the largest zoom level is at most 2x the size per side before cropping.
-    top = 1 << max(0, math.ceil(math.log2(max(size, 1) / BASE_SIZE))) if size > 0 else 1
-    top = max(top * BASE_SIZE, size)
+    # the largest zoom level (up to 2x the size per side) holds only two small masks.
+    top = BASE_SIZE << _zoom_levels(max(int(size), 1))
     cells = max(size * size, top * top // 2)
     return int(_FIXED_BYTES + _BYTES_PER_CELL * cells)
 
@@ -880,6 +887,23 @@ def coast_box_dimension(land: np.ndarray) -> float:
 # ---------------------------------------------------------------------------
 
 
+def _flood_lagoon(h: np.ndarray, land_small: np.ndarray, lagoon: float) -> np.ndarray:
+    """Sink the island's interior to a shallow lagoon, leaving an outer ring (an atoll).
+
+    The interior is measured on the ``MOUNTAIN_SIZE`` land mask (so the ring has the
+    same shape at every size): cells whose distance to the coast exceeds
+    ``1 - lagoon`` of the largest distance become shelf-deep water.
+    """
+    inner = coast_distance(land_small, 1.0)
+    top = float(inner.max())
+    if top <= 0.0:
+        return h
+    depth = _resample_linear(
+        np.clip(inner / np.float32(top), 0.0, 1.0).astype(np.float32), h.shape[0]
+    )
+    return np.where(depth > np.float32(1.0 - lagoon), np.minimum(h, np.float32(_SHELF)), h)
+
+
 def _zoom_levels(size: int) -> int:
     """Doublings from BASE_SIZE to the first power-of-two multiple >= size (and >= 128)."""
     levels = 0
@@ -935,7 +959,8 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     mountains_small: np.ndarray | None = None
     land_small: np.ndarray | None = None
     for level in range(1, levels + 1):
-        report(0.05 + 0.45 * level / levels, f"zooming to {BASE_SIZE << level}")
+        done = 0.05 + 0.45 * level / levels
+        report(done, f"zooming to {BASE_SIZE << level}")
         land, direction = _zoom(land, direction, p.coast_jitter, rng)
         f = _edge_falloff(land.shape[0], p.margin)
         for _ in range(p.zoom_growth_passes):
@@ -944,9 +969,9 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
             )
         if land.shape[0] == MOUNTAIN_SIZE:
             # Steps 3-4 here, before the finer levels draw, so ranges do not depend on N.
-            report(0.1, "seeding mountains")
+            report(done, "seeding mountains")
             ridge = _walk_mountains(land, p, rng)
-            report(0.15, "growing mountains")
+            report(done, "growing mountains")
             mountains_small = _grow_mountains(ridge, land, p, rng)
             land_small = land
     del direction
@@ -971,6 +996,8 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     depth -= np.float32(_DEEP_SEA - _SHELF)
     h = np.where(land, h, np.minimum(depth, np.float32(_SHELF)))
     del depth
+    if p.lagoon > 0.0:
+        h = _flood_lagoon(h, land_small, p.lagoon)
 
     # Step 5: smoothing, radius measured in cells of a REFERENCE_SIZE map.
     report(0.65, "smoothing")
@@ -998,6 +1025,9 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     slope = _slope(h, cell)
     report(0.9, "coast distance")
     dist = coast_distance(land_f > 0, cell)
+    # A map without any coast (all sea) has no finite distance; the map diagonal keeps
+    # the array finite for shaders and mesh attributes.
+    np.clip(dist, -2.0 * p.extent, 2.0 * p.extent, out=dist)
     report(1.0, "done")
     return TerrainMaps(
         params=p, heights=h, slope=slope, land=land_f, mountain=mountain, coast_distance=dist

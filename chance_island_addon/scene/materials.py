@@ -11,6 +11,16 @@ MATERIALS = {
     "terrain": (f"{PREFIX}Terrain", "CI Terrain"),
     "water": (f"{PREFIX}Water", "CI Water"),
 }
+# Image texture nodes of each material → the packed image they show. Kept out of the
+# specs so every spec builds in an empty file (the images are made here, per island).
+IMAGES = {
+    "terrain": {"normal_image": f"{PREFIX}Terrain Normal"},
+    "water": {
+        "img_a": f"{PREFIX}Water Normal A",
+        "img_b": f"{PREFIX}Water Normal B",
+        "depth_img": f"{PREFIX}Sea Depth",
+    },
+}
 
 
 def ensure_material(kind: str) -> bpy.types.Material:
@@ -39,4 +49,8 @@ def ensure_material(kind: str) -> bpy.types.Material:
     if mat is None:
         mat = bpy.data.materials.new(name)
     nodes.build_material(spec_name, mat)
+    for node_name, image_name in IMAGES[kind].items():
+        node = mat.node_tree.nodes[node_name]
+        if node.image is None or node.image.name != image_name:
+            node.image = bpy.data.images[image_name]
     return mat
