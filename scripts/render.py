@@ -79,6 +79,18 @@ def parse_export_size(text: str | None, source: int) -> int | None:
     return size
 
 
+def _choice_case(choices: list[str] | None):
+    """Accept a choice in any letter case (``--shading phong`` for ``PHONG``)."""
+
+    def convert(text: str) -> str:
+        for choice in choices or ():
+            if text.lower() == choice.lower():
+                return choice
+        return text
+
+    return convert
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser: fixed flags plus one flag per parameter of every part."""
     parser = OneLineParser(
@@ -152,7 +164,11 @@ def build_parser() -> argparse.ArgumentParser:
             if isinstance(default, str):
                 choices = [c[0] for c in spec.choices] or None
                 group.add_argument(
-                    _flag(part, f.name, spec), type=str, choices=choices, help=help_text, **kwargs
+                    _flag(part, f.name, spec),
+                    type=_choice_case(choices),
+                    choices=choices,
+                    help=help_text,
+                    **kwargs,
                 )
                 continue
             group.add_argument(
@@ -262,6 +278,13 @@ def configure_render(scene, engine: str, samples: int, resolution: tuple[int, in
         setattr(scene.render, f"use_stamp_{flag}", False)
     if engine == "eevee":
         scene.eevee.taa_render_samples = samples
+        # Anisotropic texture filtering is pathologically slow on software OpenGL (Mesa
+        # llvmpipe, what headless render machines usually have): a 160x90 frame of the
+        # island took minutes with it, seconds without. It is a preference, not saved
+        # in the .blend, and this process starts from factory settings.
+        import bpy
+
+        bpy.context.preferences.system.anisotropic_filter = "FILTER_0"
     else:
         scene.cycles.samples = samples
         scene.cycles.device = "CPU"

@@ -37,7 +37,7 @@ class LightingParams:
         cli="shading",
     )
     point_light: float = param(
-        20000.0,
+        3000.0,
         "Point Light",
         "Power of the warm point light over the island (W, 0: off)",
         minimum=0.0,
@@ -45,7 +45,7 @@ class LightingParams:
         live=True,
     )
     spot_light: float = param(
-        200000.0,
+        30000.0,
         "Spot Light",
         "Power of the spot light shining down on the island (W, 0: off)",
         minimum=0.0,

@@ -23,7 +23,10 @@ so the sun rises in the east, culminates in the south at noon (northern latitude
 sets in the west. Over an animation the time is
 ``t = time_of_day + 24 * (frame - frame_start) / day_length``.
 
-Sun light: strength ``sun_strength * smoothstep(0, 10 deg, elevation)`` (zero below the
+The whole path is turned by ``sun_heading`` about the vertical (where the island's
+"north" is relative to +Y), which lets a sunset come from behind the camera.
+
+Sun light: strength ``sun_strength * smoothstep(0, 5 deg, elevation)`` (zero below the
 horizon: no direct sunlight at night), colour from white towards orange-red as the sun
 gets low (the longer path through the air removes blue first). Moon light: the opposite
 direction, strength ``moon_strength * smoothstep(0, 8 deg, -elevation)``, bluish. The night
@@ -61,7 +64,7 @@ SKY_TYPES = (
 )
 DECLINATION = math.radians(15.0)
 """Declination of the sun (a late-spring day): fixed, the cycle is one day."""
-SUN_FADE = math.radians(10.0)
+SUN_FADE = math.radians(5.0)
 MOON_FADE = math.radians(8.0)
 NIGHT_FADE = math.radians(6.0)
 WARM_RANGE = math.radians(35.0)
@@ -76,9 +79,9 @@ class SkyParams:
     """Sky, sun, moon and the day-night cycle. All settings apply live."""
 
     time_of_day: float = param(
-        18.3,
+        18.4,
         "Time of Day",
-        "Hour of the day at the first frame (0-24; 12 is noon, 18.3 golden hour)",
+        "Hour of the day at the first frame (0-24; 12 is noon, 18.4 golden hour)",
         minimum=0.0,
         maximum=24.0,
         live=True,
@@ -108,19 +111,33 @@ class SkyParams:
         maximum=80.0,
         live=True,
     )
+    sun_heading: float = param(
+        35.0,
+        "Sun Heading",
+        "Turns the sun's path about the vertical, in degrees (0: sets due west)",
+        minimum=-180.0,
+        maximum=180.0,
+        live=True,
+    )
     sky_type: str = param(
-        "MULTIPLE_SCATTERING", "Sky Type", "Physical sky model", choices=SKY_TYPES, live=True
+        "MULTIPLE_SCATTERING",
+        "Sky Type",
+        "Physical sky model",
+        choices=SKY_TYPES,
+        live=True,
+        cli="sky-type",
     )
     sky_strength: float = param(
-        0.35,
+        0.25,
         "Sky Strength",
         "Brightness of the sky (light and background)",
         minimum=0.0,
         maximum=10.0,
         live=True,
+        cli="sky-strength",
     )
     sun_strength: float = param(
-        4.0,
+        5.0,
         "Sun Strength",
         "Sun light strength when the sun is high (W/m²)",
         minimum=0.0,
@@ -181,8 +198,10 @@ def time_at_frame(params: SkyParams, frame: float, frame_start: int = 1) -> floa
     return (params.time_of_day + 24.0 * (frame - frame_start) / params.day_length) % 24.0
 
 
-def sun_vector(hour: float | np.ndarray, latitude: float = 40.0) -> np.ndarray:
-    """Unit vector from the ground towards the sun, ``(..., 3)`` as (east, north, up).
+def sun_vector(
+    hour: float | np.ndarray, latitude: float = 40.0, heading: float = 0.0
+) -> np.ndarray:
+    """Unit vector from the ground towards the sun, ``(..., 3)`` in world X, Y, Z.
 
     Parameters
     ----------
@@ -190,10 +209,16 @@ def sun_vector(hour: float | np.ndarray, latitude: float = 40.0) -> np.ndarray:
         Time of day in hours (any shape).
     latitude:
         Degrees north.
+    heading:
+        Degrees the path is turned counter-clockwise about +Z (0: east is +X).
     """
     a, b, c, d, e = _coefficients(latitude)
     h = (np.asarray(hour, float) - 12.0) * (math.pi / 12.0)
-    return np.stack([-e * np.sin(h), c - d * np.cos(h), a + b * np.cos(h)], axis=-1)
+    east, north = -e * np.sin(h), c - d * np.cos(h)
+    th = math.radians(heading)
+    x = math.cos(th) * east - math.sin(th) * north
+    y = math.sin(th) * east + math.cos(th) * north
+    return np.stack([x, y, a + b * np.cos(h)], axis=-1)
 
 
 def sun_elevation(hour: float | np.ndarray, latitude: float = 40.0) -> np.ndarray:
@@ -201,12 +226,14 @@ def sun_elevation(hour: float | np.ndarray, latitude: float = 40.0) -> np.ndarra
     return np.arcsin(np.clip(sun_vector(hour, latitude)[..., 2], -1.0, 1.0))
 
 
-def sun_azimuth(hour: float | np.ndarray, latitude: float = 40.0) -> np.ndarray:
-    """Azimuth in radians from north (+Y) clockwise towards east (+X).
+def sun_azimuth(
+    hour: float | np.ndarray, latitude: float = 40.0, heading: float = 0.0
+) -> np.ndarray:
+    """Azimuth in radians from +Y clockwise towards +X.
 
     This is Blender 5's Sky Texture ``sun_rotation`` convention.
     """
-    v = sun_vector(hour, latitude)
+    v = sun_vector(hour, latitude, heading)
     return np.arctan2(v[..., 0], v[..., 1])
 
 
@@ -223,10 +250,9 @@ def sun_strength(elevation: float | np.ndarray, strength: float) -> np.ndarray:
 def sun_colour(elevation: float | np.ndarray) -> np.ndarray:
     """Linear RGB of the sun light, ``(..., 3)``: orange-red low, near white high.
 
-    ``colour = low + (high - low) * w`` with ``w = clamp(elevation / 35 deg, 0, 1) ** 0.5``
-    (the square root makes the warm tint fade fast once the sun is up).
+    ``colour = low + (high - low) * w`` with ``w = clamp(elevation / 35 deg, 0, 1)``.
     """
-    w = np.sqrt(np.clip(np.asarray(elevation, float) / WARM_RANGE, 0.0, 1.0))[..., None]
+    w = np.clip(np.asarray(elevation, float) / WARM_RANGE, 0.0, 1.0)[..., None]
     low, high = np.asarray(_SUN_LOW), np.asarray(_SUN_HIGH)
     return low + (high - low) * w
 
@@ -307,15 +333,16 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
     north = f"({_num(c)}-{_num(d)}*cos({h}))"
     east = f"(-{_num(e)}*sin({h}))"
     el = f"asin(clamp({up},-1,1))"
-    w = f"sqrt(clamp({el}/{_num(WARM_RANGE)},0,1))"
+    th = f"({_num(math.radians(params.sun_heading))})"
+    w = f"clamp({el}/{_num(WARM_RANGE)},0,1)"
     low, high = _SUN_LOW, _SUN_HIGH
     out = {
         "elevation": el,
-        "azimuth": f"atan2({east},{north})",
+        "azimuth": f"atan2({east},{north})-{th}",
         "sun_rot_x": f"acos(clamp({up},-1,1))",
-        "sun_rot_z": f"atan2({east},-{north})",
+        "sun_rot_z": f"atan2({east},-{north})+{th}",
         "moon_rot_x": f"acos(clamp(-{up},-1,1))",
-        "moon_rot_z": f"atan2(-{east},{north})",
+        "moon_rot_z": f"atan2(-{east},{north})+{th}",
         "sun_energy": f"{_num(params.sun_strength)}*smoothstep(0,{_num(SUN_FADE)},{el})",
         "moon_energy": f"{_num(params.moon_strength)}*smoothstep(0,{_num(MOON_FADE)},-{el})",
         "night": f"smoothstep(0,{_num(NIGHT_FADE)},-{el})",

@@ -25,9 +25,9 @@ __all__ = ["WaterParams", "WAVES", "NORMAL_SCROLL", "wave_height_at"]
 
 # (direction in degrees, wavelength in metres, share of wave_height, speed factor, phase)
 WAVES: tuple[tuple[float, float, float, float, float], ...] = (
-    (20.0, 90.0, 0.5, 1.0, 0.0),
-    (-35.0, 55.0, 0.3, 0.8, 1.3),
-    (110.0, 34.0, 0.2, 0.6, 2.1),
+    (20.0, 90.0, 0.55, 1.0, 0.0),
+    (-35.0, 57.0, 0.3, 0.8, 1.3),
+    (110.0, 41.0, 0.15, 0.6, 2.1),
 )
 """Three wave trains from different directions (their shares sum to 1)."""
 
@@ -44,7 +44,7 @@ class WaterParams:
 
     enabled: bool = param(True, "Water", "Build the animated sea surface")
     resolution: int = param(
-        192,
+        256,
         "Resolution",
         "Grid vertices per side of the sea mesh (waves need a few per wavelength)",
         minimum=8,

@@ -28,6 +28,7 @@ SHADING_PROP = "ci_shading"
 # Shaded objects: role → (specular grey, shininess factor of LightingParams.shininess)
 SHADED = {"terrain": (None, 1.0), "sea": (1.0, 8.0)}
 POINT_COLOUR = (1.0, 0.72, 0.45)
+PIXEL_PROPS = ("ci_sun_l", "ci_sun_c", "ci_pt_p", "ci_pt_c", "ci_sp_p", "ci_sp_d", "ci_sp_c")
 SPOT_COLOUR = (0.85, 0.9, 1.0)
 
 
@@ -106,12 +107,15 @@ def attach(
         ("Point", "pt", point, "POINT"),
         ("Spot", "sp", spot, "SPOT"),
     )
+    # The per-pixel shader's light data: 4-float object properties (EEVEE reads at most
+    # 8 object attributes per material, so the scalars ride in the 4th components).
+    for prop in PIXEL_PROPS:
+        if prop not in ob or len(ob[prop]) != 4:
+            ob[prop] = (0.0, 0.0, 1.0, 0.0)
     for name, short, light, kind in lights:
         mod[_ident(group, name)] = light
         colour = _ident(group, f"{name} Colour")
         for path in (f'modifiers["{MODIFIER}"]["{colour}"]', f'["ci_{short}_c"]'):
-            if path.startswith('["'):
-                ob[f"ci_{short}_c"] = (0.0, 0.0, 0.0)
             for i in range(3):
                 if light is None:
                     continue
@@ -123,7 +127,8 @@ def attach(
                     [("c", light.data, f"color[{i}]"), ("e", light.data, "energy")],
                 )
     # Directions and positions from the lights' world matrices (column 2 = local +Z,
-    # column 3 = location): the sun's +Z points at the sun, a spot shines along -Z.
+    # column 3 = location): the sun's +Z points at the sun, a spot shines along -Z. An RNA
+    # path indexes a matrix column first: matrix_world[column][row].
     vectors = (
         ("ci_sun_l", sun, 2, "m"),
         ("ci_pt_p", point, 3, "m"),
@@ -131,24 +136,24 @@ def attach(
         ("ci_sp_d", spot, 2, "-m"),
     )
     for prop, light, column, expression in vectors:
-        ob[prop] = (0.0, 0.0, 1.0)
         if light is None:
             continue
         for i in range(3):
             set_driver(
-                ob, f'["{prop}"]', i, expression, [("m", light, f"matrix_world[{i}][{column}]")]
+                ob, f'["{prop}"]', i, expression, [("m", light, f"matrix_world[{column}][{i}]")]
             )
-    ob["ci_sp_k"] = (1.0, 0.0, 0.0)
     if spot is not None:
-        for path in (f'modifiers["{MODIFIER}"]["{_ident(group, "Spot Cone")}"]', '["ci_sp_k"]'):
-            set_driver(ob, path, 0, "cos(s/2)", [("s", spot.data, "spot_size")])
-            set_driver(
-                ob,
-                path,
-                1,
-                "(1-cos(s/2))*b",
-                [("s", spot.data, "spot_size"), ("b", spot.data, "spot_blend")],
-            )
+        cone = f'modifiers["{MODIFIER}"]["{_ident(group, "Spot Cone")}"]'
+        size = [("s", spot.data, "spot_size")]
+        width = [("s", spot.data, "spot_size"), ("b", spot.data, "spot_blend")]
+        # Cone terms: the modifier's Spot Cone (x, y), the shader's ci_pt_c.w, ci_sp_p.w.
+        for path, index, expression, variables in (
+            (cone, 0, "cos(s/2)", size),
+            (cone, 1, "(1-cos(s/2))*b", width),
+            ('["ci_pt_c"]', 3, "cos(s/2)", size),
+            ('["ci_sp_p"]', 3, "(1-cos(s/2))*b", width),
+        ):
+            set_driver(ob, path, index, expression, variables)
     return mod
 
 
@@ -161,7 +166,11 @@ def set_phong_constants(
         return
     value = (float(ambient), float(specular), float(shininess))
     mod[_ident(mod.node_group, "Phong")] = value
-    ob["ci_phong_k"] = value
+    # The shader reads them from the 4th components (see attach()).
+    for prop, v in zip(("ci_sun_l", "ci_sun_c", "ci_pt_p"), value, strict=True):
+        arr = list(ob[prop])
+        arr[3] = v
+        ob[prop] = arr
     ob.update_tag()
 
 

@@ -26,12 +26,12 @@ SEA_SCALE = 3.0
 def sea_axis(resolution: int, extent: float) -> np.ndarray:
     """Vertex coordinates along one side of the sea grid, dense at the island.
 
-    ``x = R * (0.35 u + 0.65 u^3)`` for ``u`` in [-1, 1] and ``R = SEA_SCALE * extent``:
-    the spacing at the centre is about a third of a uniform grid's, and grows towards the
-    far sea, where the camera sees the waves only as a texture.
+    ``x = R * (0.2 u + 0.8 u^3)`` for ``u`` in [-1, 1] and ``R = SEA_SCALE * extent``:
+    the spacing at the centre is a fifth of a uniform grid's, and grows towards the far
+    sea, where the camera sees the waves only as a texture.
     """
     u = np.linspace(-1.0, 1.0, resolution)
-    return (SEA_SCALE * extent * (0.35 * u + 0.65 * u**3)).astype(np.float32)
+    return (SEA_SCALE * extent * (0.2 * u + 0.8 * u**3)).astype(np.float32)
 
 
 def _sea_mesh(resolution: int, extent: float) -> bpy.types.Mesh:

@@ -1,0 +1,451 @@
+"""The island's look, measured on real renders and evaluated geometry.
+
+Sky and day-night cycle (EEVEE: the look depends on it), terrain and water materials and
+the Phong / Gouraud models against the numpy reference (Cycles: the same node trees, far
+cheaper on this CPU-only machine).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from chance_island_addon import api, nodes  # noqa: E402
+from chance_island_addon.core import lighting as ref  # noqa: E402
+from chance_island_addon.core import sky as core_sky  # noqa: E402
+from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.core.water import wave_height_at  # noqa: E402
+from chance_island_addon.scene import collections, lighting  # noqa: E402
+from chance_island_addon.ui import props  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _no_anisotropic_filtering():
+    # Software OpenGL (llvmpipe) is pathologically slow with it (see scripts/render.py).
+    bpy.context.preferences.system.anisotropic_filter = "FILTER_0"
+
+
+def island(scene, **parts):
+    values = {"terrain": {"size": 64, "seed": 3}}
+    for part, fields in parts.items():
+        values.setdefault(part, {}).update(fields)
+    params = IslandParams.from_values(values)
+    props.write_params(scene, params)
+    api.generate_island(scene, params)
+    scene.frame_set(scene.frame_start)
+    return params
+
+
+def render(scene, path, engine="CYCLES", exr=False):
+    scene.render.engine = "BLENDER_EEVEE" if engine == "EEVEE" else "CYCLES"
+    scene.eevee.taa_render_samples = 1
+    scene.cycles.samples = 1
+    scene.cycles.use_denoising = False
+    scene.cycles.filter_width = 0.01  # one ray through the pixel centre
+    scene.render.filter_size = 0.0  # EEVEE: no film filter either
+    scene.render.image_settings.file_format = "OPEN_EXR" if exr else "PNG"
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    img = bpy.data.images.load(str(path))
+    w, h = img.size
+    px = np.empty(w * h * 4, np.float32)
+    img.pixels.foreach_get(px)
+    bpy.data.images.remove(img)
+    return px.reshape(h, w, 4)
+
+
+# ------------------------------------------------------------------------- sky
+
+
+def test_drivers_move_sun_and_sky_together_over_the_day(clean_scene):
+    params = island(clean_scene, sky={"time_of_day": 6.0, "day_length": 96})
+    sky_p = params.sky
+    sun = collections.find_object(clean_scene, "sun")
+    moon = collections.find_object(clean_scene, "moon")
+    sky_node = clean_scene.world.node_tree.nodes["sky"]
+    drivers = [fc.driver for fc in sun.animation_data.drivers]
+    drivers += [fc.driver for fc in clean_scene.world.node_tree.animation_data.drivers]
+    assert drivers and all(d.is_simple_expression and d.is_valid for d in drivers)
+    for frame in (1, 13, 30, 49, 70, 90):
+        clean_scene.frame_set(frame)
+        t = core_sky.time_at_frame(sky_p, frame, clean_scene.frame_start)
+        el = float(core_sky.sun_elevation(t, sky_p.latitude))
+        direction = core_sky.sun_vector(t, sky_p.latitude, sky_p.sun_heading)
+        # The sun light shines along -Z: its +Z axis points at the sun.
+        z_axis = np.array(sun.matrix_world.col[2][:3])
+        np.testing.assert_allclose(z_axis, direction, atol=1e-4)
+        np.testing.assert_allclose(np.array(moon.matrix_world.col[2][:3]), -direction, atol=1e-4)
+        assert sky_node.sun_elevation == pytest.approx(el, abs=1e-4)
+        az = float(core_sky.sun_azimuth(t, sky_p.latitude, sky_p.sun_heading))
+        assert math.cos(sky_node.sun_rotation - az) == pytest.approx(1.0, abs=1e-6)
+        assert sun.data.energy == pytest.approx(core_sky.sun_strength(el, sky_p.sun_strength))
+        if el < 0:
+            assert sun.data.energy == 0.0  # below the horizon: no direct sunlight
+            assert moon.data.energy > 0.0
+
+
+def test_sky_is_brightest_towards_the_sun(clean_scene, tmp_path):
+    """Sky Texture and sun light agree on where the sun is: look towards it, then away."""
+    from mathutils import Vector
+
+    island(clean_scene, sky={"time_of_day": 18.0, "animate": False})
+    for ob in list(clean_scene.objects):
+        ob.hide_render = ob.get("ci_role") != "camera"
+    cam = clean_scene.camera
+    cam.data.type = "PERSP"
+    cam.location = (0, 0, 0)
+    clean_scene.render.resolution_x, clean_scene.render.resolution_y = 16, 16
+    sun = collections.find_object(clean_scene, "sun")
+    d = np.array(sun.matrix_world.col[2][:3])
+    mean = {}
+    for name, sign in (("towards", 1.0), ("away", -1.0)):
+        look = Vector((sign * d[0], sign * d[1], 0.12)).normalized()
+        cam.rotation_euler = look.to_track_quat("-Z", "Y").to_euler()
+        mean[name] = render(clean_scene, tmp_path / f"{name}.exr", exr=True)[..., :3].mean()
+    assert mean["towards"] > 1.5 * mean["away"], mean
+
+
+def test_noon_sunset_midnight_renders(clean_scene, tmp_path):
+    # The gimbal's orbit light and lighthouse (another part) would light the night.
+    island(clean_scene, sky={"animate": False}, hierarchy={"enabled": False})
+    clean_scene.eevee.use_shadows = False
+    sky = clean_scene.chance_island.sky
+    means = {}
+    for name, hour in (("noon", 12.0), ("sunset", 18.4), ("midnight", 0.0)):
+        sky.time_of_day = hour  # live: rewrites the drivers, no regeneration
+        clean_scene.frame_set(clean_scene.frame_start)
+        px = render(clean_scene, tmp_path / f"{name}.png", engine="EEVEE")
+        means[name] = px[..., :3].reshape(-1, 3).mean(axis=0)
+    noon, sunset, midnight = means["noon"], means["sunset"], means["midnight"]
+    assert noon.mean() > 6.0 * midnight.mean(), means
+    assert sunset[0] / sunset[2] > 1.15 * noon[0] / noon[2], means
+    assert midnight.mean() > 0.002  # moon and stars: not pitch black
+
+
+# ---------------------------------------------------------------------- terrain
+
+
+def _top_down(scene, size=96):
+    """Orthographic camera straight down on the whole map; returns (camera, extent)."""
+    terrain = collections.find_object(scene, "terrain")
+    extent = terrain["ci_extent"]
+    cam = scene.camera
+    cam.data.type = "ORTHO"
+    cam.data.ortho_scale = extent
+    cam.location = (0, 0, 500)
+    cam.rotation_euler = (0, 0, 0)
+    cam.data.clip_end = 2000
+    scene.render.resolution_x = scene.render.resolution_y = size
+    for ob in scene.objects:
+        ob.hide_render = ob.get("ci_role") not in ("terrain", "sun", "camera")
+    return extent
+
+
+def _cells(maps_heights, size, mask):
+    """Pixel (row, col) of heightmap cells where ``mask`` holds, for a top-down render."""
+    n = maps_heights.shape[0]
+    iy, ix = np.nonzero(mask)
+    rows = np.clip(np.round(iy / (n - 1) * (size - 1)).astype(int), 0, size - 1)
+    cols = np.clip(np.round(ix / (n - 1) * (size - 1)).astype(int), 0, size - 1)
+    return rows, cols
+
+
+def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
+    params = island(clean_scene, sky={"time_of_day": 12.0, "animate": False})
+    from chance_island_addon.core.terrain import generate_terrain
+
+    maps = generate_terrain(params.terrain)
+    size = 96
+    _top_down(clean_scene, size)
+    px = render(clean_scene, tmp_path / "top.exr", exr=True)[..., :3]
+    h, slope, top = maps.heights, maps.slope, maps.heights.max()
+    interior = np.zeros_like(h, bool)
+    interior[2:-2, 2:-2] = True
+    groups = {
+        "snow": interior & (h > 0.88 * top) & (slope < 0.8),
+        "grass": interior & (h > 8) & (h < 0.4 * top) & (slope < 0.3),
+        "sand": interior & (h > 0.05) & (h < 0.9) & (slope < 1.0),
+        "rock": interior & (h < 0.6 * top) & (slope > 1.6),
+    }
+    colour = {}
+    for name, mask in groups.items():
+        rows, cols = _cells(h, size, mask)
+        assert rows.size >= 1, f"no {name} cells in this island"
+        colour[name] = px[rows, cols].mean(axis=0)
+    snow, grass, sand, rock = (colour[k] for k in ("snow", "grass", "sand", "rock"))
+    assert snow.min() > 1.5 * grass.max(), colour  # white peaks
+    assert grass[1] > grass[0] and grass[1] > grass[2], colour  # green
+    assert sand[0] > sand[2] * 1.15 and sand.mean() > grass.mean(), colour  # sandy
+    rock_sat = (rock.max() - rock.min()) / rock.max()
+    grass_sat = (grass.max() - grass.min()) / grass.max()
+    assert rock_sat < 0.5 * grass_sat, colour  # grey rock on steep faces
+
+
+def test_terrain_normal_map_is_visible(clean_scene, tmp_path):
+    island(clean_scene, sky={"time_of_day": 10.0, "animate": False})
+    _top_down(clean_scene, 64)
+    nt = collections.find_object(clean_scene, "terrain").data.materials[0].node_tree
+    with_map = render(clean_scene, tmp_path / "a.exr", exr=True)[..., :3]
+    nt.nodes["normal_map"].inputs["Strength"].default_value = 0.0
+    without = render(clean_scene, tmp_path / "b.exr", exr=True)[..., :3]
+    land = without.sum(axis=-1) > 0.05
+    diff = np.abs(with_map - without).sum(axis=-1)[land]
+    assert diff.mean() > 0.02, diff.mean()
+
+
+# ------------------------------------------------------------------------ water
+
+
+def _sea_positions(scene, frame):
+    scene.frame_set(frame)
+    sea = collections.find_object(scene, "sea")
+    ev = sea.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    me = ev.to_mesh()
+    co = np.empty(len(me.vertices) * 3, np.float32)
+    me.attributes["position"].data.foreach_get("vector", co)
+    uv = np.empty(len(me.vertices) * 3, np.float32)
+    me.attributes["ci_uv_a"].data.foreach_get("vector", uv)
+    ev.to_mesh_clear()
+    return co.reshape(-1, 3), uv.reshape(-1, 3)
+
+
+def test_waves_move_and_match_reference(clean_scene):
+    params = island(clean_scene, water={"resolution": 24, "wave_height": 1.5})
+    fps = clean_scene.render.fps / clean_scene.render.fps_base
+    co1, uv1 = _sea_positions(clean_scene, 1)
+    co2, uv2 = _sea_positions(clean_scene, 25)
+    for frame, co in ((1, co1), (25, co2)):
+        expected = wave_height_at(
+            co[:, 0], co[:, 1], frame / fps, params.water.wave_height, params.water.wave_speed
+        )
+        np.testing.assert_allclose(co[:, 2], expected, atol=2e-3)
+    assert np.abs(co2[:, 2] - co1[:, 2]).mean() > 0.1
+    assert np.abs(uv2 - uv1).max() > 0.01  # the normal-map coordinates scroll
+    clean_scene.chance_island.water.wave_height = 0.0  # live
+    co3, _ = _sea_positions(clean_scene, 25)
+    assert np.abs(co3[:, 2]).max() < 1e-6
+
+
+def test_water_ripples_scroll_and_depth_colours(clean_scene, tmp_path):
+    island(
+        clean_scene,
+        sky={"time_of_day": 11.0, "animate": False},
+        water={"resolution": 64, "wave_height": 0.0},
+    )
+    extent = _top_down(clean_scene, 64)
+    for ob in clean_scene.objects:
+        ob.hide_render = ob.get("ci_role") not in ("sea", "sun", "camera")
+    a = render(clean_scene, tmp_path / "w1.exr", exr=True)[..., :3]
+    clean_scene.frame_set(40)
+    b = render(clean_scene, tmp_path / "w2.exr", exr=True)[..., :3]
+    assert np.abs(a - b).mean() > 0.005  # the two normal maps scrolled
+    # Depth colour: water over the shelf next to the coast is greener than the open sea.
+    from chance_island_addon.core.terrain import generate_terrain
+
+    maps = generate_terrain(IslandParams.from_values({"terrain": {"size": 64, "seed": 3}}).terrain)
+    h = maps.heights
+    rows, cols = _cells(h, 64, (h < -0.3) & (h > -2.0))
+    deep_r, deep_c = _cells(h, 64, h < -40.0)
+    assert rows.size and deep_r.size
+    shallow, deep = a[rows, cols].mean(axis=0), a[deep_r, deep_c].mean(axis=0)
+    assert shallow[1] / shallow[2] > 1.3 * deep[1] / deep[2], (shallow, deep)
+    assert extent > 0
+    clean_scene.chance_island.water.normal_strength = 0.0  # live: ripples off
+    clean_scene.frame_set(1)
+    c = render(clean_scene, tmp_path / "w3.exr", exr=True)[..., :3]
+    clean_scene.frame_set(40)
+    d = render(clean_scene, tmp_path / "w4.exr", exr=True)[..., :3]
+    assert np.abs(c - d).mean() < 0.2 * np.abs(a - b).mean()
+
+
+# --------------------------------------------------------------------- lighting
+
+
+def _coarse_scene(scene):
+    """A 3x3-quad triangulated plane, a sun, a close point light and a spot, a camera."""
+    n = 4
+    axis = np.linspace(-1.0, 1.0, n)
+    verts = [(x, y, 0.0) for y in axis for x in axis]
+    faces = []
+    for j in range(n - 1):
+        for i in range(n - 1):
+            a, b, c, d = j * n + i, j * n + i + 1, (j + 1) * n + i + 1, (j + 1) * n + i
+            faces += [(a, b, c), (a, c, d)]
+    me = bpy.data.meshes.new("coarse")
+    me.from_pydata(verts, [], faces, shade_flat=False)
+    ob = bpy.data.objects.new("coarse", me)
+    scene.collection.objects.link(ob)
+
+    def light(kind, energy, colour, location, rotation=(0, 0, 0)):
+        data = bpy.data.lights.new(kind, kind)
+        data.energy, data.color = energy, colour
+        lob = bpy.data.objects.new(kind, data)
+        lob.location, lob.rotation_euler = location, rotation
+        scene.collection.objects.link(lob)
+        return lob
+
+    sun = light("SUN", 1.5, (1.0, 0.9, 0.8), (0, 0, 5), (0.6, 0.0, 0.8))
+    point = light("POINT", 60.0, (1.0, 0.8, 0.6), (0.23, -0.17, 0.35))
+    spot = light("SPOT", 400.0, (0.6, 0.8, 1.0), (-0.3, 0.5, 1.2), (0.2, 0.1, 0.0))
+    spot.data.spot_size, spot.data.spot_blend = math.radians(50), 0.2
+    cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+    cam.location = (0.1, 0.05, 3.0)
+    cam.data.lens, cam.data.sensor_width = 50.0, 36.0
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    group = nodes.build_group(lighting.GROUP)
+    lighting.attach(ob, group, sun, point, spot)
+    lighting.set_phong_constants(ob, 0.05, 0.8, 30.0)
+    mat = bpy.data.materials.new("phong")
+    nt = mat.node_tree
+    nt.nodes.clear()
+    shading = nt.nodes.new("ShaderNodeGroup")
+    shading.node_tree = nodes.build_group("CI Shading Models")
+    geo = nt.nodes.new("ShaderNodeNewGeometry")
+    bsdf = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    shading.inputs["Colour"].default_value = (0.7, 0.6, 0.5, 1.0)
+    nt.links.new(geo.outputs["Normal"], shading.inputs["Normal"])
+    nt.links.new(bsdf.outputs[0], shading.inputs["PBR"])
+    nt.links.new(shading.outputs[0], out.inputs["Surface"])
+    me.materials.append(mat)
+    scene.render.resolution_x = scene.render.resolution_y = 48
+    scene.view_settings.view_transform = "Standard"
+    scene.world = None
+    return ob, sun, point, spot, cam
+
+
+def _reference(scene, ob, sun, point, spot, cam, model):
+    """numpy Blinn-Phong (core.lighting) at every pixel centre of the plane."""
+    from chance_island_addon.core.shading import light_scale
+
+    dg = bpy.context.evaluated_depsgraph_get()
+    scene.frame_set(scene.frame_current)
+    size = scene.render.resolution_x
+    half = cam.data.sensor_width / (2 * cam.data.lens) * cam.location.z
+    t = (np.arange(size) + 0.5) / size * 2 - 1
+    xs = cam.location.x + t * half
+    ys = cam.location.y + t * half
+    px, py = np.meshgrid(xs, ys)  # rows from the bottom, like Blender's pixels
+    pts = np.stack([px, py, np.zeros_like(px)], axis=-1)
+
+    def col(light, kind):
+        ev = light.evaluated_get(dg)
+        return tuple(np.array(ev.data.color) * ev.data.energy * light_scale(kind))
+
+    lights = [
+        ref.Light(
+            "SUN",
+            col(sun, "SUN"),
+            1.0,
+            tuple(-np.array(sun.matrix_world.col[2][:3])),
+            ambient=(0.05, 0.05, 0.05),
+        ),
+        ref.Light(
+            "POINT",
+            col(point, "POINT"),
+            1.0,
+            position=tuple(point.location),
+            attenuation=(0, 0, 1),
+        ),
+        ref.Light(
+            "SPOT",
+            col(spot, "SPOT"),
+            1.0,
+            tuple(-np.array(spot.matrix_world.col[2][:3])),
+            tuple(spot.location),
+            spot_angle=spot.data.spot_size,
+            spot_blend=spot.data.spot_blend,
+            attenuation=(0, 0, 1),
+        ),
+    ]
+    material = ref.PhongMaterial((1.0, 1.0, 1.0), (0.8, 0.8, 0.8), 30.0)
+    tex = np.array([0.7, 0.6, 0.5])
+    eye = np.array(cam.location)
+    inside = (np.abs(px) < 0.97) & (np.abs(py) < 0.97)
+    if model == "PHONG":
+        out = ref.shade(pts, np.array([0.0, 0.0, 1.0]), eye, material, lights, tex)
+        return out, inside
+    # Gouraud: equation 6 at the vertices, interpolated inside each triangle.
+    me = ob.data
+    v = np.array([vv.co[:] for vv in me.vertices])
+    nrm = np.tile([0.0, 0.0, 1.0], (len(v), 1))
+    n = 4
+    step = 2.0 / (n - 1)
+    i = np.clip(((px + 1) // step).astype(int), 0, n - 2)
+    j = np.clip(((py + 1) // step).astype(int), 0, n - 2)
+    fx, fy = (px + 1) / step - i, (py + 1) / step - j
+    upper = fy > fx  # triangle (a, c, d) of the quad, else (a, b, c)
+    a = j * n + i
+    b, c, d = a + 1, a + n + 1, a + n
+    tri = np.where(upper[..., None], np.stack([a, c, d], -1), np.stack([a, b, c], -1))
+    w = np.where(
+        upper[..., None],
+        np.stack([1 - fy, fx, fy - fx], -1),
+        np.stack([1 - fx, fx - fy, fy], -1),
+    )
+    faces = tri.reshape(-1, 3)
+    out = ref.shade_gouraud(
+        v, nrm, faces, np.arange(len(faces)), w.reshape(-1, 3), eye, material, lights, tex
+    )
+    return out.reshape(pts.shape), inside
+
+
+@pytest.mark.parametrize("model", ["PHONG", "GOURAUD"])
+def test_phong_and_gouraud_match_numpy_reference(clean_scene, tmp_path, model):
+    ob, sun, point, spot, cam = _coarse_scene(clean_scene)
+    lighting.set_shading_model(clean_scene, model)
+    img = render(clean_scene, tmp_path / f"{model}.exr", exr=True)[..., :3]
+    expected, inside = _reference(clean_scene, ob, sun, point, spot, cam, model)
+    err = np.abs(img - expected)[inside]
+    assert np.median(err) < 2e-3, np.median(err)
+    assert np.percentile(err, 95) < 0.02 * expected[inside].max(), np.percentile(err, 95)
+
+
+def test_phong_and_gouraud_highlights_differ(clean_scene, tmp_path):
+    _coarse_scene(clean_scene)
+    out = {}
+    for model in ("PHONG", "GOURAUD", "PBR"):
+        lighting.set_shading_model(clean_scene, model)  # live, same objects
+        out[model] = render(clean_scene, tmp_path / f"{model}.exr", exr=True)[..., :3]
+    phong, gouraud = out["PHONG"], out["GOURAUD"]
+    # The point light's highlight falls inside a triangle: per pixel it is a sharp peak,
+    # per vertex it is lost or smeared.
+    assert phong.max() > 1.3 * gouraud.max()
+    assert np.abs(phong - gouraud).mean() > 0.01
+    assert np.abs(out["PBR"] - phong).mean() > 0.01
+
+
+def test_shading_switch_is_live_from_the_settings(clean_scene, tmp_path):
+    island(clean_scene, sky={"time_of_day": 12.0, "animate": False})
+    terrain = collections.find_object(clean_scene, "terrain")
+    mesh, material = terrain.data, terrain.data.materials[0]
+    lit = clean_scene.chance_island.lighting
+    renders = {}
+    for model in ("PBR", "PHONG", "GOURAUD"):
+        lit.shading_model = model
+        assert clean_scene["ci_shading"] == {"PBR": 0, "PHONG": 1, "GOURAUD": 2}[model]
+        renders[model] = render(clean_scene, tmp_path / f"{model}.png")[..., :3]
+    assert terrain.data is mesh and terrain.data.materials[0] is material  # not rebuilt
+    assert np.abs(renders["PHONG"] - renders["GOURAUD"]).mean() > 0.002
+    assert np.abs(renders["PBR"] - renders["PHONG"]).mean() > 0.01
+
+
+def test_cli_look_flags():
+    import importlib.util
+
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "render.py")
+    spec = importlib.util.spec_from_file_location("ci_render_cli", path)
+    cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cli)
+    args = cli.build_parser().parse_args(
+        ["--time-of-day", "7.5", "--day-length", "120", "--shading", "gouraud"]
+    )
+    params = cli.island_params(args)
+    assert params.sky.time_of_day == 7.5 and params.sky.day_length == 120
+    assert params.lighting.shading_model == "GOURAUD"

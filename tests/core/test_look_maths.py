@@ -1,0 +1,150 @@
+"""Sky, water and lighting settings and their maths (no bpy)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from chance_island_addon.core import sky
+from chance_island_addon.core.island import PARTS, IslandParams
+from chance_island_addon.core.shading import SHADING_INDEX, LightingParams, light_scale
+from chance_island_addon.core.sky import SkyParams
+from chance_island_addon.core.water import WAVES, WaterParams, wave_height_at
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def test_parts_registered_with_cli_names_and_live_flags():
+    assert PARTS["sky"] is SkyParams and PARTS["water"] is WaterParams
+    assert PARTS["lighting"] is LightingParams
+    from chance_island_addon.core.params import field_specs
+
+    specs = {f.name: s for f, s in field_specs(SkyParams)}
+    assert specs["time_of_day"].cli == "time-of-day" and specs["time_of_day"].live
+    assert specs["day_length"].cli == "day-length" and specs["day_length"].live
+    lspecs = {f.name: s for f, s in field_specs(LightingParams)}
+    assert lspecs["shading_model"].cli == "shading" and lspecs["shading_model"].live
+    assert [c[0] for c in lspecs["shading_model"].choices] == ["PBR", "PHONG", "GOURAUD"]
+    assert SHADING_INDEX == {"PBR": 0, "PHONG": 1, "GOURAUD": 2}
+
+
+@pytest.mark.parametrize(
+    "part, field, value",
+    [("sky", "time_of_day", 25.0), ("sky", "day_length", 0), ("water", "wave_height", -1.0)],
+)
+def test_validation_names_the_field(part, field, value):
+    with pytest.raises(ValueError, match=field):
+        IslandParams.from_values({part: {field: value}})
+
+
+def test_sun_path_rises_east_culminates_south_sets_west():
+    assert sky.sun_elevation(12.0) == pytest.approx(math.radians(90 - 40 + 15))
+    east, north, up = sky.sun_vector(12.0)
+    assert north < 0 and abs(east) < 1e-12 and up > 0  # south at noon
+    assert sky.sun_vector(8.0)[0] > 0  # morning: east
+    assert sky.sun_vector(17.0)[0] < 0  # evening: west
+    assert sky.sun_elevation(0.0) < 0  # midnight: below the horizon
+    hours = np.linspace(0, 24, 97)
+    v = sky.sun_vector(hours)
+    np.testing.assert_allclose(np.linalg.norm(v, axis=-1), 1.0, atol=1e-12)
+
+
+def test_golden_hour_default_and_hour_for_elevation():
+    p = SkyParams()
+    el = math.degrees(float(sky.sun_elevation(p.time_of_day, p.latitude)))
+    assert 3.0 < el < 10.0, el
+    t = sky.hour_for_elevation(el, p.latitude)
+    assert t == pytest.approx(p.time_of_day)
+    with pytest.raises(ValueError):
+        sky.hour_for_elevation(80.0, 40.0)
+
+
+def test_sun_light_follows_elevation():
+    assert sky.sun_strength(-0.01, 4.0) == 0.0  # below the horizon: no direct sunlight
+    assert sky.sun_strength(0.0, 4.0) == 0.0
+    assert sky.sun_strength(math.radians(30), 4.0) == pytest.approx(4.0)
+    low, high = sky.sun_colour(math.radians(3)), sky.sun_colour(math.radians(60))
+    assert low[0] / low[2] > 2.0 * high[0] / high[2]  # warm at sunset
+    assert sky.moon_strength(math.radians(-20), 0.1) == pytest.approx(0.1)
+    assert sky.moon_strength(math.radians(20), 0.1) == 0.0
+    assert sky.night_factor(math.radians(-20)) == 1.0 and sky.night_factor(0.3) == 0.0
+
+
+def test_time_at_frame_and_euler():
+    p = SkyParams(time_of_day=6.0, day_length=240)
+    assert sky.time_at_frame(p, 1) == 6.0
+    assert sky.time_at_frame(p, 61) == pytest.approx(12.0)
+    assert sky.time_at_frame(p, 241) == pytest.approx(6.0)
+    assert sky.time_at_frame(SkyParams(animate=False, time_of_day=9.0), 100) == 9.0
+    d = sky.sun_vector(15.0)
+    x, _, z = sky.sun_euler(d)
+    minus_z = np.array([-math.sin(z) * math.sin(x), math.cos(z) * math.sin(x), -math.cos(x)])
+    np.testing.assert_allclose(minus_z, -d, atol=1e-12)
+
+
+def _eval_simple(expr: str, frame: float) -> float:
+    """Evaluate a driver expression with Python's maths (same functions as Blender's)."""
+
+    def clamp(x, a, b):
+        return min(max(x, a), b)
+
+    def smoothstep(a, b, x):
+        t = clamp((x - a) / (b - a), 0.0, 1.0)
+        return t * t * (3 - 2 * t)
+
+    env = {k: getattr(math, k) for k in ("sin", "cos", "asin", "acos", "atan2", "sqrt")}
+    env.update(clamp=clamp, smoothstep=smoothstep, frame=frame, pi=math.pi)
+    return eval(expr, {"__builtins__": {}}, env)  # noqa: S307 - our own strings
+
+
+@pytest.mark.parametrize("frame", [1, 37, 150, 333])
+def test_driver_expressions_equal_the_numeric_model(frame):
+    p = SkyParams(time_of_day=5.0, day_length=400, latitude=30.0, sun_heading=-50.0)
+    e = sky.driver_expressions(p)
+    t = sky.time_at_frame(p, frame)
+    el = float(sky.sun_elevation(t, p.latitude))
+    assert _eval_simple(e["elevation"], frame) == pytest.approx(el, abs=1e-7)
+    az = float(sky.sun_azimuth(t, p.latitude, p.sun_heading))
+    assert math.cos(_eval_simple(e["azimuth"], frame) - az) == pytest.approx(1.0, abs=1e-9)
+    x, _, z = sky.sun_euler(sky.sun_vector(t, p.latitude, p.sun_heading))
+    assert _eval_simple(e["sun_rot_x"], frame) == pytest.approx(x, abs=1e-7)
+    assert math.cos(_eval_simple(e["sun_rot_z"], frame) - z) == pytest.approx(1.0, abs=1e-9)
+    assert _eval_simple(e["sun_energy"], frame) == pytest.approx(
+        float(sky.sun_strength(el, p.sun_strength)), abs=1e-6
+    )
+    rgb = [_eval_simple(e[f"sun_{c}"], frame) for c in "rgb"]
+    np.testing.assert_allclose(rgb, sky.sun_colour(el), atol=1e-6)
+
+
+def test_waves_reference():
+    p = WaterParams()
+    assert sum(w[2] for w in WAVES) == pytest.approx(1.0)
+    x = np.linspace(-500, 500, 101)
+    z0 = wave_height_at(x, 0.0 * x, 0.0, p.wave_height, p.wave_speed)
+    z1 = wave_height_at(x, 0.0 * x, 2.0, p.wave_height, p.wave_speed)
+    assert np.abs(z0).max() <= p.wave_height + 1e-9
+    assert np.abs(z1 - z0).mean() > 0.1 * p.wave_height  # it moves
+    assert np.all(wave_height_at(x, x, 3.0, 0.0, p.wave_speed) == 0.0)
+
+
+def test_light_scale():
+    assert light_scale("SUN") == pytest.approx(1 / math.pi)
+    assert light_scale("POINT") == light_scale("SPOT") == pytest.approx(1 / (4 * math.pi**2))
+    with pytest.raises(ValueError):
+        light_scale("AREA")
+
+
+def test_phong_terms_specs_are_the_same_equations():
+    """The per-pixel (shader) and per-vertex (geometry nodes) specs share every node."""
+    with open(os.path.join(ROOT, "node_groups", "ci_blinn_phong_terms.json")) as fh:
+        shader = json.load(fh)
+    with open(os.path.join(ROOT, "node_groups", "ci_blinn_phong_terms_gn.json")) as fh:
+        geometry = json.load(fh)
+    assert shader["tree_type"] == "ShaderNodeTree"
+    assert geometry["tree_type"] == "GeometryNodeTree"
+    for key in ("nodes", "links", "interface"):
+        assert shader[key] == geometry[key]
