@@ -94,6 +94,23 @@ def _cullable(scene: bpy.types.Scene) -> list[bpy.types.Object]:
     ]
 
 
+def _pause_geometry_nodes(
+    scene: bpy.types.Scene, cullable: list[bpy.types.Object]
+) -> list[bpy.types.Modifier]:
+    """Switch off (viewport) the node modifiers of island objects whose bounds don't matter."""
+    root = collections.island_root(scene, create=False)
+    keep = set(cullable)
+    paused = []
+    for ob in root.all_objects if root is not None else ():
+        if ob in keep:
+            continue
+        for mod in ob.modifiers:
+            if mod.type == "NODES" and mod.show_viewport:
+                mod.show_viewport = False
+                paused.append(mod)
+    return paused
+
+
 def _world_aabb(ob: bpy.types.Object) -> tuple[np.ndarray, np.ndarray]:
     corners = np.array([tuple(c) for c in ob.bound_box], dtype=float)
     m = np.array(ob.matrix_world)
@@ -139,6 +156,10 @@ def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None)
 
     frusta, mins, maxs = [], [], []
     current = scene.frame_current, scene.frame_subframe
+    # The walk needs transforms only: geometry nodes on objects that are not culled (the
+    # animated sea, rain, scatter, per-vertex shading) would be re-evaluated at every
+    # frame for nothing (the sea alone made culling 240 frames take 13 s).
+    paused = _pause_geometry_nodes(scene, objects)
     try:
         for frame in frame_list:
             scene.frame_set(frame)
@@ -147,6 +168,8 @@ def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None)
             mins.append([b[0] for b in boxes])
             maxs.append([b[1] for b in boxes])
     finally:
+        for mod in paused:
+            mod.show_viewport = True
         scene.frame_set(current[0], subframe=current[1])
 
     culled = []

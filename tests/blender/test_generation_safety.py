@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 
 import numpy as np
 import pytest
@@ -108,7 +109,11 @@ def test_modal_runner_finishes_with_same_island_as_execute(clean_scene):
     runner = operators.GenerateRunner(clean_scene, params(seed=9, size=64))
     seen = []
     result = "RUNNING_MODAL"
-    for _ in range(100000):
+    # Timer events as Blender sends them (the worker thread needs time between them); the
+    # deadline only stops a hung run, it measures nothing.
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline:
+        time.sleep(0.005)
         result = runner.handle("TIMER")
         seen.append((runner.fraction, runner.stage))
         if result != "RUNNING_MODAL":

@@ -138,7 +138,13 @@ def test_point_light_follows_its_sphere_round_the_camera(clean_scene):
 def test_animation_loops(clean_scene, move):
     build(clean_scene, camera={"move": move})
     scene = clean_scene
-    animated = [ob for ob in scene.objects if ob.animation_data or ob.parent or ob.constraints]
+    # The sun and moon follow the day-night cycle (day_length frames), not the frame range.
+    animated = [
+        ob
+        for ob in scene.objects
+        if (ob.animation_data or ob.parent or ob.constraints)
+        and ob.get("ci_role") not in {"sun", "moon"}
+    ]
     assert scene.camera in animated
 
     def pose(frame):
@@ -241,9 +247,13 @@ def test_frustum_agrees_with_world_to_camera_view(clean_scene, fov_deg, width, h
     np.testing.assert_array_equal(ours[clear], blender[clear])
 
 
+# Render tests compare images: a fixed, bright noon keeps their noise floor low.
+NOON = {"time_of_day": 12.0, "animate": False}
+
+
 def _partial_view(scene, **extra):
     """A coast flight rendered for a few frames: the camera sees part of the island."""
-    values = {"camera": {"move": "coast"}, "scatter": {"density": 6.0}}
+    values = {"camera": {"move": "coast"}, "scatter": {"density": 6.0}, "sky": dict(NOON)}
     for k, v in extra.items():
         values.setdefault(k, {}).update(v)
     build(scene, **values)
@@ -344,26 +354,27 @@ def test_render_with_culling_matches_render_without(clean_scene, tmp_path):
     diff = np.abs(a - b).mean()
     assert diff <= 1.2 * noise
     # ... while the scatter itself is clearly in the picture: without it the image changes.
-    build(scene, camera={"move": "coast"}, scatter={"enabled": False})
+    build(scene, camera={"move": "coast"}, scatter={"enabled": False}, sky=dict(NOON))
     scene.frame_set(2)
     c = _render(scene, os.path.join(tmp_path, "none.png"), samples=48)
     effect = np.abs(a - c).mean()
-    print(f"noise {noise:.4f} culled-vs-unculled {diff:.4f} scatter effect {effect:.4f}")
     assert effect > 1.5 * noise and effect > 2.5 * diff
 
 
 def test_gimbal_is_in_the_picture(clean_scene, tmp_path):
     scene = clean_scene
-    build(scene)
+    # Only the gimbal differs between the two renders: the hierarchy's lights are kept off.
+    lights_off = {"orbit_light": False, "lighthouse": False}
+    build(scene, hierarchy=lights_off)
     root = obj(scene, "gimbal")
     v = world_to_camera_view(scene, scene.camera, root.matrix_world.translation)
     assert 0.1 < v.x < 0.9 and 0.1 < v.y < 0.95
     a = _render(scene, os.path.join(tmp_path, "with.png"))
-    build(scene, hierarchy={"enabled": False})
+    build(scene, hierarchy={"enabled": False, **lights_off})
     assert not any(str(ob.get("ci_role", "")).startswith("gimbal") for ob in scene.objects)
     b = _render(scene, os.path.join(tmp_path, "without.png"))
     h, w = a.shape[:2]
-    x, y = int(v.x * w), int((1 - v.y) * h)
+    x, y = int(v.x * w), int(v.y * h)  # image rows count from the bottom, as camera y does
     win = (slice(max(y - 4, 0), y + 5), slice(max(x - 4, 0), x + 5))
     rest = np.abs(a - b).mean()
     assert np.abs(a[win] - b[win]).mean() > 0.05 > rest
