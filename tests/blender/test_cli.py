@@ -135,3 +135,35 @@ def test_cli_exports_16_bit_heightmap_that_reads_back(tmp_path):
     metres = low + stored / 65535.0 * (high - low)
     step = (high - low) / 65535.0
     np.testing.assert_allclose(metres, heights, atol=step * 1.01)
+
+
+def test_cli_takes_arguments_after_double_dash_as_blender_passes_them(tmp_path):
+    # `blender -b --python scripts/render.py -- ARGS` hands the script Blender's whole
+    # argv; only what follows "--" is ours. The venv form accepts the same spelling.
+    hm = tmp_path / "h.png"
+    proc = run_cli(
+        "--", "--size", "32", "--seed", "3", "--no-render", "--export-heightmap", str(hm)
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert hm.exists() and "seed 3, size 32x32" in proc.stdout
+
+
+def test_cli_args_split_for_blender_binary():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("render_cli", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    argv = [
+        "blender",
+        "-b",
+        "--factory-startup",
+        "--python",
+        "scripts/render.py",
+        "--",
+        "--seed",
+        "7",
+    ]
+    assert module.cli_args(argv) == ["--seed", "7"]
+    # Inside Blender (bpy imported) without "--": Blender's own arguments are not ours.
+    assert module.cli_args(["blender", "-b", "--python", "scripts/render.py"]) == []
