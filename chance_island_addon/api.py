@@ -435,4 +435,4 @@ def export_splat(scene: bpy.types.Scene, path: str, size: int | None = None) -> 
     from .core.export import export_splat_file
 
     heights, slope, info = island_heights(scene)
-    export_splat_file(path, heights, slope, info["height_scale"], size=size)
+    export_splat_file(path, heights, slope, size=size)

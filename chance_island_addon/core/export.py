@@ -465,7 +465,6 @@ def export_splat_file(
     path: str,
     heights: np.ndarray,
     slope: np.ndarray,
-    height_scale: float,
     size: int | None = None,
 ) -> np.ndarray:
     """Write the RGBA splat map (sand, grass, rock, snow) of a heightmap as a PNG.
@@ -479,7 +478,7 @@ def export_splat_file(
 
     if not path.lower().endswith(".png"):
         raise ValueError(f"{path!r}: the splat map is written as PNG, use a .png path")
-    weights = splat_weights(heights, slope, height_scale)
+    weights = splat_weights(heights, slope)
     if size is not None and size != heights.shape[0]:
         weights = resample(weights, int(size))
     write_file_atomically(path, splat_png(weights))

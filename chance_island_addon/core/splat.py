@@ -1,21 +1,19 @@
 """Splat weights: how much sand, grass, rock and snow cover each cell (pure numpy).
 
-This is the one definition of the terrain's surface classes; the exported splat map
-(RGBA = sand, grass, rock, snow) uses it and the terrain material should match it.
+The exported splat map (RGBA = sand, grass, rock, snow) uses these weights, and they are the
+terrain material's own (``node_groups/ci_terrain.json``) without its noise: the constants
+of :class:`SplatThresholds` are the material's Map Range bounds, and a test reads them back
+from the spec so the two cannot drift apart.
 
-Rules, with the fields of :class:`SplatThresholds`. Heights are fractions of the island's
-``height_scale`` (``t = height / height_scale``); slope is rise over run (the ``slope`` map
-of :class:`~chance_island_addon.core.terrain.TerrainMaps`).
+With ``h`` the height in metres, ``t = h / peak`` (``peak``: the map's highest point, which
+the material reads as the object's ``ci_height_max``) and ``slope`` rise over run:
 
-1. Snow lies high up unless the ground is very steep:
-   ``snow = smoothstep(snow_low, snow_low + snow_blend, t)
-   * (1 - smoothstep(snow_slope_low, snow_slope_high, slope))``.
-2. Rock covers steep ground not under snow:
-   ``rock = (1 - snow) * smoothstep(rock_slope_low, rock_slope_high, slope)``.
-3. The rest, ``1 - snow - rock``, is sand below ``sand_top`` (blending into grass up to
-   ``sand_top + sand_blend``; every cell under water is sand) and grass above.
+1. ``grass = smoothstep(grass_low_m, grass_high_m, h)`` and ``sand = 1 - grass``;
+2. ``rock = smoothstep(rock_slope_low, rock_slope_high, slope)`` covers both;
+3. ``snow = smoothstep(snow_low, snow_high, t) * (1 - snow_rock_cut * rock)`` covers all.
 
-The four weights of a cell are >= 0 and sum to 1.
+So the weights are ``sand (1-g)(1-r)(1-s)``, ``grass g(1-r)(1-s)``, ``rock r(1-s)``,
+``snow s``: each >= 0, summing to 1. Cells under water are sand, or rock where steep.
 """
 
 from __future__ import annotations
@@ -32,19 +30,15 @@ CHANNELS = ("sand", "grass", "rock", "snow")
 
 @dataclasses.dataclass(frozen=True)
 class SplatThresholds:
-    """Where one surface class gives way to the next (see the module docstring).
+    """Where one surface class gives way to the next (see the module docstring)."""
 
-    Heights are fractions of ``height_scale``; slopes are rise over run.
-    """
-
-    sand_top: float = 0.03
-    sand_blend: float = 0.03
-    snow_low: float = 0.62
-    snow_blend: float = 0.1
-    rock_slope_low: float = 1.2
-    rock_slope_high: float = 2.5
-    snow_slope_low: float = 2.5
-    snow_slope_high: float = 4.0
+    grass_low_m: float = 1.2
+    grass_high_m: float = 3.5
+    rock_slope_low: float = 0.75
+    rock_slope_high: float = 1.1
+    snow_low: float = 0.72
+    snow_high: float = 0.80
+    snow_rock_cut: float = 0.6
 
 
 DEFAULT_THRESHOLDS = SplatThresholds()
@@ -59,10 +53,10 @@ def smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
 def splat_weights(
     heights: np.ndarray,
     slope: np.ndarray,
-    height_scale: float,
+    peak: float | None = None,
     thresholds: SplatThresholds = DEFAULT_THRESHOLDS,
 ) -> np.ndarray:
-    """Sand/grass/rock/snow weights of every cell.
+    """Sand/grass/rock/snow weights of every cell, as the terrain material mixes them.
 
     Parameters
     ----------
@@ -70,10 +64,11 @@ def splat_weights(
         Metres above sea level, ``(N, M)``.
     slope:
         Rise over run, same shape.
-    height_scale:
-        The island's height scale in metres (heights are compared as fractions of it).
+    peak:
+        Height the snow line is measured against; default ``heights.max()``, what the
+        material uses.
     thresholds:
-        Class boundaries; the defaults are the ones the terrain material matches.
+        Class boundaries; the defaults are the material's.
 
     Returns
     -------
@@ -81,17 +76,15 @@ def splat_weights(
         float32 ``(N, M, 4)`` in :data:`CHANNELS` order, each cell summing to 1.
     """
     th = thresholds
-    t = heights.astype(np.float32) / np.float32(max(float(height_scale), 1e-6))
-    s = slope.astype(np.float32)
-    snow = smoothstep(th.snow_low, th.snow_low + th.snow_blend, t) * (
-        1.0 - smoothstep(th.snow_slope_low, th.snow_slope_high, s)
-    )
-    rock = (1.0 - snow) * smoothstep(th.rock_slope_low, th.rock_slope_high, s)
-    rest = 1.0 - snow - rock
-    not_sand = smoothstep(th.sand_top, th.sand_top + th.sand_blend, t)
+    h = heights.astype(np.float32)
+    top = float(h.max()) if peak is None else float(peak)
+    t = h / np.float32(max(top, 1e-6))
+    grass = smoothstep(th.grass_low_m, th.grass_high_m, h)
+    rock = smoothstep(th.rock_slope_low, th.rock_slope_high, slope.astype(np.float32))
+    snow = smoothstep(th.snow_low, th.snow_high, t) * (1.0 - th.snow_rock_cut * rock)
     out = np.empty((*heights.shape, 4), dtype=np.float32)
-    out[..., 0] = rest * (1.0 - not_sand)
-    out[..., 1] = rest * not_sand
-    out[..., 2] = rock
+    out[..., 0] = (1.0 - grass) * (1.0 - rock) * (1.0 - snow)
+    out[..., 1] = grass * (1.0 - rock) * (1.0 - snow)
+    out[..., 2] = rock * (1.0 - snow)
     out[..., 3] = snow
     return out

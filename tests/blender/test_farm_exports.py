@@ -77,7 +77,7 @@ def test_panel_exports_every_format_and_they_read_back(clean_scene, tmp_path):
     assert bpy.ops.chance_island.export_splat(filepath=splat, size_mode="UNITY") == {"FINISHED"}
     px = blender_pixels(splat)
     assert px.shape == (65, 65, 4)  # next 2^n+1 of 48
-    expected = export.resample(splat_weights(heights, slope, info["height_scale"]), 65)
+    expected = export.resample(splat_weights(heights, slope), 65)
     np.testing.assert_allclose(px, expected, atol=1 / 255 + 1e-6)
 
 
@@ -108,7 +108,7 @@ def test_cli_preset_and_engine_exports(tmp_path):
     lo, hi = side["min_height_m"], side["max_height_m"]
     np.testing.assert_allclose(lo + values / 65535 * (hi - lo), expected, atol=(hi - lo) / 65535)
     rgba = export.read_png(splat.read_bytes())[::-1] / 255.0
-    weights = export.resample(splat_weights(maps.heights, maps.slope, terrain.height_scale), 65)
+    weights = export.resample(splat_weights(maps.heights, maps.slope), 65)
     np.testing.assert_allclose(rgba, weights, atol=0.5 / 255 + 1e-6)
 
 

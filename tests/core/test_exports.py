@@ -104,7 +104,7 @@ def test_sidecar_names_range_size_extent_seed(maps):
 
 
 def test_splat_weights_sum_to_one_and_follow_thresholds(maps):
-    w = splat_weights(maps.heights, maps.slope, maps.params.height_scale)
+    w = splat_weights(maps.heights, maps.slope)
     assert w.shape == (65, 65, 4) and w.dtype == np.float32
     np.testing.assert_allclose(w.sum(axis=-1), 1.0, atol=1e-5)
     assert (w >= 0).all()
@@ -114,20 +114,40 @@ def test_splat_weights_sum_to_one_and_follow_thresholds(maps):
     np.testing.assert_allclose(w[water, sand] + w[water, rock], 1.0, atol=1e-5)
 
     th = SplatThresholds()
-    hs = 100.0
+    peak = 100.0
     # Synthetic probes: flat beach, flat meadow, steep cliff, flat summit, very steep summit.
-    heights = np.array([[0.01, 0.3, 0.3, 0.9, 0.9]]) * hs
-    slope = np.array([[0.0, 0.0, th.rock_slope_high + 1, 0.0, th.snow_slope_high + 1]])
-    probe = splat_weights(heights, slope, hs)[0]
+    heights = np.array([[0.5, 30.0, 30.0, 90.0, 90.0]])
+    slope = np.array([[0.0, 0.0, th.rock_slope_high + 1, 0.0, th.rock_slope_high + 1]])
+    probe = splat_weights(heights, slope, peak)[0]
     assert probe[0, sand] == pytest.approx(1.0)
     assert probe[1, grass] == pytest.approx(1.0)
     assert probe[2, rock] == pytest.approx(1.0)
     assert probe[3, snow] == pytest.approx(1.0)
-    assert probe[4, rock] == pytest.approx(1.0)
+    # Steep summits keep less snow, as in the material: snow * (1 - 0.6 rock).
+    assert probe[4, snow] == pytest.approx(1.0 - th.snow_rock_cut)
+    assert probe[4, rock] == pytest.approx(th.snow_rock_cut)
+
+
+def test_splat_thresholds_are_the_terrain_materials():
+    import json
+    import os
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    with open(os.path.join(root, "node_groups", "ci_terrain.json")) as fh:
+        nodes = json.load(fh)["nodes"]
+
+    def bounds(key):
+        return nodes[key]["inputs"]["From Min"], nodes[key]["inputs"]["From Max"]
+
+    th = SplatThresholds()
+    assert bounds("grass_f") == (th.grass_low_m, th.grass_high_m)
+    assert bounds("rock_f") == (th.rock_slope_low, th.rock_slope_high)
+    assert bounds("snow_f") == (th.snow_low, th.snow_high)
+    assert nodes["snow_on_rock"]["inputs"]["Value_001"] == -th.snow_rock_cut
 
 
 def test_splat_png_round_trip(maps):
-    w = splat_weights(maps.heights, maps.slope, maps.params.height_scale)
+    w = splat_weights(maps.heights, maps.slope)
     rgba = export.read_png(export.splat_png(w))
     assert rgba.shape == (65, 65, 4) and rgba.dtype == np.uint8
     np.testing.assert_allclose(rgba[::-1] / 255.0, w, atol=0.5 / 255 + 1e-6)
