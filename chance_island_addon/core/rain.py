@@ -79,6 +79,20 @@ class RainParams:
         maximum=10.0,
         live=True,
     )
+    cull: bool = param(
+        True,
+        "Cull Drops",
+        "Generate only the drops inside the camera's view (widened by Cull Margin)",
+        live=True,
+    )
+    cull_margin: float = param(
+        0.15,
+        "Cull Margin",
+        "How much wider than the camera's view the kept drops reach (fraction of the view)",
+        minimum=0.0,
+        maximum=10.0,
+        live=True,
+    )
     mode: str = param(
         "distort", "Mode", "How drops are combined with the scene", choices=RAIN_MODES, live=True
     )

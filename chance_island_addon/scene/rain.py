@@ -3,7 +3,10 @@
 The drops are made by the ``CI Rain Drops`` group (``node_groups/ci_rain_drops.json``)
 on an empty mesh: streaks in a box around the scene's active camera, falling with the
 scene time, each a quad turned to face the camera, shaded by ``CI Rain`` (alpha 0 at
-the edges, 1 in the middle). They live in the island's "Rain" collection, which is
+the edges, 1 in the middle). With ``RainParams.cull`` only the drops inside the
+camera's view frustum (widened by ``cull_margin`` and half a streak) are made: the
+group deletes the others before it builds the quads. They live in the island's
+"Rain" collection, which is
 
 - excluded from every other view layer (the beauty render never sees a drop), and
 - the only visible collection of the ``CI Rain`` view layer: there every other
@@ -98,11 +101,33 @@ def _set_inputs(ob: bpy.types.Object, rain: RainParams, seed: int) -> None:
         "Length": rain.drop_length,
         "Width": rain.drop_width,
         "Material": bpy.data.materials.get(MATERIAL_SPEC),
+        **_cull_inputs(ob, rain),
     }
     for name, value in values.items():
         mod[items[name].identifier] = value
     # A modifier input change is only seen after a tag (BLENDER5.md §4).
     ob.update_tag()
+
+
+def _cull_inputs(ob: bpy.types.Object, rain: RainParams) -> dict[str, object]:
+    """The group's culling inputs: switch, margin and the camera's half-angle tangents.
+
+    The tangents come from the frame of the scene camera as it renders (render aspect,
+    sensor fit and shift included: the largest corner offset over the frame's depth).
+    Without a perspective camera nothing is culled.
+    """
+    scene = ob.users_scene[0] if ob.users_scene else bpy.context.scene
+    cam = scene.camera
+    if not rain.cull or cam is None or cam.type != "CAMERA" or cam.data.type != "PERSP":
+        return {"Cull": False}
+    frame = cam.data.view_frame(scene=scene)
+    depth = max(abs(v.z) for v in frame)
+    return {
+        "Cull": True,
+        "Tan X": max(abs(v.x) for v in frame) / depth,
+        "Tan Y": max(abs(v.y) for v in frame) / depth,
+        "Margin": rain.cull_margin,
+    }
 
 
 def _setup_layers(scene: bpy.types.Scene, rain: RainParams) -> None:
