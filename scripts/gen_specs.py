@@ -27,11 +27,15 @@ VERSION = 1
 V = "NodeSocketVector"
 
 
-def _terms(name: str, tree_type: str) -> dict:
-    nodes: dict[str, dict] = {}
-    links: list[list] = []
+class _Graph:
+    """The nodes and links of one spec, as the generators below add them."""
 
-    def node(key, idname, props=None, inputs=None, loc=(0, 0), label=None):
+    def __init__(self) -> None:
+        self.nodes: dict[str, dict] = {}
+        self.links: list[list] = []
+
+    def node(self, key, idname, props=None, inputs=None, loc=(0, 0), label=None) -> str:
+        """Add a node (only the given fields are written) and return its key."""
         n = {"bl_idname": idname}
         if label:
             n["label"] = label
@@ -40,11 +44,17 @@ def _terms(name: str, tree_type: str) -> dict:
         if inputs:
             n["inputs"] = inputs
         n["location"] = list(loc)
-        nodes[key] = n
+        self.nodes[key] = n
         return key
 
-    def link(a, sa, b, sb):
-        links.append([a, sa, b, sb])
+    def link(self, a, sa, b, sb) -> None:
+        """Link output ``sa`` of node ``a`` to input ``sb`` of node ``b``."""
+        self.links.append([a, sa, b, sb])
+
+
+def _terms(name: str, tree_type: str) -> dict:
+    graph = _Graph()
+    nodes, links, node, link = graph.nodes, graph.links, graph.node, graph.link
 
     def vmath(key, op, a, b=None, loc=(0, 0), label=None, scale=None):
         node(key, "ShaderNodeVectorMath", {"operation": op}, loc=loc, label=label)
@@ -264,22 +274,8 @@ def _waves() -> dict:
     sys.path.insert(0, ROOT)
     from chance_island_addon.core.water import NORMAL_SCROLL, WAVES
 
-    nodes: dict[str, dict] = {}
-    links: list[list] = []
-
-    def node(key, idname, props=None, inputs=None, loc=(0, 0), label=None):
-        n = {"bl_idname": idname}
-        if label:
-            n["label"] = label
-        if props:
-            n["props"] = props
-        if inputs:
-            n["inputs"] = inputs
-        n["location"] = list(loc)
-        nodes[key] = n
-
-    def link(a, sa, b, sb):
-        links.append([a, sa, b, sb])
+    graph = _Graph()
+    nodes, links, node, link = graph.nodes, graph.links, graph.node, graph.link
 
     gi = "group_input"
     node("pos", "GeometryNodeInputPosition", loc=(-1400, 0))
