@@ -16,6 +16,7 @@ import math
 import bpy
 from mathutils import Vector
 
+from .. import compat
 from ..core.shading import SHADING_INDEX, LightingParams, light_scale
 from ..core.terrain import TerrainMaps
 from . import basics, collections
@@ -113,9 +114,9 @@ def attach(
         if prop not in ob or len(ob[prop]) != 4:
             ob[prop] = (0.0, 0.0, 1.0, 0.0)
     for name, short, light, kind in lights:
-        mod[_ident(group, name)] = light
+        compat.set_modifier_input(mod, _ident(group, name), light)
         colour = _ident(group, f"{name} Colour")
-        for path in (f'modifiers["{MODIFIER}"]["{colour}"]', f'["ci_{short}_c"]'):
+        for path in (compat.modifier_input_path(mod, colour), f'["ci_{short}_c"]'):
             for i in range(3):
                 if light is None:
                     continue
@@ -143,7 +144,7 @@ def attach(
                 ob, f'["{prop}"]', i, expression, [("m", light, f"matrix_world[{column}][{i}]")]
             )
     if spot is not None:
-        cone = f'modifiers["{MODIFIER}"]["{_ident(group, "Spot Cone")}"]'
+        cone = compat.modifier_input_path(mod, _ident(group, "Spot Cone"))
         size = [("s", spot.data, "spot_size")]
         width = [("s", spot.data, "spot_size"), ("b", spot.data, "spot_blend")]
         # Cone terms: the modifier's Spot Cone (x, y), the shader's ci_pt_c.w, ci_sp_p.w.
@@ -165,7 +166,7 @@ def set_phong_constants(
     if mod is None or mod.node_group is None:
         return
     value = (float(ambient), float(specular), float(shininess))
-    mod[_ident(mod.node_group, "Phong")] = value
+    compat.set_modifier_input(mod, _ident(mod.node_group, "Phong"), value)
     # The shader reads them from the 4th components (see attach()).
     for prop, v in zip(("ci_sun_l", "ci_sun_c", "ci_pt_p"), value, strict=True):
         arr = list(ob[prop])

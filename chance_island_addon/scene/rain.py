@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import bpy
 
+from .. import compat
 from ..core.rain import RainParams, drop_count
 from . import collections
 from .collections import PREFIX
@@ -104,7 +105,7 @@ def _set_inputs(ob: bpy.types.Object, rain: RainParams, seed: int) -> None:
         **_cull_inputs(ob, rain),
     }
     for name, value in values.items():
-        mod[items[name].identifier] = value
+        compat.set_modifier_input(mod, items[name].identifier, value)
     # A modifier input change is only seen after a tag (BLENDER5.md §4).
     ob.update_tag()
 

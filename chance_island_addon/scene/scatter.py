@@ -12,7 +12,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from .. import nodes
+from .. import compat, nodes
 from ..core import scatter as core_scatter
 from ..core.island import IslandParams
 from ..core.terrain import TerrainMaps, TerrainParams
@@ -75,8 +75,8 @@ def build_scatter(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
     mod = ob.modifiers.get("CI Scatter") or ob.modifiers.new("CI Scatter", "NODES")
     mod.node_group = group
     items = group.interface.items_tree
-    mod[items["Rock"].identifier] = rock
-    mod[items["Bush"].identifier] = bush
+    compat.set_modifier_input(mod, items["Rock"].identifier, rock)
+    compat.set_modifier_input(mod, items["Bush"].identifier, bush)
     write_points(ob, candidates(scene, maps))
 
 

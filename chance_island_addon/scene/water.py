@@ -11,6 +11,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
+from .. import compat
 from ..core.terrain import TerrainMaps
 from ..core.water import WaterParams
 from . import collections, images, terrain_mesh
@@ -113,9 +114,12 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
     mod = ob.modifiers.get(MODIFIER)
     if mod is not None and mod.node_group is not None:
         g = mod.node_group
-        mod[_socket(g, "Wave Height")] = float(params.wave_height)
-        mod[_socket(g, "Wave Speed")] = float(params.wave_speed)
-        mod[_socket(g, "Ripple Speed")] = float(params.ripple_speed)
+        for name, value in (
+            ("Wave Height", params.wave_height),
+            ("Wave Speed", params.wave_speed),
+            ("Ripple Speed", params.ripple_speed),
+        ):
+            compat.set_modifier_input(mod, _socket(g, name), float(value))
     mat = ob.data.materials[0] if ob.data.materials else None
     if mat is not None and mat.node_tree is not None:
         nt = mat.node_tree.nodes

@@ -17,7 +17,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-from chance_island_addon import nodes  # noqa: E402
+from chance_island_addon import compat, nodes  # noqa: E402
 from chance_island_addon.core import node_spec as ns  # noqa: E402
 from chance_island_addon.core.node_spec import NodeSpecError  # noqa: E402
 
@@ -319,7 +319,7 @@ def test_stale_group_is_rebuilt_in_place(empty, tmp_path, change):
     obj = bpy.data.objects.new("Ob", bpy.data.meshes.new("Me"))
     mod = obj.modifiers.new("CI", "NODES")
     mod.node_group = tree
-    mod[ident] = 1.5
+    compat.set_modifier_input(mod, ident, 1.5)
     user = bpy.data.node_groups.new("User", "GeometryNodeTree")
     gnode = user.nodes.new("GeometryNodeGroup")
     gnode.node_tree = tree
@@ -341,7 +341,7 @@ def test_stale_group_is_rebuilt_in_place(empty, tmp_path, change):
     assert rebuilt[nodes.STAMP_VERSION] == new["version"]
     assert rebuilt[nodes.STAMP_HASH] == ns.spec_hash(new)
     assert rebuilt.interface.items_tree["Strength"].identifier == ident
-    assert mod.node_group == tree and mod[ident] == pytest.approx(1.5)
+    assert mod.node_group == tree and compat.get_modifier_input(mod, ident) == pytest.approx(1.5)
     assert gnode.inputs["Strength"].is_linked
     assert nodes.export_tree(rebuilt) == ns.normalize_spec(new)
 

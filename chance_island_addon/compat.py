@@ -1,0 +1,96 @@
+"""The one place where Blender versions differ (5.0, 5.2 LTS, 5.3).
+
+Every version-dependent call of the add-on goes through a function here, and each picks its
+path by *feature* (``hasattr`` on the running Blender), never by a version number: a later
+release that keeps a feature keeps working, and builders never branch on versions.
+
+Known differences (``shared/BLENDER5.md`` §11):
+
+- Geometry-nodes modifier inputs: ID properties on the modifier in 5.0 (``mod["Socket_2"]``);
+  from 5.2 on, RNA structs under ``mod.properties.inputs`` (``.Socket_2.value``), and the
+  modifier has no ID properties at all.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import bpy
+
+
+def modifier_inputs_are_rna(mod: bpy.types.Modifier) -> bool:
+    """Whether this Blender keeps geometry-nodes modifier inputs as RNA (5.2+).
+
+    Parameters
+    ----------
+    mod : bpy.types.Modifier
+        A ``NODES`` modifier.
+
+    Returns
+    -------
+    bool
+        True where inputs live under ``mod.properties.inputs``; False where they are the
+        modifier's ID properties.
+    """
+    return hasattr(mod, "properties")
+
+
+def set_modifier_input(mod: bpy.types.Modifier, identifier: str, value: Any) -> None:
+    """Set a geometry-nodes modifier input by its socket identifier.
+
+    Parameters
+    ----------
+    mod : bpy.types.Modifier
+        A ``NODES`` modifier whose group has the input.
+    identifier : str
+        The interface socket's identifier (``"Socket_2"``), not its name.
+    value : Any
+        A number, a sequence for vectors and colours, or an ID (object, collection,
+        material) for pointer sockets.
+    """
+    if modifier_inputs_are_rna(mod):
+        getattr(mod.properties.inputs, identifier).value = value
+    else:
+        mod[identifier] = value
+
+
+def get_modifier_input(mod: bpy.types.Modifier, identifier: str) -> Any:
+    """Read a geometry-nodes modifier input by its socket identifier.
+
+    Parameters
+    ----------
+    mod : bpy.types.Modifier
+        A ``NODES`` modifier.
+    identifier : str
+        The interface socket's identifier.
+
+    Returns
+    -------
+    Any
+        The stored value: a number, an ID, or an array-like for vector sockets.
+    """
+    if modifier_inputs_are_rna(mod):
+        return getattr(mod.properties.inputs, identifier).value
+    return mod[identifier]
+
+
+def modifier_input_path(mod: bpy.types.Modifier, identifier: str) -> str:
+    """The RNA path of a modifier input from its object, for drivers and keyframes.
+
+    Parameters
+    ----------
+    mod : bpy.types.Modifier
+        A ``NODES`` modifier on the object that will own the driver.
+    identifier : str
+        The interface socket's identifier.
+
+    Returns
+    -------
+    str
+        ``modifiers["M"]["Socket_2"]`` (5.0) or
+        ``modifiers["M"].properties.inputs.Socket_2.value`` (5.2+).
+    """
+    name = mod.name.replace("\\", "\\\\").replace('"', '\\"')
+    if modifier_inputs_are_rna(mod):
+        return f'modifiers["{name}"].properties.inputs.{identifier}.value'
+    return f'modifiers["{name}"]["{identifier}"]'
