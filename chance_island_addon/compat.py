@@ -94,3 +94,48 @@ def modifier_input_path(mod: bpy.types.Modifier, identifier: str) -> str:
     if modifier_inputs_are_rna(mod):
         return f'modifiers["{name}"].properties.inputs.{identifier}.value'
     return f'modifiers["{name}"]["{identifier}"]'
+
+
+def scene_compositor_tree(scene: bpy.types.Scene) -> bpy.types.NodeTree | None:
+    """The compositor node tree a render of this scene runs.
+
+    Parameters
+    ----------
+    scene : bpy.types.Scene
+        The scene.
+
+    Returns
+    -------
+    bpy.types.NodeTree or None
+        5.0/5.2: ``scene.compositing_node_group``; 5.3+: the node group of the scene's
+        active compositor effect (``scene.compositor_effects``; the old property is
+        deprecated there).
+    """
+    effects = getattr(scene, "compositor_effects", None)
+    if effects is None:
+        return scene.compositing_node_group
+    active = effects.active
+    return active.node_group if active is not None else None
+
+
+def set_scene_compositor_tree(scene: bpy.types.Scene, tree: bpy.types.NodeTree | None) -> None:
+    """Make ``tree`` the compositor node tree of the scene (None: no compositing tree).
+
+    Parameters
+    ----------
+    scene : bpy.types.Scene
+        The scene.
+    tree : bpy.types.NodeTree or None
+        A ``CompositorNodeTree``. On 5.3+ it goes into the active compositor effect,
+        which is made (named "Compositor") when the scene has none.
+    """
+    effects = getattr(scene, "compositor_effects", None)
+    if effects is None:
+        scene.compositing_node_group = tree
+        return
+    active = effects.active
+    if active is None:
+        if tree is None:
+            return
+        active = effects.new(name="Compositor")
+    active.node_group = tree

@@ -473,6 +473,7 @@ class _Builder:
             built[key] = node
         for key, nd in norm["nodes"].items():
             try:
+                apply_reference_defaults(built[key], tree.bl_idname, "props")
                 _apply_node(built[key], nd, built, self.resolve_id)
             except NodeSpecError:
                 raise
@@ -494,6 +495,7 @@ def _apply_node(node, nd: Mapping[str, Any], built: Mapping[str, Any], resolve_i
     # Properties first: they decide which sockets exist (ShaderNodeMix data_type).
     for attr, value in nd.get("props", {}).items():
         _set_rna(node, attr, value, resolve_id)
+    apply_reference_defaults(node, node.id_data.bl_idname, "inputs")
     # Location after the parent: it is relative to the frame.
     node.location = nd.get("location", (0.0, 0.0))
     for is_output, section in ((False, "inputs"), (True, "outputs")):
@@ -516,6 +518,84 @@ def _apply_node(node, nd: Mapping[str, Any], built: Mapping[str, Any], resolve_i
                 _set_rna(sock, "default_value", value, resolve_id)
             except ValueError as exc:
                 raise ValueError(f"{section[:-1]} socket {key!r}: {exc}") from exc
+
+
+def apply_reference_defaults(node: bpy.types.Node, tree_type: str, section: str) -> None:
+    """Give a new node the spec format's defaults where Blender's own differ by version.
+
+    Parameters
+    ----------
+    node : bpy.types.Node
+        A node just added (and, for ``"inputs"``, with its props set).
+    tree_type : str
+        The bl_idname of the tree the node is in.
+    section : str
+        ``"props"`` (before the spec's props) or ``"inputs"`` (after them, before the
+        spec's socket values: props decide which sockets exist).
+    """
+    values = ns.reference_defaults(tree_type, node.bl_idname).get(section, {})
+    for key, value in values.items():
+        if section == "props":
+            setattr(node, key, value)
+            continue
+        sock = next((s for s in node.inputs if s.identifier == key), None)
+        if sock is not None:
+            sock.default_value = value
+
+
+def _plain_default(value: Any) -> Any:
+    if isinstance(value, bool | int | str):
+        return value
+    if isinstance(value, float):
+        return round(value, 6)
+    try:
+        items = list(value)
+    except TypeError:
+        return None
+    if all(isinstance(v, float | int) and not isinstance(v, bool) for v in items):
+        return [round(float(v), 6) for v in items]
+    return None
+
+
+def new_node_defaults(tree: bpy.types.NodeTree, bl_idname: str) -> dict[str, dict[str, Any]]:
+    """What a spec that names only a node's type gets: its props and input defaults.
+
+    Parameters
+    ----------
+    tree : bpy.types.NodeTree
+        A scratch tree of the type the node goes in (a node is added and removed).
+    bl_idname : str
+        The node type.
+
+    Returns
+    -------
+    dict
+        ``{"props": {identifier: value}, "inputs": {socket identifier: value}}`` with the
+        spec format's reference defaults applied; plain values only (numbers, strings,
+        number lists), floats rounded to 6 places.
+    """
+    node = tree.nodes.new(bl_idname)
+    try:
+        apply_reference_defaults(node, tree.bl_idname, "props")
+        apply_reference_defaults(node, tree.bl_idname, "inputs")
+        props = {}
+        for prop in node.bl_rna.properties:
+            if prop.identifier in _BASE_NODE_PROPS or prop.is_readonly:
+                continue
+            if prop.type not in ("BOOLEAN", "INT", "FLOAT", "ENUM", "STRING"):
+                continue
+            value = _plain_default(getattr(node, prop.identifier))
+            if value is not None:
+                props[prop.identifier] = value
+        inputs = {}
+        for sock in node.inputs:
+            if "default_value" in sock.bl_rna.properties:
+                value = _plain_default(sock.default_value)
+                if value is not None:
+                    inputs[sock.identifier] = value
+        return {"props": props, "inputs": inputs}
+    finally:
+        tree.nodes.remove(node)
 
 
 def _make_links(tree, links: list, built: Mapping[str, Any], src: str) -> None:
@@ -812,6 +892,9 @@ def _owner_of(tree) -> tuple[str, str]:
 def _export_node(node, scratch) -> dict[str, Any]:
     out: dict[str, Any] = {"bl_idname": node.bl_idname}
     fresh = scratch.nodes.new(node.bl_idname)
+    # Compare with what the builder makes from an empty spec, not with this version's
+    # defaults: an export then loads the same on every supported Blender.
+    apply_reference_defaults(fresh, node.id_data.bl_idname, "props")
     try:
         if node.label:
             out["label"] = node.label
@@ -845,6 +928,7 @@ def _export_node(node, scratch) -> dict[str, Any]:
                     pass
         if props:
             out["props"] = props
+        apply_reference_defaults(fresh, node.id_data.bl_idname, "inputs")
         if node.bl_idname not in _IO_NODES:
             for is_output, section in ((False, "inputs"), (True, "outputs")):
                 values: dict[str, Any] = {}

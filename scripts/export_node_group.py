@@ -14,6 +14,7 @@ instead of writing it. Exit codes: 0 done, 2 bad arguments or unknown group, 1 f
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 
@@ -27,6 +28,30 @@ def _argv() -> list[str]:
     if "--" in sys.argv:
         return sys.argv[sys.argv.index("--") + 1 :]
     return sys.argv[1:]
+
+
+@contextlib.contextmanager
+def _blender_output_to_stderr(active: bool):
+    """Send what Blender itself prints on stdout to stderr while ``active``.
+
+    Blender 5.2+ logs lines such as ``color_management | Using OCIO=...`` on the process's
+    stdout (file descriptor 1, below Python's ``sys.stdout``); with ``--stdout`` they would
+    land in the spec. Yields a text stream on the real stdout.
+    """
+    if not active:
+        yield sys.stdout
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        with os.fdopen(os.dup(saved), "w", encoding="utf-8") as real_stdout:
+            yield real_stdout
+            real_stdout.flush()
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,6 +76,11 @@ def main(argv: list[str] | None = None) -> int:
     if blend is not None and not os.path.isfile(blend):
         parser.error(f"no such file: {blend}")
 
+    with _blender_output_to_stderr(args.stdout) as out:
+        return _export(parser, args, blend, name, out)
+
+
+def _export(parser, args, blend: str | None, name: str, out) -> int:
     import bpy
 
     from chance_island_addon import nodes
@@ -70,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         if args.stdout:
-            sys.stdout.write(node_spec.dump_spec(nodes.export_tree(tree)))
+            out.write(node_spec.dump_spec(nodes.export_tree(tree)))
             return 0
         path = os.path.abspath(args.output or nodes.spec_path(name))
         before = open(path, encoding="utf-8").read() if os.path.exists(path) else None

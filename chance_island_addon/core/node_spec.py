@@ -100,6 +100,23 @@ INTERFACE_KEYS = {
     "default_attribute_name": "default_attribute_name",
 }
 _IFACE_REQUIRED = ("name", "in_out", "socket_type")
+
+# The spec format's defaults where Blender's own changed after 5.0 (measured on 5.0.1,
+# 5.2.4 and 5.3.1). A spec that leaves one of these out means the 5.0 value on every
+# version: the builder sets it on each new node before the spec's own values, and the
+# exporter compares against it, so a spec exported on any version loads the same on all.
+# Keys: (tree type or "*", node bl_idname); values: {"props": {...}, "inputs": {identifier:
+# value}}.
+REFERENCE_DEFAULTS: dict[tuple[str, str], dict[str, dict[str, Any]]] = {
+    ("*", "ShaderNodeMix"): {"inputs": {"Factor_Float": 0.5}},
+    ("ShaderNodeTree", "ShaderNodeBsdfPrincipled"): {"inputs": {"Subsurface Scale": 0.05}},
+    ("ShaderNodeTree", "ShaderNodeSubsurfaceScattering"): {"inputs": {"Scale": 0.05}},
+    ("CompositorNodeTree", "ShaderNodeTexNoise"): {"props": {"noise_dimensions": "3D"}},
+    ("CompositorNodeTree", "ShaderNodeTexVoronoi"): {"props": {"voronoi_dimensions": "3D"}},
+    ("CompositorNodeTree", "ShaderNodeTexWhiteNoise"): {"props": {"noise_dimensions": "3D"}},
+    ("GeometryNodeTree", "GeometryNodeSwitch"): {"props": {"input_type": "GEOMETRY"}},
+    ("GeometryNodeTree", "GeometryNodeIndexSwitch"): {"props": {"data_type": "GEOMETRY"}},
+}
 _RAMP_KEYS = ("interpolation", "color_mode", "hue_interpolation", "elements")
 _CURVE_KEYS = (
     "extend",
@@ -742,3 +759,27 @@ def write_spec(spec: Mapping[str, Any], path: str) -> None:
     with open(tmp, "w", encoding="utf-8") as fh:
         fh.write(dump_spec(spec))
     os.replace(tmp, path)
+
+
+def reference_defaults(tree_type: str, bl_idname: str) -> dict[str, dict[str, Any]]:
+    """The spec format's own defaults for one node type in one tree type.
+
+    Parameters
+    ----------
+    tree_type : str
+        ``ShaderNodeTree``, ``GeometryNodeTree`` or ``CompositorNodeTree``.
+    bl_idname : str
+        The node type.
+
+    Returns
+    -------
+    dict
+        ``{"props": {...}, "inputs": {...}}`` (either may be missing): values a new node
+        takes before the spec's own, so that leaving them out means the same on every
+        supported Blender. Empty for node types whose defaults never changed.
+    """
+    out: dict[str, dict[str, Any]] = {}
+    for key in (("*", bl_idname), (tree_type, bl_idname)):
+        for section, values in REFERENCE_DEFAULTS.get(key, {}).items():
+            out.setdefault(section, {}).update(values)
+    return out

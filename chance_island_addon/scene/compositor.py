@@ -35,6 +35,7 @@ import tempfile
 
 import bpy
 
+from .. import compat
 from ..core import post
 from ..core.effects import GREY_WEIGHTS
 from ..core.island import PARTS
@@ -73,7 +74,7 @@ def read_part(scene: bpy.types.Scene, part: str):
 
 def our_tree(scene: bpy.types.Scene) -> bpy.types.NodeTree | None:
     """The scene's compositor tree when it is ours, else None."""
-    tree = scene.compositing_node_group
+    tree = compat.scene_compositor_tree(scene)
     if tree is not None and tree.get(TREE_KEY):
         return tree
     return None
@@ -85,13 +86,13 @@ def _ensure_tree(scene: bpy.types.Scene) -> bpy.types.NodeTree:
         return tree
     tree = bpy.data.node_groups.new(f"{PREFIX}Compositor", "CompositorNodeTree")
     tree[TREE_KEY] = True
-    user = scene.compositing_node_group
+    user = compat.scene_compositor_tree(scene)
     if user is not None:
         # Keep the user's own compositor safe and give it back on removal.
         user.use_fake_user = True
         tree[USER_TREE_KEY] = user
     tree.interface.new_socket(name="Image", in_out="OUTPUT", socket_type="NodeSocketColor")
-    scene.compositing_node_group = tree
+    compat.set_scene_compositor_tree(scene, tree)
     return tree
 
 
@@ -339,7 +340,7 @@ def remove_compositor(scene: bpy.types.Scene) -> None:
     tree = our_tree(scene)
     if tree is not None:
         user = tree.get(USER_TREE_KEY)
-        scene.compositing_node_group = user
+        compat.set_scene_compositor_tree(scene, user)
         if user is not None:
             user.use_fake_user = False
         bpy.data.node_groups.remove(tree)

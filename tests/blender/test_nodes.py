@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
@@ -271,7 +272,7 @@ def test_greyscale_renders_bt601(empty):
     out = comp.nodes.new("NodeGroupOutput")
     comp.links.new(rl.outputs["Image"], gn.inputs["Image"])
     comp.links.new(gn.outputs["Image"], out.inputs["Image"])
-    scene.compositing_node_group = comp
+    compat.set_scene_compositor_tree(scene, comp)
 
     def render(factor: float):
         gn.inputs["Factor"].default_value = factor
@@ -599,6 +600,15 @@ def test_export_script(empty, tmp_path):
     )
     assert res.returncode == 0, res.stderr
     assert ns.normalize_spec(ns.load_spec(out)) == ns.normalize_spec(spec)
+    # --stdout is the spec alone (Blender's own log lines go to stderr), so it can be piped.
+    res = subprocess.run(
+        [sys.executable, script, blend, "CI Test Comp", "--stdout"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 0, res.stderr
+    assert ns.normalize_spec(json.loads(res.stdout)) == ns.normalize_spec(spec)
     res = subprocess.run(
         [sys.executable, script, blend, "CI Missing", "-o", out],
         capture_output=True,
@@ -626,14 +636,119 @@ def test_spec_dir_in_extension_layout(tmp_path):
         "import sys; sys.path.insert(0, sys.argv[1]);"
         "import importlib;"
         "m = importlib.import_module('ci_layout_test.chance_island_addon.nodes');"
-        "print(m.spec_dir()); print(len(m.ns.list_specs(m.spec_dir())));"
-        "print(m.build_group('CI Greyscale').name)"
+        "d = m.spec_dir(); n = len(m.ns.list_specs(d)); g = m.build_group('CI Greyscale').name;"
+        "print('RESULT', d, n, g, sep='|')"
     )
     res = subprocess.run(
         [sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=120
     )
     assert res.returncode == 0, res.stderr
-    lines = res.stdout.split("\n")
-    assert lines[0] == str(ext / "node_groups")
-    assert int(lines[1]) == len(SHIPPED)
-    assert lines[2] == "CI Greyscale"
+    # Blender 5.2+ logs on stdout too: read the marked line only.
+    result = [ln for ln in res.stdout.splitlines() if ln.startswith("RESULT|")]
+    assert len(result) == 1, res.stdout
+    _, directory, count, group = result[0].split("|")
+    assert directory == str(ext / "node_groups")
+    assert int(count) == len(SHIPPED)
+    assert group == "CI Greyscale"
+
+
+# --- one spec format on every Blender version ------------------------------------------
+
+
+REFERENCE_CASES = [
+    (tree_type, bl_idname, section, key, value)
+    for (tree_type, bl_idname), sections in ns.REFERENCE_DEFAULTS.items()
+    for section, values in sections.items()
+    for key, value in values.items()
+]
+
+
+@pytest.mark.parametrize(("tree_type", "bl_idname", "section", "key", "value"), REFERENCE_CASES)
+def test_reference_defaults_hold_on_this_version(empty, tree_type, bl_idname, section, key, value):
+    """A node the spec leaves alone gets the spec format's (5.0's) default on this Blender,
+    and the exporter leaves it out again."""
+    tree_type = "ShaderNodeTree" if tree_type == "*" else tree_type
+    spec = {
+        "format": 1,
+        "name": "CI Reference Default",
+        "version": 1,
+        "tree_type": tree_type,
+        "nodes": {"n": {"bl_idname": bl_idname}},
+    }
+    tree = nodes.build_group(spec)
+    node = tree.nodes["n"]
+    if section == "props":
+        assert getattr(node, key) == value
+    else:
+        sock = next(s for s in node.inputs if s.identifier == key)
+        assert sock.default_value == pytest.approx(value)
+    assert "props" not in nodes.export_tree(tree)["nodes"]["n"]
+    assert "inputs" not in nodes.export_tree(tree)["nodes"]["n"]
+
+
+def test_mix_factor_is_exported_when_it_is_this_versions_default(empty):
+    """Factor 1.0 is Blender 5.2's default for Mix but not the spec format's: it is written,
+    so the spec mixes fully on 5.0 too."""
+    spec = {
+        "format": 1,
+        "name": "CI Mix Full",
+        "version": 1,
+        "tree_type": "CompositorNodeTree",
+        "nodes": {
+            "mix": {
+                "bl_idname": "ShaderNodeMix",
+                "props": {"data_type": "RGBA"},
+                "inputs": {"Factor": 1.0},
+            }
+        },
+    }
+    tree = nodes.build_group(spec)
+    assert tree.nodes["mix"].inputs["Factor"].default_value == 1.0
+    assert nodes.export_tree(tree)["nodes"]["mix"]["inputs"] == {"Factor": 1.0}
+    del spec["nodes"]["mix"]["inputs"]
+    assert nodes.build_group(spec).nodes["mix"].inputs["Factor"].default_value == 0.5
+
+
+DEFAULTS_RECORD = os.path.join(os.path.dirname(__file__), "data", "node_defaults.json")
+
+
+def _recorded_defaults() -> dict:
+    with open(DEFAULTS_RECORD, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def test_new_nodes_match_the_spec_formats_defaults(empty):
+    """Every node type the shipped specs use, made new on this Blender, has the defaults
+    recorded on 5.0 (after the reference defaults): a default that moves in a later release
+    fails here instead of silently changing what a spec means."""
+    record = _recorded_defaults()
+    drift = []
+    for key, recorded in record["nodes"].items():
+        tree_type, bl_idname = key.split("/")
+        tree = bpy.data.node_groups.new(".defaults", tree_type)
+        try:
+            now = nodes.new_node_defaults(tree, bl_idname)
+        finally:
+            bpy.data.node_groups.remove(tree)
+        for section in ("props", "inputs"):
+            for name in recorded[section].keys() & now[section].keys():
+                a, b = recorded[section][name], now[section][name]
+                same = a == b or (
+                    isinstance(a, float | list) and np.allclose(a, b, rtol=0, atol=1e-5)
+                )
+                if not same:
+                    drift.append(f"{key} {section} {name}: 5.0 {a!r}, here {b!r}")
+    assert not drift, "add these to core.node_spec.REFERENCE_DEFAULTS:\n" + "\n".join(drift)
+
+
+def test_defaults_record_covers_every_shipped_node_type():
+    record = _recorded_defaults()["nodes"]
+    used = {
+        f"{spec['tree_type']}/{n['bl_idname']}"
+        for spec in (ns.load_spec(p) for p in SHIPPED)
+        for n in spec["nodes"].values()
+    }
+    missing = sorted(used - record.keys())
+    assert not missing, (
+        f"not in {DEFAULTS_RECORD}: {missing}; rerun scripts/snapshot_node_defaults.py on 5.0.1"
+    )

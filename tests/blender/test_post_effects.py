@@ -15,7 +15,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from chance_island_addon import api  # noqa: E402
+from chance_island_addon import api, compat  # noqa: E402
 from chance_island_addon.core import effects as fx  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.post import EFFECT_TOGGLES, inset_layout  # noqa: E402
@@ -285,7 +285,7 @@ def _island(scene, res=(64, 48), **parts):
 
 def _rain_layer_image(scene, tmp_path):
     """Render once with a File Output node on the rain layer: (main result, rain layer)."""
-    tree = scene.compositing_node_group
+    tree = compat.scene_compositor_tree(scene)
     rl = tree.nodes["Rain Layer"]
     out = tree.nodes.new("CompositorNodeOutputFile")
     out.directory = str(tmp_path) + os.sep
@@ -316,7 +316,7 @@ RAIN = {
 def test_rain_changes_only_rainy_pixels_and_moves_content_up(clean_scene, tmp_path):
     scene = clean_scene
     _island(scene, rain={**RAIN, "enabled": False})
-    tree = scene.compositing_node_group
+    tree = compat.scene_compositor_tree(scene)
     assert "Rain Layer" not in tree.nodes and not compositor.rain_scene.rain_layer(scene).use
     dry = render(scene, tmp_path / "dry.exr")
     rain = scene.chance_island.rain
