@@ -1,23 +1,34 @@
 # Chance Island developer commands. `make render` and `make test` work on a fresh clone
-# with Python 3.11 and make: they create .venv (pinned bpy==5.0.1) when it is missing.
+# with make and Python 3.13: they create .venv (pinned bpy==5.2.4, the current LTS) when it
+# is missing. `make test-matrix` runs the whole suite on every supported Blender, each in its
+# own environment (.venv-<version>), created here too.
 
-PYTHON ?= python3.11
+# The default environment: the current LTS.
+DEFAULT_BLENDER := 5.2.4
+# Every supported Blender (pip's bpy) and the Python its wheel needs.
+MATRIX ?= 5.0.1 5.2.4 5.3.1
+python_for = $(if $(filter 5.0.%,$(1)),3.11,3.13)
+
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-BLENDER_EXT = $(shell $(PY) -c "import bpy, os; print(os.path.join(bpy.utils.system_resource('SCRIPTS'), 'addons_core', 'bl_pkg', 'cli', 'blender_ext.py'))")
+FIND_PYTHON := scripts/find_python.sh
+# Set PYTHON=/path/to/python3.13 to skip the search.
+ifeq ($(origin PYTHON),undefined)
+PYTHON := $(shell $(FIND_PYTHON) $(call python_for,$(DEFAULT_BLENDER)) 2>/dev/null)
+endif
+BLENDER_EXT = $(shell $(PY) -c "import bpy, os; print(os.path.join(bpy.utils.system_resource('SCRIPTS'), 'addons_core', 'bl_pkg', 'cli', 'blender_ext.py'))" 2>/dev/null | tail -n 1)
 RENDER_ARGS ?=
 
-.PHONY: venv render test test-core test-blender lint format extension bench clean
+.PHONY: venv render test test-core test-blender test-matrix test-version lint format extension bench clean
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt requirements-dev.txt
-	@command -v $(PYTHON) >/dev/null 2>&1 || { \
-	  echo "error: $(PYTHON) not found. bpy 5.0.1 needs Python 3.11 exactly:"; \
-	  echo "       install Python 3.11 or run 'make PYTHON=/path/to/python3.11 ...'"; exit 1; }
-	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' || { \
-	  echo "error: $(PYTHON) is Python $$($(PYTHON) -c 'import platform; print(platform.python_version())'), bpy 5.0.1 needs 3.11"; exit 1; }
+$(STAMP): requirements.txt requirements-dev.txt requirements-tools.txt
+	@[ -n "$(PYTHON)" ] || { $(FIND_PYTHON) $(call python_for,$(DEFAULT_BLENDER)) >/dev/null; \
+	  echo "error: bpy $(DEFAULT_BLENDER) needs Python $(call python_for,$(DEFAULT_BLENDER)): install it or run 'make PYTHON=/path/to/python$(call python_for,$(DEFAULT_BLENDER)) ...'"; exit 1; }
+	@$(PYTHON) -c 'import sys; sys.exit("%d.%d" % sys.version_info[:2] != "$(call python_for,$(DEFAULT_BLENDER))")' || { \
+	  echo "error: $(PYTHON) is Python $$($(PYTHON) -c 'import platform; print(platform.python_version())'), bpy $(DEFAULT_BLENDER) needs $(call python_for,$(DEFAULT_BLENDER))"; exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements-dev.txt
@@ -38,6 +49,19 @@ test-core: $(STAMP)
 
 test-blender: $(STAMP)
 	$(PY) -m pytest -q tests/blender
+
+# The whole suite on every version in MATRIX (e.g. `make test-matrix MATRIX="5.0.1 5.3.1"`).
+# A version whose Python is missing is reported in one line and skipped (STRICT=1: failed);
+# the others still run. Fails when any version fails.
+test-matrix: $(STAMP)
+	@PYTHON_DEFAULT="$(PYTHON)" DEFAULT_BLENDER="$(DEFAULT_BLENDER)" STRICT="$(STRICT)" \
+	  scripts/test_matrix.sh $(MATRIX)
+
+# The whole suite on one version: `make test-version V=5.3.1`.
+test-version:
+	@[ -n "$(V)" ] || { echo "usage: make test-version V=5.3.1"; exit 2; }
+	@PYTHON_DEFAULT="$(PYTHON)" DEFAULT_BLENDER="$(DEFAULT_BLENDER)" STRICT=1 \
+	  scripts/test_matrix.sh $(V)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -177,10 +177,20 @@ def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
         rows, cols = _cells(h, size, mask)
         assert rows.size >= 1, f"no {name} cells in this island"
         colour[name] = px[rows, cols].mean(axis=0)
-    snow, grass, sand, rock = (colour[k] for k in ("snow", "grass", "sand", "rock"))
+    snow, grass, rock = (colour[k] for k in ("snow", "grass", "rock"))
     assert snow.min() > 1.5 * grass.max(), colour  # white peaks
     assert grass[1] > grass[0] and grass[1] > grass[2], colour  # green
-    assert sand[0] > sand[2] * 1.15 and sand.mean() > grass.mean(), colour  # sandy
+    # The beach is a few pixels of this small map, too few for a 1-sample lit render (its
+    # noise decides): read the material's own colour there, unlit, instead.
+    nt = collections.find_object(clean_scene, "terrain").data.materials[0].node_tree
+    base = nt.nodes["bsdf"].inputs["Base Color"].links[0].from_socket
+    emission = nt.nodes.new("ShaderNodeEmission")
+    nt.links.new(base, emission.inputs["Color"])
+    nt.links.new(emission.outputs[0], nt.nodes["output"].inputs["Surface"])
+    albedo = render(clean_scene, tmp_path / "albedo.exr", exr=True)[..., :3]
+    sand = albedo[_cells(h, size, groups["sand"])].mean(axis=0)
+    grass_albedo = albedo[_cells(h, size, groups["grass"])].mean(axis=0)
+    assert sand[0] > sand[2] * 1.15 and sand.mean() > grass_albedo.mean(), (sand, grass_albedo)
     rock_sat = (rock.max() - rock.min()) / rock.max()
     grass_sat = (grass.max() - grass.min()) / grass.max()
     assert rock_sat < 0.5 * grass_sat, colour  # grey rock on steep faces

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# Run the whole test suite on each Blender version given (pip's bpy), each in its own venv.
+#
+#   scripts/test_matrix.sh 5.0.1 5.2.4 5.3.1
+#
+# The default version ($DEFAULT_BLENDER) uses .venv (made by the Makefile); the others use
+# .venv-<version>, created here from requirements-tools.txt and bpy==<version> with the Python
+# their wheel needs (3.11 for 5.0, 3.13 for 5.1+), found by scripts/find_python.sh. A version
+# whose Python is missing is reported in one line and skipped (STRICT=1 makes that a
+# failure); the other versions still run. Exit 1 when any version failed.
+set -u
+cd "$(dirname "$0")/.."
+default="${DEFAULT_BLENDER:-5.2.4}"
+summary=()
+failed=0
+for version in "$@"; do
+  case "$version" in
+    5.0.*) want=3.11 ;;
+    *) want=3.13 ;;
+  esac
+  if [ "$version" = "$default" ]; then
+    venv=.venv
+  else
+    venv=".venv-$version"
+  fi
+  stamp="$venv/.installed"
+  if [ ! -f "$stamp" ] || [ requirements-tools.txt -nt "$stamp" ]; then
+    if [ "$version" = "$default" ] && [ -n "${PYTHON_DEFAULT:-}" ]; then
+      py="$PYTHON_DEFAULT"
+    else
+      py="$(scripts/find_python.sh "$want" 2>&1)" || {
+        line="Blender $version: skipped, bpy $version needs Python $want: $py"
+        echo "$line"
+        summary+=("$line")
+        [ "${STRICT:-}" = 1 ] && failed=1
+        continue
+      }
+    fi
+    echo "Blender $version: creating $venv with $py"
+    rm -rf "$venv"
+    "$py" -m venv "$venv" &&
+      "$venv/bin/python" -m pip install --quiet --upgrade pip &&
+      if [ "$version" = "$default" ]; then
+        "$venv/bin/python" -m pip install --quiet -r requirements-dev.txt
+      else
+        "$venv/bin/python" -m pip install --quiet "bpy==$version" -r requirements-tools.txt
+      fi &&
+      touch "$stamp" || {
+      line="Blender $version: FAILED to create $venv"
+      echo "$line"
+      summary+=("$line")
+      failed=1
+      continue
+    }
+  fi
+  echo "Blender $version ($venv): tests/core, tests/blender"
+  start=$(date +%s)
+  core_log="$(mktemp)"
+  blender_log="$(mktemp)"
+  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/core 2>&1 | tee "$core_log" | tail -n 1
+  core_rc=${PIPESTATUS[0]}
+  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/blender 2>&1 | tee "$blender_log" | grep -E "^(FAILED|ERROR)|passed|failed|error" | tail -n 40
+  blender_rc=${PIPESTATUS[0]}
+  seconds=$(( $(date +%s) - start ))
+  result="core: $(tail -n 1 "$core_log"); blender: $(tail -n 1 "$blender_log")"
+  rm -f "$core_log" "$blender_log"
+  if [ "$core_rc" -ne 0 ] || [ "$blender_rc" -ne 0 ]; then
+    failed=1
+    summary+=("Blender $version: FAILED in ${seconds} s ($result)")
+  else
+    summary+=("Blender $version: ok in ${seconds} s ($result)")
+  fi
+done
+echo
+echo "Test matrix:"
+printf '  %s\n' "${summary[@]}"
+exit "$failed"
