@@ -42,7 +42,9 @@ def test_effects_flag_greyscale_and_none(tmp_path):
     )
     assert grey.returncode == 0, grey.stderr
     px = pixels(tmp_path / "g.png")
-    assert np.abs(px[..., 0] - px[..., 2]).max() <= 1 / 255
+    # In 8-bit levels: at most one level apart (the output's dither).
+    levels = np.round(px * 255).astype(int)
+    assert np.abs(levels[..., 0] - levels[..., 2]).max() <= 1
     plain = run_cli(
         "--resolution", "48x32", "--effects", "none", "--render-output", str(tmp_path / "p.png")
     )
