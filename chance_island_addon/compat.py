@@ -139,3 +139,29 @@ def set_scene_compositor_tree(scene: bpy.types.Scene, tree: bpy.types.NodeTree |
             return
         active = effects.new(name="Compositor")
     active.node_group = tree
+
+
+def set_anisotropic_filtering(scene: bpy.types.Scene, mode: str) -> None:
+    """Set the anisotropic texture filtering that renders of ``scene`` use.
+
+    Software OpenGL (Mesa llvmpipe, what machines without a GPU have) renders EEVEE image
+    textures very slowly with it on; ``"FILTER_0"`` turns it off.
+
+    Parameters
+    ----------
+    scene : bpy.types.Scene
+        The scene to render.
+    mode : str
+        ``"FILTER_0"`` (off), ``"FILTER_2"``, ``"FILTER_4"``, ``"FILTER_8"`` or
+        ``"FILTER_16"``.
+
+    Notes
+    -----
+    5.0 has it only as a preference (``preferences.system``, not saved in the .blend); 5.2+
+    also has a per-scene render setting (saved), which its renders read.
+    """
+    if hasattr(scene.render, "anisotropic_filter"):
+        scene.render.anisotropic_filter = mode
+    system = bpy.context.preferences.system
+    if hasattr(system, "anisotropic_filter"):
+        system.anisotropic_filter = mode

@@ -280,11 +280,11 @@ def configure_render(scene, engine: str, samples: int, resolution: tuple[int, in
         scene.eevee.taa_render_samples = samples
         # Anisotropic texture filtering is pathologically slow on software OpenGL (Mesa
         # llvmpipe, what headless render machines usually have): a 160x90 frame of the
-        # island took minutes with it, seconds without. It is a preference, not saved
-        # in the .blend, and this process starts from factory settings.
-        import bpy
+        # island took minutes with it, seconds without. A preference in 5.0, also a scene
+        # setting from 5.2 on (compat knows where).
+        from chance_island_addon import compat
 
-        bpy.context.preferences.system.anisotropic_filter = "FILTER_0"
+        compat.set_anisotropic_filtering(scene, "FILTER_0")
     else:
         scene.cycles.samples = samples
         scene.cycles.device = "CPU"

@@ -33,4 +33,8 @@ def clean_scene(addon):
     scene.render.resolution_percentage = 100
     scene.render.dither_intensity = 0.0
     scene.view_settings.view_transform = "Standard"
+    # Software OpenGL (llvmpipe) is pathologically slow with it (see scripts/render.py).
+    from chance_island_addon import compat
+
+    compat.set_anisotropic_filtering(scene, "FILTER_0")
     return scene

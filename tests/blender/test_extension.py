@@ -41,7 +41,11 @@ def test_built_zip_installs_and_its_operator_works(tmp_path):
     names = zipfile.ZipFile(zip_path).namelist()
     assert "blender_manifest.toml" in names and "__init__.py" in names
     assert "chance_island_addon/core/terrain.py" in names
-    assert not any(n.startswith(("tests/", "scripts/", ".venv/", ".git/")) for n in names)
+    assert not any(n.startswith(("tests/", "scripts/", ".venv", ".git/")) for n in names)
+    # One zip for every supported Blender: built by this version's own builder, it still
+    # says 5.0.0 is the oldest it runs on.
+    manifest = zipfile.ZipFile(zip_path).read("blender_manifest.toml").decode()
+    assert 'blender_version_min = "5.0.0"' in manifest
 
     # A fresh process: the installed copy must work on its own, not the source tree.
     script = textwrap.dedent(

@@ -24,12 +24,6 @@ from chance_island_addon.scene import collections, lighting  # noqa: E402
 from chance_island_addon.ui import props  # noqa: E402
 
 
-@pytest.fixture(autouse=True)
-def _no_anisotropic_filtering():
-    # Software OpenGL (llvmpipe) is pathologically slow with it (see scripts/render.py).
-    bpy.context.preferences.system.anisotropic_filter = "FILTER_0"
-
-
 def island(scene, **parts):
     values = {"terrain": {"size": 64, "seed": 3}}
     for part, fields in parts.items():
