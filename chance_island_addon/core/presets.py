@@ -35,9 +35,10 @@ PRESET_DEFINE = "settings = bpy.context.scene.chance_island.terrain"
 """The line a preset script starts with; ``settings.<field> = value`` lines follow."""
 
 PRESETS: dict[str, dict[str, Any]] = {
-    # The generator's defaults: one continent with bays, a few snaking ranges.
+    # The generator's defaults: one continent with bays, beaches and rolling hills, and a
+    # few snaking ranges cut by valleys.
     "Default": {},
-    # Many seeds that barely grow: a scatter of islets, mostly low, with sea between.
+    # Many seeds that barely grow: a scatter of low islets with channels between them.
     "Archipelago": {
         "land_seeds": 48,
         "land_passes": 4,
@@ -45,29 +46,50 @@ PRESETS: dict[str, dict[str, Any]] = {
         "coast_jitter": 1.0,
         "mountain_seeds": 4,
         "mountain_length": 0.12,
-        "sea_level": 0.03,
+        "height_scale": 70.0,
+        "hills": 0.35,
+        "beach_width": 12.0,
+        "cliffs": 0.08,
+        "shelf_width": 60.0,
     },
-    # A small island that is mostly one tall, steep cone.
+    # A small island that is mostly one tall cone with a summit crater; streams cut
+    # radial gullies into its flanks.
     "Volcanic": {
         "land_seeds": 3,
-        "land_passes": 10,
+        "land_passes": 12,
         "mountain_seeds": 1,
-        "mountain_length": 0.1,
+        "mountain_length": 0.03,
         "child_range_chance": 0.0,
         "mountain_passes": 16,
         "mountain_growth": 0.8,
         "height_scale": 350.0,
+        "ridge_sharpness": 1.3,
+        "crater": 0.15,
+        "hills": 0.08,
+        "beach_width": 8.0,
+        "beach_slope": 8.0,
+        "cliffs": 0.3,
+        "cliff_height": 15.0,
+        "erosion_strength": 1.5,
+        "talus_angle": 46.0,
         "smooth_passes": 2,
     },
-    # A low ring of land around a shallow lagoon, no mountains.
+    # A low ring of land around a shallow lagoon, no mountains, wide beaches and a reef.
     "Atoll": {
         "land_seeds": 4,
         "land_passes": 18,
         "mountain_seeds": 0,
         "height_scale": 25.0,
         "lagoon": 0.72,
+        "beach_width": 30.0,
+        "beach_slope": 2.5,
+        "hills": 0.12,
+        "cliffs": 0.0,
+        "shelf_width": 80.0,
+        "erosion_strength": 0.3,
     },
-    # A large island crossed by long, high, branching ranges.
+    # A large island crossed by long, high, branching ranges with sharp crests and deep
+    # valleys.
     "Alpine": {
         "land_passes": 20,
         "mountain_seeds": 10,
@@ -75,6 +97,12 @@ PRESETS: dict[str, dict[str, Any]] = {
         "mountain_passes": 10,
         "child_range_chance": 0.08,
         "height_scale": 400.0,
+        "ridge_sharpness": 2.2,
+        "hills": 0.12,
+        "cliffs": 0.2,
+        "cliff_height": 25.0,
+        "erosion_strength": 2.5,
+        "talus_angle": 42.0,
     },
 }
 """Preset name → TerrainParams overrides (fields not named take their defaults)."""

@@ -52,7 +52,19 @@ def test_frame_island_fits_the_land_box_at_any_size(extent, elevation, azimuth):
 
 
 def test_framing_scales_with_the_map(maps):
-    big = generate_terrain(TerrainParams(size=96, seed=4, extent=3000.0, height_scale=360.0))
+    # Every length parameter three times as large: the same island, three times the size.
+    big = generate_terrain(
+        TerrainParams(
+            size=96,
+            seed=4,
+            extent=3000.0,
+            height_scale=360.0,
+            beach_width=60.0,
+            cliff_height=30.0,
+            shelf_width=450.0,
+            sea_depth=120.0,
+        )
+    )
     args = (math.radians(50), math.radians(30), 30.0, 0.0)
     _, _, d1 = staging.frame_island(staging.island_bounds(maps), *args)
     _, _, d3 = staging.frame_island(staging.island_bounds(big), *args)

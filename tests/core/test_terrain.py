@@ -33,7 +33,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "192c85b31752b2094449cb8cd18c8dbda69d4d914020e564ee05231ba3c7b889"
+GOLDEN_64_SEED_7 = "27a97cf637b36df194fad61db138bb70a5dd239320d327765d2226337ea3096e"
 
 _cache: dict[tuple, TerrainMaps] = {}
 
@@ -84,7 +84,7 @@ def label_components(mask: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("size", [16, 64, 100, 256])
 def test_shapes_dtypes_and_ranges(size: int) -> None:
     m = maps(size=size, seed=3)
-    for name in ("heights", "slope", "land", "mountain", "coast_distance"):
+    for name in ("heights", "slope", "land", "mountain", "coast_distance", "flow", "sediment"):
         a = getattr(m, name)
         assert a.shape == (size, size), name
         assert a.dtype == np.float32, name
@@ -106,11 +106,18 @@ def test_an_island_without_land_stays_finite() -> None:
 
 
 def test_highest_peak_is_height_scale_and_can_carry_snow() -> None:
-    m = maps(size=256, seed=2, height_scale=150.0)
+    m = maps(size=256, seed=2, height_scale=150.0, talus_angle=70.0)
     assert m.heights.max() == pytest.approx(150.0, rel=1e-5)
     # A few high ridge cells, not a high plateau: snow only on the top peaks.
     high = (m.heights > 0.7 * 150.0).mean()
     assert 0.0005 < high < 0.05
+
+
+def test_the_talus_angle_can_keep_a_peak_below_height_scale() -> None:
+    # An island too small to carry the height at the talus angle keeps a lower top
+    # (stretching it would steepen every face beyond the talus angle again).
+    m = maps(size=256, seed=2, height_scale=150.0, talus_angle=30.0)
+    assert 0.4 * 150.0 < m.heights.max() <= 150.0
 
 
 def test_progress_is_called_in_order() -> None:
@@ -389,7 +396,7 @@ def test_memory_estimate() -> None:
 
 
 def test_too_large_sizes_are_refused_with_the_estimate(monkeypatch) -> None:
-    monkeypatch.setattr(terrain, "_physical_memory_bytes", lambda: 2**30)
+    monkeypatch.setattr(terrain.memory, "_physical_memory_bytes", lambda: 2**30)
     need = estimate_memory_bytes(8192)
     with pytest.raises(TerrainTooLargeError) as info:
         generate_terrain(TerrainParams(size=8192))

@@ -1,0 +1,114 @@
+"""Grid helpers shared by the terrain stages: resampling, box sums, the seed's smoothing.
+
+Conventions: arrays are indexed ``[iy, ix]``; square maps, cell centres at
+``(i + 0.5) / n`` of the map width when resampling between zoom levels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "BASE_SIZE",
+    "MOUNTAIN_SIZE",
+    "NEIGHBOURS",
+    "REFERENCE_SIZE",
+    "RELIEF_SIZE",
+    "box_sum",
+    "resample_linear",
+    "resample_nearest",
+    "smooth",
+    "zoom_levels",
+]
+
+BASE_SIZE = 32
+"""Cells per side of the coarse grid where the island's shape is grown (steps 1-2)."""
+MOUNTAIN_SIZE = 128
+"""Cells per side of the zoom level on which mountains walk and grow (steps 3-4)."""
+REFERENCE_SIZE = 256
+"""Map size in which ``smooth_range`` is measured (scaled by ``size / 256``)."""
+RELIEF_SIZE = 256
+"""Cells per side of the zoom level on which relief is composed and eroded."""
+
+# Neighbour offsets (dy, dx) in the fixed order both growth versions sum in; the order
+# matters for bit-identical float32 sums of the inherited direction.
+NEIGHBOURS = ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1))
+
+
+def zoom_levels(size: int) -> int:
+    """Doublings from BASE_SIZE to the first power-of-two multiple >= size (and >= 256)."""
+    levels = 0
+    while BASE_SIZE << levels < max(size, RELIEF_SIZE):
+        levels += 1
+    return levels
+
+
+def resample_nearest(a: np.ndarray, n: int) -> np.ndarray:
+    """Nearest-neighbour resample of a square array to ``n`` per side (cell centres)."""
+    m = a.shape[0]
+    if m == n:
+        return a
+    idx = np.minimum(((np.arange(n) + 0.5) * (m / n)).astype(np.int64), m - 1)
+    return a[idx][:, idx]
+
+
+def resample_linear(a: np.ndarray, n: int) -> np.ndarray:
+    """Bilinear resample of a square float array to ``n`` per side (cell centres)."""
+    m = a.shape[0]
+    pos = np.clip((np.arange(n, dtype=np.float64) + 0.5) * (m / n) - 0.5, 0.0, m - 1.0)
+    i0 = np.minimum(pos.astype(np.int64), m - 2) if m > 1 else np.zeros(n, np.int64)
+    i1 = np.minimum(i0 + 1, m - 1)
+    w = (pos - i0).astype(np.float32)
+    rows = a[i0] * (1.0 - w)[:, None] + a[i1] * w[:, None]
+    out = rows[:, i0] * (1.0 - w)[None, :]
+    out += rows[:, i1] * w[None, :]
+    return out.astype(np.float32, copy=False)
+
+
+def box_sum_rows(a: np.ndarray, r: int) -> np.ndarray:
+    """Sum over a window of ``2r+1`` cells along each row (edge cells repeated)."""
+    ny, nx = a.shape
+    # float64 cumulative sums along the contiguous axis (fast, and the difference of
+    # two large sums stays exact enough); a leading 0 column makes it a plain subtraction.
+    c = np.empty((ny, nx + 2 * r + 1), dtype=np.float64)
+    c[:, 0] = 0.0
+    c[:, 1 : r + 1] = a[:, :1]
+    c[:, r + 1 : r + 1 + nx] = a
+    c[:, r + 1 + nx :] = a[:, -1:]
+    np.cumsum(c, axis=1, out=c)
+    return np.subtract(c[:, 2 * r + 1 :], c[:, :nx], dtype=np.float32)
+
+
+def box_sum(a: np.ndarray, r: int) -> np.ndarray:
+    """Sum over the ``(2r+1)²`` square around each cell, separably.
+
+    Cumulative sums down the columns of a C-ordered array are several times slower
+    than along rows, so the column pass runs on a transposed copy.
+    """
+    rows = box_sum_rows(a, r)
+    cols = box_sum_rows(np.ascontiguousarray(rows.T), r)
+    del rows
+    return np.ascontiguousarray(cols.T)
+
+
+def smooth(h: np.ndarray, passes: int, r: int) -> np.ndarray:
+    """Seed eq. 9, ``h = (h + mean of the neighbours within r cells) / 2``, ``passes`` times."""
+    k = np.float32((2 * r + 1) ** 2 - 1)
+    for _ in range(passes):
+        if r == 1:
+            # 3x3 neighbourhood: eight slices are cheaper than two cumulative sums.
+            hp = np.pad(h, 1, mode="edge")
+            n0, n1 = h.shape
+            s = hp[0:n0, 0:n1] + hp[0:n0, 1 : n1 + 1]
+            for dy, dx in ((0, 2), (1, 0), (1, 2), (2, 0), (2, 1), (2, 2)):
+                s += hp[dy : dy + n0, dx : dx + n1]
+            del hp
+        else:
+            # Separable box sum via cumulative sums: cost independent of r.
+            s = box_sum(h, r)
+            s -= h
+        s /= k
+        s += h
+        s *= np.float32(0.5)
+        h = s
+    return h

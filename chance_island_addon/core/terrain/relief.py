@@ -1,0 +1,312 @@
+"""Relief (DESIGN.md §3b): heights made from the seed's masks, on the ``RELIEF_SIZE`` level.
+
+The six steps decide *where* things are: the coastline (land growth), the ridge lines
+(walkers) and the range footprints (mountain growth). This module turns them into heights:
+
+1. a **shore profile** of the signed distance to the coast: a beach ramp of
+   ``beach_slope`` degrees over ``beach_width`` metres, cliffs on the most exposed
+   headlands only (``cliffs``), and under water a shelf that falls to ``sea_depth`` over
+   ``shelf_width`` metres;
+2. **lowland hills**: multi-octave noise whose amplitude grows inland from the beach;
+3. **ranges** from the walkers: a sharp crest along each walker's path at the height it
+   walked at, concave flanks falling to the edge of the mountain-growth footprint.
+
+The shore profile is a function of distance in metres, so the full-resolution map
+re-applies it to its own, finer coast (:func:`shore_profile`), while everything else is
+the coarse *excess* over it, resampled: the same seed gives the same relief at any size.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .derived import coast_distance
+from .grid import NEIGHBOURS, box_sum, resample_linear
+from .params import TerrainParams
+
+__all__ = ["Relief", "compose_relief", "cone_field", "fbm", "ridge_field", "shore_profile"]
+
+_SPREAD = 1.2  # cells of a 128 grid per growth pass the flanks reach beyond the footprint
+
+
+@dataclasses.dataclass(frozen=True)
+class Relief:
+    """The relief on the ``RELIEF_SIZE`` grid, in metres (before erosion)."""
+
+    heights: np.ndarray
+    """Shore profile plus lowland plus ranges."""
+    mountain: np.ndarray
+    """The ranges' part of ``heights``."""
+    cliff: np.ndarray
+    """0..1, how much of a full cliff the coast next to a cell has."""
+    distance: np.ndarray
+    """Signed metres to the coast of this grid (positive on land)."""
+    lagoon: np.ndarray
+    """Bool, water cells of a flooded interior (shallow lagoon)."""
+
+
+def _smoothstep(e0: float, e1: float, x: np.ndarray) -> np.ndarray:
+    t = np.clip((x - np.float32(e0)) / np.float32(max(e1 - e0, 1e-9)), 0.0, 1.0)
+    return (t * t * (3.0 - 2.0 * t)).astype(np.float32)
+
+
+def _profile_tables(p: TerrainParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample the shore profile's two parts (no cliff, full cliff minus no cliff) over d."""
+    k = math.tan(math.radians(p.beach_slope))
+    bw = max(p.beach_width, 1e-3)
+    run = max(p.cliff_height / 3.0, 1e-3)
+    shelf = 0.2 * p.sea_depth  # the shallow shelf: a fifth of the open-sea depth
+    far_land = max(4.0 * bw, run)
+    far_sea = max(p.shelf_width, 4.0 * shelf / k)
+    # Dense near the waterline, where the profile bends most.
+    d = np.concatenate(
+        [-np.geomspace(far_sea, 1e-3, 256), [0.0], np.geomspace(1e-3, far_land, 256)]
+    )
+    land = d > 0
+    dl = np.maximum(d, 0.0)
+    s = np.maximum(-d, 0.0)
+    # Land: a ramp of slope k at the waterline that levels off at k * bw (tanh keeps the
+    # slope continuous, so there is no crease where the lowland begins). A cliff adds
+    # most of cliff_height within a run of a third of its height (about 70°).
+    beach = k * bw * np.tanh(dl / bw)
+    t = np.clip(dl / run, 0.0, 1.0)
+    cliff = p.cliff_height * t * t * (3.0 - 2.0 * t)
+    # Sea: the beach slope continues under water (1:1 below a cliff) down to a shallow
+    # shelf, then the shelf edge falls to the open-sea depth.
+    u = np.clip((s - 0.35 * p.shelf_width) / (0.65 * p.shelf_width), 0.0, 1.0)
+    edge = (p.sea_depth - shelf) * u * u * (3.0 - 2.0 * u)
+    gentle = shelf * np.tanh(k * s / shelf) + edge
+    steep = shelf * np.tanh(s / shelf) + edge
+    base = np.where(land, beach, -gentle)
+    extra = np.where(land, cliff, -(steep - gentle))
+    return d, base, extra
+
+
+def shore_profile(
+    d: np.ndarray, cliff: np.ndarray, p: TerrainParams, lagoon: np.ndarray | None = None
+) -> np.ndarray:
+    """Height of the shore and shelf as a function of the signed coast distance.
+
+    Parameters
+    ----------
+    d:
+        Signed metres to the coast (positive on land), any shape.
+    cliff:
+        0..1 cliff share of the nearby coast, same shape.
+    p:
+        Parameters (``beach_width``, ``beach_slope``, ``cliff_height``, ``shelf_width``,
+        ``sea_depth``).
+    lagoon:
+        Optional bool mask of lagoon water, which stays shallow.
+
+    Returns
+    -------
+    numpy.ndarray
+        Float32 metres: 0 at the waterline, a beach rising at ``beach_slope`` and
+        levelling off after ``beach_width`` (a cliff adds ``cliff_height`` within a
+        few metres), and a sea floor that continues the beach slope, then falls to
+        ``-sea_depth`` across the shelf.
+    """
+    # The profile is base(d) + cliff * extra(d): two table look-ups instead of
+    # transcendental functions on every cell of a large map.
+    xs, base, extra = _profile_tables(p)
+    flat = d.ravel()
+    out = np.interp(flat, xs, base).astype(np.float32)
+    out += cliff.ravel().astype(np.float32) * np.interp(flat, xs, extra).astype(np.float32)
+    out = out.reshape(d.shape)
+    if lagoon is not None and lagoon.any():
+        # A lagoon is shallow all over: a few metres, whatever the open sea does.
+        shallow = np.float32(-0.12 * p.sea_depth)
+        out = np.where(lagoon, np.maximum(out, shallow), out).astype(np.float32)
+    return out
+
+
+def fbm(n: int, octaves: int, rng: np.random.Generator, persistence: float = 0.5) -> np.ndarray:
+    """Smooth multi-octave value noise on an ``n × n`` grid, normalised to [0, 1].
+
+    Octave ``k`` is a ``(4·2^k + 1)²`` grid of uniform draws, resampled bilinearly and
+    box-blurred by half its cell (so no straight creases remain). The draws depend only
+    on ``octaves`` and ``rng``, not on ``n``.
+    """
+    total = np.zeros((n, n), dtype=np.float32)
+    amp = 1.0
+    for k in range(octaves):
+        m = 4 * 2**k + 1
+        g = rng.random((m, m), dtype=np.float32)
+        up = resample_linear(g, n)
+        r = max(1, int(n / (m - 1) / 2))
+        if r < n // 2:
+            up = box_sum(up, r) / np.float32((2 * r + 1) ** 2)
+        total += np.float32(amp) * up
+        amp *= persistence
+    # float32 scalars: numpy 1.x and 2.x promote a float64 scalar differently.
+    lo, hi = (np.float32(v) for v in np.percentile(total, [1.0, 99.0]))
+    span = np.float32(max(float(hi - lo), 1e-6))
+    return np.clip((total - lo) / span, np.float32(0.0), np.float32(1.0)).astype(np.float32)
+
+
+def _nearest_value(values: np.ndarray, seeds: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """Spread ``values`` from ``seeds`` cells to every ``reach`` cell (grey dilation).
+
+    Each pass gives every unassigned cell the largest value among its assigned
+    8-neighbours, so a cell gets the crest height of the nearest ridge point (ties to
+    the higher one). Vectorised; passes = the widest footprint in cells.
+    """
+    n0, n1 = values.shape
+    v = np.where(seeds, values, np.float32(-1.0)).astype(np.float32)
+    for _ in range(n0 + n1):
+        todo = reach & (v < 0)
+        if not todo.any():
+            break
+        vp = np.pad(v, 1, constant_values=-1.0)
+        best = np.full(v.shape, -1.0, dtype=np.float32)
+        for dy, dx in NEIGHBOURS:
+            np.maximum(best, vp[1 + dy : 1 + dy + n0, 1 + dx : 1 + dx + n1], out=best)
+        if not (todo & (best >= 0)).any():
+            break
+        v = np.where(todo & (best >= 0), best, v)
+    return np.maximum(v, 0.0)
+
+
+def ridge_field(
+    ridge: np.ndarray, footprint: np.ndarray, land: np.ndarray, p: TerrainParams
+) -> np.ndarray:
+    """Range heights (0..1 of the height scale) from the walkers and the footprint.
+
+    Parameters
+    ----------
+    ridge:
+        Float32 crest heights the walkers stamped (0 off their paths), ``MOUNTAIN_SIZE``.
+    footprint:
+        Bool, where mountain growth reached (the ranges' extent).
+    land:
+        Bool land of the same grid (flanks stop at the coast).
+    p:
+        Parameters (``ridge_sharpness``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Float32 ``crest * (1 - t) ** ridge_sharpness`` with ``t`` = distance to the
+        ridge over (that distance + distance to the footprint's edge): 1 on the crest,
+        0 at the edge of the footprint, concave flanks between.
+    """
+    crest_cells = ridge > 0
+    if not crest_cells.any():
+        return np.zeros(ridge.shape, dtype=np.float32)
+    # The footprint, widened by a few cells of the grid (on land it grew on): mountain
+    # growth spreads only a few cells, and flanks that short would be walls.
+    reach = footprint | crest_cells
+    grown = coast_distance(reach, 1.0)
+    spread = _SPREAD * p.mountain_passes * reach.shape[0] / 128.0
+    reach = (grown > -spread) & land
+    # Distances in cells: coast_distance of a mask is positive inside, negative outside.
+    to_ridge = np.maximum(-coast_distance(crest_cells, 1.0), 0.0)
+    to_edge = np.maximum(coast_distance(reach, 1.0), 0.0)
+    t = to_ridge / np.maximum(to_ridge + to_edge, 1e-6)
+    crest = _nearest_value(ridge, crest_cells, reach)
+    # Blur the crest heights along the ranges: saddles and peaks, no Voronoi creases.
+    r = 2
+    w = box_sum(reach.astype(np.float32), r)
+    crest = box_sum(crest * reach, r) / np.maximum(w, 1e-6)
+    m = crest * (1.0 - t) ** np.float32(p.ridge_sharpness)
+    return np.where(reach, m, 0.0).astype(np.float32)
+
+
+def cone_field(land: np.ndarray, p: TerrainParams) -> np.ndarray:
+    """A volcano: one cone over the whole island with a summit crater (0..1 heights).
+
+    Used instead of :func:`ridge_field` when ``crater > 0``. ``t`` is 0 at the island's
+    most inland point and 1 at the radius of a disc of its area; the flank is
+    ``(1 - t) ** ridge_sharpness``
+    and inside ``t < crater`` the ground falls back into a bowl at 55 % of the rim.
+    """
+    d = coast_distance(land, 1.0)
+    top = float(d.max()) if land.any() else 0.0
+    if top <= 0.0:
+        return np.zeros(land.shape, dtype=np.float32)
+    # Radial about the most inland point, over the radius of a disc of the island's area.
+    cy, cx = np.unravel_index(int(np.argmax(d)), d.shape)
+    yy, xx = np.indices(land.shape, dtype=np.float32)
+    r = np.hypot(yy - np.float32(cy), xx - np.float32(cx))
+    radius = np.float32(1.1 * math.sqrt(float(land.sum()) / math.pi))
+    t = np.clip(r / radius, 0.0, 1.0)
+    m = (1.0 - t) ** np.float32(p.ridge_sharpness)
+    c = np.float32(p.crater)
+    rim = (1.0 - c) ** np.float32(p.ridge_sharpness)
+    inner = np.clip(t / c, 0.0, 1.0)
+    bowl = rim * (0.55 + 0.45 * inner**2)
+    m = np.where(t < c, bowl, m)
+    return np.where(land, m, 0.0).astype(np.float32)
+
+
+def _exposure(land: np.ndarray, radius: int) -> np.ndarray:
+    """Share of water within ``radius`` cells: high on headlands, low in bays."""
+    water = (~land).astype(np.float32)
+    return box_sum(water, radius) / np.float32((2 * radius + 1) ** 2)
+
+
+def compose_relief(
+    land: np.ndarray,
+    lagoon: np.ndarray,
+    mountains: np.ndarray,
+    p: TerrainParams,
+    rng: np.random.Generator,
+) -> Relief:
+    """Heights on the relief grid from its land mask and the range field.
+
+    Parameters
+    ----------
+    land:
+        Bool land mask of the relief grid (lagoon already flooded).
+    lagoon:
+        Bool mask of lagoon water.
+    mountains:
+        Range heights 0..1 (from :func:`ridge_field`), resampled to the relief grid.
+    p:
+        Parameters.
+    rng:
+        Generator; draws the lowland noise (a fixed number of draws).
+
+    Returns
+    -------
+    Relief
+        Heights in metres and their parts.
+    """
+    n = land.shape[0]
+    cell = p.extent / n
+    d = coast_distance(land, cell)
+    np.clip(d, -2.0 * p.extent, 2.0 * p.extent, out=d)
+    noise = fbm(n, 6, rng, persistence=0.55)
+    # Cliffs on the most exposed coast: a quantile of the headland exposure.
+    coast = land & (d < 2.0 * cell)
+    expo = _exposure(land, max(2, n // 24))
+    cliff = np.zeros((n, n), dtype=np.float32)
+    if p.cliffs > 0.0 and p.cliff_height > 0.0 and coast.any():
+        lo = float(np.quantile(expo[coast], 1.0 - p.cliffs))
+        hi = float(expo[coast].max())
+        cliff = _smoothstep(lo, lo + 0.25 * max(hi - lo, 1e-3), expo)
+        # Spread along the coast a few cells so a headland is cliffed as one piece.
+        cliff = box_sum(cliff, 2) / np.float32(25.0)
+        cliff = np.clip(cliff * 1.5, 0.0, 1.0).astype(np.float32)
+    base = shore_profile(d, cliff, p, lagoon)
+    # Lowland: rolling hills that start after the beach and grow inland.
+    inland_max = float(d.max()) if land.any() else 1.0
+    start = 0.5 * p.beach_width + (p.cliff_height / 3.0) * cliff
+    ramp = np.float32(max(0.25 * inland_max, 4.0 * cell))
+    w = np.clip((d - start) / ramp, 0.0, 1.0)
+    w = w * w * (3.0 - 2.0 * w)
+    inland = np.clip(d / np.float32(max(inland_max, 1e-6)), 0.0, 1.0)
+    hs = np.float32(p.height_scale)
+    lowland = hs * np.float32(p.hills) * (0.3 * inland + 0.7 * noise) * w
+    # Ranges: in the footprint, kept off the beach so shores stay gentle.
+    mw = np.clip((d - start) / ramp, 0.0, 1.0)
+    mountain = hs * mountains * (mw * mw * (3.0 - 2.0 * mw))
+    # Hills and ranges combine smoothly: the higher wins, the lower still adds a little.
+    excess = np.maximum(lowland, mountain) + 0.25 * np.minimum(lowland, mountain)
+    heights = np.where(land, base + excess, base).astype(np.float32)
+    mountain = np.where(land, mountain, 0.0).astype(np.float32)
+    return Relief(heights=heights, mountain=mountain, cliff=cliff, distance=d, lagoon=lagoon)
