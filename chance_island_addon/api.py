@@ -435,4 +435,15 @@ def export_splat(scene: bpy.types.Scene, path: str, size: int | None = None) -> 
     from .core.export import export_splat_file
 
     heights, slope, info = island_heights(scene)
-    export_splat_file(path, heights, slope, size=size)
+    ob = collections.find_object(scene, terrain.ROLE)
+    me = ob.data
+    coast = beach = None
+    attr = me.attributes.get("coast_distance")
+    if attr is not None and "ci_beach_width" in ob:
+        # Sand only on the beach, as the material has it (islands saved before the
+        # beach profile keep the height-only rule).
+        coast = np.empty(len(me.vertices), dtype=np.float32)
+        attr.data.foreach_get("value", coast)
+        coast = coast.reshape(heights.shape)
+        beach = float(ob["ci_beach_width"])
+    export_splat_file(path, heights, slope, size=size, coast_distance=coast, beach_width=beach)

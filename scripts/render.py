@@ -476,7 +476,14 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
         )
     if exports.get("splat"):
         maps = report.maps
-        export_splat_file(exports["splat"], maps.heights, maps.slope, exports.get("size"))
+        export_splat_file(
+            exports["splat"],
+            maps.heights,
+            maps.slope,
+            exports.get("size"),
+            coast_distance=maps.coast_distance,
+            beach_width=maps.params.beach_width,
+        )
         print(f"render.py: splat map {exports['splat']} (RGBA = sand, grass, rock, snow)")
     if blend:
         os.makedirs(os.path.dirname(blend), exist_ok=True)

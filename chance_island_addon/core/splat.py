@@ -8,7 +8,10 @@ from the spec so the two cannot drift apart.
 With ``h`` the height in metres, ``t = h / peak`` (``peak``: the map's highest point, which
 the material reads as the object's ``ci_height_max``) and ``slope`` rise over run:
 
-1. ``grass = smoothstep(grass_low_m, grass_high_m, h)`` and ``sand = 1 - grass``;
+1. ``grass = max(smoothstep(grass_low_m, grass_high_m, h),
+   smoothstep(beach_low, beach_high, coast_distance / beach_width))`` and
+   ``sand = 1 - grass``: sand where the ground is low *and* within the beach width of
+   the coast (the beach profile), grass above the sand line or beyond the beach;
 2. ``rock = smoothstep(rock_slope_low, rock_slope_high, slope)`` covers both;
 3. ``snow = smoothstep(snow_low, snow_high, t) * (1 - snow_rock_cut * rock)`` covers all.
 
@@ -34,8 +37,10 @@ class SplatThresholds:
 
     grass_low_m: float = 1.2
     grass_high_m: float = 3.5
-    rock_slope_low: float = 0.75
-    rock_slope_high: float = 1.1
+    beach_low: float = 0.8
+    beach_high: float = 1.2
+    rock_slope_low: float = 0.55
+    rock_slope_high: float = 0.85
     snow_low: float = 0.72
     snow_high: float = 0.80
     snow_rock_cut: float = 0.6
@@ -55,6 +60,8 @@ def splat_weights(
     slope: np.ndarray,
     peak: float | None = None,
     thresholds: SplatThresholds = DEFAULT_THRESHOLDS,
+    coast_distance: np.ndarray | None = None,
+    beach_width: float | None = None,
 ) -> np.ndarray:
     """Sand/grass/rock/snow weights of every cell, as the terrain material mixes them.
 
@@ -69,6 +76,10 @@ def splat_weights(
         material uses.
     thresholds:
         Class boundaries; the defaults are the material's.
+    coast_distance, beach_width:
+        Signed metres to the coast (same shape) and the terrain's beach width: beyond
+        the beach there is no sand whatever the height. Without them only the height
+        decides (older maps).
 
     Returns
     -------
@@ -80,6 +91,9 @@ def splat_weights(
     top = float(h.max()) if peak is None else float(peak)
     t = h / np.float32(max(top, 1e-6))
     grass = smoothstep(th.grass_low_m, th.grass_high_m, h)
+    if coast_distance is not None and beach_width is not None:
+        rel = coast_distance.astype(np.float32) / np.float32(max(beach_width, 1e-6))
+        grass = np.maximum(grass, smoothstep(th.beach_low, th.beach_high, rel))
     rock = smoothstep(th.rock_slope_low, th.rock_slope_high, slope.astype(np.float32))
     snow = smoothstep(th.snow_low, th.snow_high, t) * (1.0 - th.snow_rock_cut * rock)
     out = np.empty((*heights.shape, 4), dtype=np.float32)

@@ -16,7 +16,12 @@ ROLE = "terrain"
 
 def point_data(maps: TerrainMaps) -> dict[str, np.ndarray]:
     """The per-vertex attributes the terrain mesh carries, by attribute name."""
-    return {name: getattr(maps, field) for name, field in terrain_mesh.POINT_ATTRIBUTES.items()}
+    out = {}
+    for name, field in terrain_mesh.POINT_ATTRIBUTES.items():
+        values = getattr(maps, field)
+        if values is not None:  # flow and sediment are unknown for maps read back
+            out[name] = values
+    return out
 
 
 def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.Object, float]:
@@ -53,4 +58,6 @@ def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.
         me.materials[0] = mat
     ob["ci_extent"] = maps.params.extent
     ob["ci_height_max"] = float(maps.heights.max())
+    # The material limits sand to the beach: coast distance over this width.
+    ob["ci_beach_width"] = float(maps.params.beach_width)
     return ob, seconds

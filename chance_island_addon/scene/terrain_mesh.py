@@ -20,6 +20,8 @@ POINT_ATTRIBUTES = {
     "land": "land",
     "mountain": "mountain",
     "coast_distance": "coast_distance",
+    "flow": "flow",
+    "sediment": "sediment",
 }
 
 

@@ -33,7 +33,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "27a97cf637b36df194fad61db138bb70a5dd239320d327765d2226337ea3096e"
+GOLDEN_64_SEED_7 = "34952edc7e936a64fae73ad75483bdcb26aa629f4a51641fc3aeb2b5526a80cf"
 
 _cache: dict[tuple, TerrainMaps] = {}
 

@@ -262,10 +262,10 @@ class ErosionResult:
 
 
 def _stream_power_step(
-    h: np.ndarray, tree: FlowTree, area: np.ndarray, strength: float
+    h: np.ndarray, tree: FlowTree, area: np.ndarray, strength: np.ndarray
 ) -> np.ndarray:
     """One implicit stream-power step ``h_i' = (h_i + F h_r') / (1 + F)`` up the tree."""
-    f = np.float32(strength * _K) * area.ravel()[tree.order] ** np.float32(_M)
+    f = np.float32(_K) * strength.ravel()[tree.order] * area.ravel()[tree.order] ** np.float32(_M)
     f /= tree.distance[tree.order]
     g = (1.0 / (1.0 + f)).astype(np.float32)
     fg = (f * g).astype(np.float32)
@@ -319,6 +319,7 @@ def erode(
     cell: float,
     iterations: int,
     route_final: bool = True,
+    erodibility: np.ndarray | None = None,
 ) -> ErosionResult:
     """Hydraulic then thermal erosion of a relief grid.
 
@@ -340,6 +341,8 @@ def erode(
     route_final:
         Route the flow once more over the final surface for ``area`` (else ``area`` is
         that of the last routing).
+    erodibility:
+        Optional 0..1 factor on the incision per cell (0 keeps a beach as waves made it).
 
     Returns
     -------
@@ -353,6 +356,9 @@ def erode(
     outlet[0, :] = outlet[-1, :] = True
     outlet[:, 0] = outlet[:, -1] = True
     sediment = np.zeros_like(h)
+    strength = np.full(h.shape, np.float32(p.erosion_strength), dtype=np.float32)
+    if erodibility is not None:
+        strength *= erodibility.astype(np.float32)
     # The drop forced across filled hollows, relative to the heights so that a map scaled
     # in extent and height routes its water the same way.
     eps = 1e-6 * max(float(np.abs(h).max()), 1e-3)
@@ -365,7 +371,7 @@ def erode(
             tree = flow_tree(fill_depressions(h, outlet, eps), outlet)
             area = flow_accumulation(tree, rain)
         before = h
-        h = _stream_power_step(h, tree, area, p.erosion_strength)
+        h = _stream_power_step(h, tree, area, strength)
         if p.deposition > 0.0:
             eroded = np.maximum(before - h, 0.0)
             h, laid = _deposit(h, eroded, tree, area, p.deposition)

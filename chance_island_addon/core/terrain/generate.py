@@ -68,15 +68,22 @@ def _erode_relief(
         return h, area, np.zeros_like(h)
     # Most steps on the half grid: valleys as long as the island for a quarter of the
     # cells. The change it makes is resampled onto the relief grid.
+    # Waves keep the beach: streams cut only inland of it (ramping in over a beach width).
+    bw = max(p.beach_width, cell)
+    erodibility = np.clip((relief.distance - bw) / np.float32(2.0 * bw), 0.0, 1.0)
+    erodibility = erodibility.astype(np.float32)
+    ero_c = erodibility.reshape(_HALF, 2, _HALF, 2).mean(axis=(1, 3))
     coarse = h.reshape(_HALF, 2, _HALF, 2).mean(axis=(1, 3))
     land_c = land.reshape(_HALF, 2, _HALF, 2).mean(axis=(1, 3)) > 0.5
     rain_c = rain.reshape(_HALF, 2, _HALF, 2).sum(axis=(1, 3))
     steps_c = max(1, (3 * p.erosion_iterations) // 4)
-    ec = erode(coarse, land_c, p, rain_c, 2.0 * cell, steps_c, route_final=False)
+    ec = erode(
+        coarse, land_c, p, rain_c, 2.0 * cell, steps_c, route_final=False, erodibility=ero_c
+    )
     h = h + np.where(land, resample_linear(ec.heights - coarse, n), 0.0)
     sed = resample_linear(ec.sediment, n)
     steps_f = max(1, p.erosion_iterations - steps_c)
-    ef = erode(h.astype(np.float32), land, p, rain, cell, steps_f)
+    ef = erode(h.astype(np.float32), land, p, rain, cell, steps_f, erodibility=erodibility)
     area = ef.area * np.float32(cell * cell)
     h = ef.heights
     # Bring the top back to the height scale here, before the last talus collapse, so
