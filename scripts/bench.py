@@ -227,6 +227,55 @@ def bench_culling(quick: bool) -> list[dict]:
     ]
 
 
+def bench_relief(quick: bool) -> list[dict]:
+    """The relief-and-erosion targets of DESIGN.md §8 as ratios measured in this run.
+
+    1. The whole heightmap (relief and erosion included) at N = 1024 against Blender's own
+       ``primitive_grid_add`` of the same size in the same process (target <= 0.5x).
+    2. The heightmap at 4N = 4096 in a fresh process against the N = 1024 time (target
+       <= 20x; O(N²) would be 16x), with its peak memory (target <= 1.5 GB).
+    """
+    import bpy
+
+    n, big = (256, 1024) if quick else (1024, 4096)
+    params = terrain.TerrainParams(size=n)
+    terrain.generate_terrain(params)  # warm caches and imports
+    heightmap = best_of(lambda: terrain.generate_terrain(params), 3)
+    bpy.ops.wm.read_homefile(use_empty=True)
+
+    def grid() -> None:
+        bpy.ops.mesh.primitive_grid_add(x_subdivisions=n - 1, y_subdivisions=n - 1)
+
+    reference = best_of(grid, 2)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    large = bench_peak_memory(big)
+    return [
+        {
+            "work": "relief heightmap / grid_add",
+            "size": n,
+            "seconds": heightmap,
+            "ratio": heightmap / reference,
+            "note": (
+                f"primitive_grid_add {reference:.3f} s -> ratio {heightmap / reference:.2f}x "
+                "(target <= 0.5x)"
+            ),
+        },
+        {
+            "work": f"relief heightmap {big}/{n}",
+            "size": big,
+            "seconds": large["seconds"],
+            "ratio": large["seconds"] / heightmap,
+            "peak_bytes": large["peak_bytes"],
+            "rss_growth_bytes": large["rss_growth_bytes"],
+            "note": (
+                f"{large['seconds'] / heightmap:.1f}x the {n} time (target <= 20x), "
+                f"peak {large['peak_bytes'] / 2**30:.2f} GiB traced, "
+                f"RSS +{large['rss_growth_bytes'] / 2**30:.2f} GiB (target 1.5 GB)"
+            ),
+        },
+    ]
+
+
 TARGETS = {
     ("heightmap", 1024): 0.5,
     ("heightmap", 4096): 8.0,
@@ -251,6 +300,7 @@ def main(argv: list[str]) -> int:
     rows.extend(bench_mesh(mesh_sizes))
     rows.append(bench_scene())
     rows.extend(bench_culling(args.quick))
+    rows.extend(bench_relief(args.quick))
     for row in rows:
         target = TARGETS.get((row["work"], row["size"]), TARGETS.get((row["work"], None)))
         if target is not None:
