@@ -41,6 +41,19 @@ _K = 0.03  # incision per step of a stream draining one cell, at strength 1
 _CAPACITY = 0.02  # carrying capacity per unit discharge and slope, in cells
 
 
+def _box(mask: np.ndarray, pad: int) -> tuple[slice, slice] | None:
+    """The bounding box of ``mask`` grown by ``pad`` cells (clipped), or None if empty."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    ny, nx = mask.shape
+    return (
+        slice(max(0, rows[0] - pad), min(ny, rows[-1] + pad + 1)),
+        slice(max(0, cols[0] - pad), min(nx, cols[-1] + pad + 1)),
+    )
+
+
 def fill_depressions(
     h: np.ndarray, outlet: np.ndarray, eps: float = 1e-3, max_passes: int | None = None
 ) -> np.ndarray:
@@ -68,6 +81,15 @@ def fill_depressions(
         Filled heights (float32); equal to ``h`` wherever ``h`` already drains.
     """
     h = h.astype(np.float32, copy=False)
+    box = _box(~outlet, 1)
+    if box is None:
+        return h.copy()
+    if box != (slice(0, h.shape[0]), slice(0, h.shape[1])):
+        # Everything outside the box is an outlet: fill only the box (an island is a
+        # small part of its map), keeping the outlets round it as its rim.
+        out = h.copy()
+        out[box] = fill_depressions(h[box], outlet[box], eps, max_passes)
+        return out
     ny, nx = h.shape
     w = np.where(outlet, h, np.float32(np.inf)).astype(np.float32)
     wp = np.full((ny + 2, nx + 2), np.inf, dtype=np.float32)
@@ -214,6 +236,13 @@ def thermal_erosion(
         The relaxed heights (float32).
     """
     h = h.astype(np.float32, copy=True)
+    box = _box(mask, 2)
+    if box is None:
+        return h
+    if box != (slice(0, h.shape[0]), slice(0, h.shape[1])):
+        # Only mask cells give material away, and it lands at most one cell off them.
+        h[box] = thermal_erosion(h[box], mask[box], cell, talus_deg, iterations)
+        return h
     ny, nx = h.shape
     tan_t = math.tan(math.radians(talus_deg))
     limits = [np.float32(tan_t * cell * d) for d in _DIST]
@@ -333,7 +362,7 @@ def erode(
         Parameters (``erosion_strength``, ``deposition``, ``talus_angle``,
         ``thermal_iterations``).
     rain:
-        Float32 rain per cell (a seeded field around ``p.rain``).
+        Float32 rain per cell (a seeded field around ``p.rainfall``).
     cell:
         Metres between neighbouring cells.
     iterations:

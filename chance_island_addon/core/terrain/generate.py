@@ -61,7 +61,7 @@ def _erode_relief(
     """
     n = land.shape[0]
     cell = p.extent / n
-    rain = np.float32(p.rain) * (0.7 + 0.6 * fbm(n, 3, rng))
+    rain = np.float32(p.rainfall) * (0.7 + 0.6 * fbm(n, 3, rng))
     h = relief.heights
     if p.erosion_iterations == 0 or (p.erosion_strength == 0.0 and p.thermal_iterations == 0):
         area = np.full(h.shape, cell * cell, dtype=np.float32)

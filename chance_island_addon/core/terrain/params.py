@@ -263,9 +263,9 @@ class TerrainParams:
         minimum=0,
         maximum=200,
     )
-    rain: float = param(
+    rainfall: float = param(
         1.0,
-        "Rain",
+        "Rainfall",
         "Rainfall: scales the water every cell sends downhill (more rain, more incision)",
         minimum=0.0,
         maximum=10.0,
