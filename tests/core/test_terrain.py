@@ -33,7 +33,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "34952edc7e936a64fae73ad75483bdcb26aa629f4a51641fc3aeb2b5526a80cf"
+GOLDEN_64_SEED_7 = "de1748199e4bf95cb39d3e8a3146bab8de053763d9840e07787c5d9316d9c2de"
 
 _cache: dict[tuple, TerrainMaps] = {}
 

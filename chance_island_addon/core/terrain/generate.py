@@ -18,7 +18,7 @@ import numpy as np
 
 from . import memory
 from .derived import coast_distance, slope
-from .erosion import erode, thermal_erosion
+from .erosion import _box, erode, thermal_erosion
 from .grid import (
     BASE_SIZE,
     MOUNTAIN_SIZE,
@@ -151,6 +151,21 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
         land, direction = zoom(land, direction, p.coast_jitter, rng)
         f = edge_falloff(land.shape[0], p.margin)
         for _ in range(p.zoom_growth_passes):
+            if land.shape[0] > RELIEF_SIZE and (box := _box(land, 1)) is not None:
+                # Finer levels only add coast detail: grow within the land's bounding
+                # box (water further out has no land neighbour and cannot turn).
+                by, bx = box
+                sub_l, sub_d = growth_pass(
+                    land[box],
+                    direction[box],
+                    rng,
+                    chance=p.land_growth,
+                    bias=p.direction_bias,
+                    falloff=(f[by], f[bx]),
+                )
+                land[box] = sub_l
+                direction[box] = sub_d
+                continue
             land, direction = growth_pass(
                 land, direction, rng, chance=p.land_growth, bias=p.direction_bias, falloff=(f, f)
             )
@@ -205,7 +220,8 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     r = max(1, int(round(p.smooth_range * n / REFERENCE_SIZE)))
     h = smooth(h, p.smooth_passes, r)
     # Land is where the land growth put it, at every size.
-    h = np.where(land, np.maximum(h, np.float32(1e-3)), np.minimum(h, np.float32(-1e-3)))
+    np.maximum(h, np.float32(1e-3), out=h, where=land)
+    np.minimum(h, np.float32(-1e-3), out=h, where=~land)
 
     # Step 6: height scale (the highest peak is height_scale) and sea level.
     report(0.8, "deriving maps")
@@ -217,10 +233,13 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
         # collapse may have cut a peak that the island is too small to carry at the
         # talus angle: then the stretch stops at 15 % and the top stays lower.
         k = min(p.height_scale / peak, _MAX_STRETCH)
-        pos = np.maximum(h, 0.0)
-        h = h + pos * np.float32(k - 1.0) * (pos / np.float32(peak))
+        pos = np.maximum(h, np.float32(0.0))
+        pos *= pos
+        pos *= np.float32((k - 1.0) / peak)
+        h += pos
+        del pos
         if k < _MAX_STRETCH:
-            h = np.where(h == h.max(), hs, h).astype(np.float32)
+            h[h == h.max()] = hs
     if p.sea_level != 0.0:
         h -= np.float32(p.sea_level) * hs
     # Keep the promise of open water at every border whatever the sea level.

@@ -59,10 +59,19 @@ def resample_linear(a: np.ndarray, n: int) -> np.ndarray:
     i0 = np.minimum(pos.astype(np.int64), m - 2) if m > 1 else np.zeros(n, np.int64)
     i1 = np.minimum(i0 + 1, m - 1)
     w = (pos - i0).astype(np.float32)
-    rows = a[i0] * (1.0 - w)[:, None] + a[i1] * w[:, None]
-    out = rows[:, i0] * (1.0 - w)[None, :]
-    out += rows[:, i1] * w[None, :]
-    return out.astype(np.float32, copy=False)
+    v = np.float32(1.0) - w
+    a = a.astype(np.float32, copy=False)
+    # Columns first, on the small array; then whole rows, which are contiguous copies
+    # (gathering columns of the large result would be several times slower).
+    cols = a[:, i0] * v[None, :]
+    cols += a[:, i1] * w[None, :]
+    out = np.empty((n, n), dtype=np.float32)
+    np.take(cols, i0, axis=0, out=out)
+    out *= v[:, None]
+    tmp = np.take(cols, i1, axis=0)
+    tmp *= w[:, None]
+    out += tmp
+    return out
 
 
 def box_sum_rows(a: np.ndarray, r: int) -> np.ndarray:

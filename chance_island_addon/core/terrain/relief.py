@@ -60,7 +60,7 @@ def _profile_tables(p: TerrainParams) -> tuple[np.ndarray, np.ndarray, np.ndarra
     run = max(p.cliff_height / 3.0, 1e-3)
     shelf = 0.2 * p.sea_depth  # the shallow shelf: a fifth of the open-sea depth
     far_land = max(4.0 * bw, run)
-    far_sea = max(p.shelf_width, 4.0 * shelf / k)
+    far_sea = max(p.shelf_width, 3.0 * shelf / k)  # tanh(3) is within 0.5 % of 1
     # Dense near the waterline, where the profile bends most.
     d = np.concatenate(
         [-np.geomspace(far_sea, 1e-3, 256), [0.0], np.geomspace(1e-3, far_land, 256)]
@@ -113,10 +113,14 @@ def shore_profile(
     # The profile is base(d) + cliff * extra(d): two table look-ups instead of
     # transcendental functions on every cell of a large map.
     xs, base, extra = _profile_tables(p)
-    flat = d.ravel()
-    out = np.interp(flat, xs, base).astype(np.float32)
-    out += cliff.ravel().astype(np.float32) * np.interp(flat, xs, extra).astype(np.float32)
-    out = out.reshape(d.shape)
+    # Beyond the tables' ends the profile is flat: look up only the band in between.
+    out = np.where(d > 0, np.float32(base[-1]), np.float32(base[0])).astype(np.float32)
+    out += cliff.astype(np.float32) * np.where(d > 0, np.float32(extra[-1]), np.float32(extra[0]))
+    band = (d > xs[0]) & (d < xs[-1])
+    dd = d[band]
+    out[band] = np.interp(dd, xs, base).astype(np.float32) + cliff[band].astype(
+        np.float32
+    ) * np.interp(dd, xs, extra).astype(np.float32)
     if lagoon is not None and lagoon.any():
         # A lagoon is shallow all over: a few metres, whatever the open sea does.
         shallow = np.float32(-0.12 * p.sea_depth)
