@@ -39,8 +39,8 @@ class SplatThresholds:
     grass_high_m: float = 3.5
     beach_low: float = 0.8
     beach_high: float = 1.2
-    rock_slope_low: float = 0.55
-    rock_slope_high: float = 0.85
+    rock_slope_low: float = 0.68
+    rock_slope_high: float = 0.95
     snow_low: float = 0.72
     snow_high: float = 0.80
     snow_rock_cut: float = 0.6

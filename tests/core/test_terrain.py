@@ -33,7 +33,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "de1748199e4bf95cb39d3e8a3146bab8de053763d9840e07787c5d9316d9c2de"
+GOLDEN_64_SEED_7 = "a8de65d6d4665b0486db51e9c4695d7a31bd63c33956e34021d91fe1f7b1a21b"
 
 _cache: dict[tuple, TerrainMaps] = {}
 

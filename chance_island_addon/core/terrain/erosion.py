@@ -38,7 +38,7 @@ __all__ = [
 _DIST = np.array([math.hypot(dy, dx) for dy, dx in NEIGHBOURS], dtype=np.float32)
 _M = 0.5  # drainage-area exponent of the stream-power law (m/n = 0.5, the usual value)
 _K = 0.03  # incision per step of a stream draining one cell, at strength 1
-_CAPACITY = 0.02  # carrying capacity per unit discharge and slope, in cells
+_CAPACITY = 0.25  # carrying capacity per unit discharge (cells) and drop (m)
 
 
 def _box(mask: np.ndarray, pad: int) -> tuple[slice, slice] | None:
