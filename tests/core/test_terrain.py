@@ -33,7 +33,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "a8de65d6d4665b0486db51e9c4695d7a31bd63c33956e34021d91fe1f7b1a21b"
+GOLDEN_64_SEED_7 = "d647356bcb26aaf7a9cfbb58276bfc4ce58710f7cc3a71dd5eb2dc239f2091f3"
 
 _cache: dict[tuple, TerrainMaps] = {}
 

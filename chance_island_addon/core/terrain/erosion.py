@@ -38,6 +38,7 @@ __all__ = [
 _DIST = np.array([math.hypot(dy, dx) for dy, dx in NEIGHBOURS], dtype=np.float32)
 _M = 0.5  # drainage-area exponent of the stream-power law (m/n = 0.5, the usual value)
 _K = 0.03  # incision per step of a stream draining one cell, at strength 1
+_COLLAPSE_MARGIN = 5.0  # degrees above the talus angle where faces collapse
 _CAPACITY = 0.25  # carrying capacity per unit discharge (cells) and drop (m)
 
 
@@ -262,7 +263,11 @@ def thermal_erosion(
             gain[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx] += move
         h -= loss
         h += gain[1:-1, 1:-1]
-    # Collapse: h <= min over neighbours of (their height + talus rise), to a fixed point.
+    # Collapse: h <= min over neighbours of (their height + rise), to a fixed point. The
+    # rise is a few degrees above the talus angle: creep shapes the faces (rounded), the
+    # collapse only trims what creep leaves too steep (its planes would read as facets).
+    tan_c = math.tan(math.radians(min(talus_deg + _COLLAPSE_MARGIN, 89.0)))
+    limits = [np.float32(tan_c * cell * d) for d in _DIST]
     hp = np.full((ny + 2, nx + 2), np.inf, dtype=np.float32)
     cap = np.empty_like(h)
     tmp = np.empty_like(h)
