@@ -40,7 +40,7 @@ def test_built_zip_installs_and_its_operator_works(tmp_path):
     (zip_path,) = dist.glob("*.zip")
     names = zipfile.ZipFile(zip_path).namelist()
     assert "blender_manifest.toml" in names and "__init__.py" in names
-    assert "chance_island_addon/core/terrain.py" in names
+    assert "chance_island_addon/core/terrain/generate.py" in names
     assert not any(n.startswith(("tests/", "scripts/", ".venv/", ".git/")) for n in names)
 
     # A fresh process: the installed copy must work on its own, not the source tree.
