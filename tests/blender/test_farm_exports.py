@@ -77,8 +77,17 @@ def test_panel_exports_every_format_and_they_read_back(clean_scene, tmp_path):
     assert bpy.ops.chance_island.export_splat(filepath=splat, size_mode="UNITY") == {"FINISHED"}
     px = blender_pixels(splat)
     assert px.shape == (65, 65, 4)  # next 2^n+1 of 48
-    expected = export.resample(splat_weights(heights, slope), 65)
+    # Sand only on the beach, as the material: the coast distance and beach width the
+    # terrain object carries (what the panel's export reads back).
+    maps = generate_terrain(TerrainParams(size=48))
+    np.testing.assert_array_equal(maps.heights, heights)
+    weights = splat_weights(
+        heights, slope, coast_distance=maps.coast_distance, beach_width=maps.params.beach_width
+    )
+    expected = export.resample(weights, 65)
     np.testing.assert_allclose(px, expected, atol=1 / 255 + 1e-6)
+    # The beach rule matters here: height alone would give more sand.
+    assert (weights[..., 0] < splat_weights(heights, slope)[..., 0] - 0.1).any()
 
 
 def test_export_without_island_is_refused(clean_scene, tmp_path):
@@ -108,7 +117,13 @@ def test_cli_preset_and_engine_exports(tmp_path):
     lo, hi = side["min_height_m"], side["max_height_m"]
     np.testing.assert_allclose(lo + values / 65535 * (hi - lo), expected, atol=(hi - lo) / 65535)
     rgba = export.read_png(splat.read_bytes())[::-1] / 255.0
-    weights = export.resample(splat_weights(maps.heights, maps.slope), 65)
+    weights = splat_weights(
+        maps.heights,
+        maps.slope,
+        coast_distance=maps.coast_distance,
+        beach_width=maps.params.beach_width,
+    )
+    weights = export.resample(weights, 65)
     np.testing.assert_allclose(rgba, weights, atol=0.5 / 255 + 1e-6)
 
 
