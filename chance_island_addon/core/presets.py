@@ -71,7 +71,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "cliffs": 0.3,
         "cliff_height": 15.0,
         "erosion_strength": 1.5,
-        "talus_angle": 46.0,
+        "talus_angle": 42.0,
         "smooth_passes": 2,
     },
     # A low ring of land around a shallow lagoon, no mountains, wide beaches and a reef.
@@ -102,7 +102,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "cliffs": 0.2,
         "cliff_height": 25.0,
         "erosion_strength": 2.5,
-        "talus_angle": 42.0,
+        "talus_angle": 36.0,
     },
 }
 """Preset name → TerrainParams overrides (fields not named take their defaults)."""

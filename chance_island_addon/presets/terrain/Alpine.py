@@ -35,5 +35,5 @@ settings.erosion_strength = 2.5
 settings.erosion_iterations = 24
 settings.rainfall = 1.0
 settings.deposition = 0.5
-settings.talus_angle = 42.0
+settings.talus_angle = 36.0
 settings.thermal_iterations = 16
