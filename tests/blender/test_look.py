@@ -19,6 +19,7 @@ from chance_island_addon import api, nodes  # noqa: E402
 from chance_island_addon.core import lighting as ref  # noqa: E402
 from chance_island_addon.core import sky as core_sky  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.core.splat import SplatThresholds  # noqa: E402
 from chance_island_addon.core.water import wave_height_at  # noqa: E402
 from chance_island_addon.scene import collections, lighting  # noqa: E402
 from chance_island_addon.ui import props  # noqa: E402
@@ -170,7 +171,9 @@ def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
         "snow": interior & (h > 0.88 * top) & (slope < 0.8),
         "grass": interior & (h > 8) & (h < 0.4 * top) & (slope < 0.3),
         "sand": interior & (h > 0.05) & (h < 0.9) & (slope < 1.0),
-        "rock": interior & (h < 0.6 * top) & (slope > 1.6),
+        # Faces beyond the material's rock band (the relief keeps slopes near the talus
+        # angle: cliffs and eroded faces, no 60° walls).
+        "rock": interior & (h < 0.6 * top) & (slope > SplatThresholds().rock_slope_high),
     }
     colour = {}
     for name, mask in groups.items():
@@ -250,7 +253,7 @@ def test_water_ripples_scroll_and_depth_colours(clean_scene, tmp_path):
     maps = generate_terrain(IslandParams.from_values({"terrain": {"size": 64, "seed": 3}}).terrain)
     h = maps.heights
     rows, cols = _cells(h, 64, (h < -0.3) & (h > -2.0))
-    deep_r, deep_c = _cells(h, 64, h < -40.0)
+    deep_r, deep_c = _cells(h, 64, h < -30.0)  # beyond the shelf (open sea: -40 m)
     assert rows.size and deep_r.size
     shallow, deep = a[rows, cols].mean(axis=0), a[deep_r, deep_c].mean(axis=0)
     assert shallow[1] / shallow[2] > 1.3 * deep[1] / deep[2], (shallow, deep)
