@@ -29,6 +29,7 @@ from .scene import (
     culling,
     hierarchy,
     lighting,
+    render_engine,
     scatter,
     selfcontained,
     sky,
@@ -282,6 +283,7 @@ def _build_post(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps)
     scene["ci_terrain_top"] = float(maps.heights.max())
     post_effects.clear_trail_history(scene)
     post_effects.build_compositor(scene, seed=params.terrain.seed)
+    render_engine.apply_render(scene, params.render)
 
 
 BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
@@ -339,6 +341,7 @@ LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {
     "sky": lambda scene: sky.apply_sky(scene, part_params(scene, "sky")),
     "water": lambda scene: water.apply_water(scene, part_params(scene, "water")),
     "lighting": lambda scene: lighting.apply_lighting(scene, part_params(scene, "lighting")),
+    "render": lambda scene: render_engine.apply_render(scene, part_params(scene, "render")),
 }
 """Part name → function that re-applies that part's live settings to a scene."""
 

@@ -9,6 +9,9 @@ Known differences (``shared/BLENDER5.md`` §11):
 - Geometry-nodes modifier inputs: ID properties on the modifier in 5.0 (``mod["Socket_2"]``);
   from 5.2 on, RNA structs under ``mod.properties.inputs`` (``.Socket_2.value``), and the
   modifier has no ID properties at all.
+- The GPU module in background mode: 5.0 refuses every ``gpu.platform`` call there; 5.2+
+  has ``gpu.init()``, after which ``gpu.platform`` names the OpenGL device (e.g.
+  ``SOFTWARE`` / ``llvmpipe`` on a machine without a GPU).
 """
 
 from __future__ import annotations
@@ -94,3 +97,39 @@ def modifier_input_path(mod: bpy.types.Modifier, identifier: str) -> str:
     if modifier_inputs_are_rna(mod):
         return f'modifiers["{name}"].properties.inputs.{identifier}.value'
     return f'modifiers["{name}"]["{identifier}"]'
+
+
+def gpu_device() -> tuple[str | None, str]:
+    """The OpenGL device Blender draws and renders EEVEE with, as Blender reports it.
+
+    With a window (the UI) ``gpu.platform`` answers at once. In background mode 5.2+
+    needs ``gpu.init()`` first (cheap: ~0.05 s, and EEVEE renders after it as before);
+    5.0 has no ``gpu.init`` and refuses ``gpu.platform`` there, so the answer is
+    unknown and the caller falls back to the OS (``core.engine.software_gl_from_system``).
+
+    Returns
+    -------
+    (str or None, str)
+        ``gpu.platform.device_type_get()`` (``"SOFTWARE"``, ``"NVIDIA"``, ``"AMD"`` ...)
+        and ``renderer_get()``; ``(None, "")`` when Blender cannot tell.
+    """
+    try:
+        import gpu
+    except ImportError:
+        return None, ""
+
+    def ask() -> tuple[str, str]:
+        return gpu.platform.device_type_get(), gpu.platform.renderer_get()
+
+    try:
+        return ask()
+    except (SystemError, RuntimeError):
+        pass
+    init = getattr(gpu, "init", None)
+    if init is None:
+        return None, ""
+    try:
+        init()
+        return ask()
+    except Exception:  # no display / EGL at all: Blender cannot tell
+        return None, ""

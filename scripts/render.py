@@ -26,7 +26,6 @@ from chance_island_addon.core.island import PARTS, IslandParams  # noqa: E402
 from chance_island_addon.core.params import field_specs  # noqa: E402
 from chance_island_addon.core.presets import preset_names, preset_values  # noqa: E402
 
-ENGINES = {"eevee": "BLENDER_EEVEE", "cycles": "CYCLES"}
 DEFAULT_OUTPUT = os.path.join("renders", "island.png")
 MAX_FRAME = 1048574  # Blender's largest frame number (MAXFRAME)
 
@@ -114,7 +113,6 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument(
         "--samples", type=int, default=16, metavar="N", help="render samples (default 16)"
     )
-    out.add_argument("--engine", choices=sorted(ENGINES), default="eevee")
     out.add_argument("--save-blend", metavar="PATH", help="save the built scene as a .blend")
     out.add_argument(
         "--export-heightmap",
@@ -265,9 +263,19 @@ def check_writable(path: str, overwrite: bool, flag: str = "output") -> str:
     return path
 
 
-def configure_render(scene, engine: str, samples: int, resolution: tuple[int, int]) -> None:
-    """Engine, samples and resolution for the render."""
-    scene.render.engine = ENGINES[engine]
+def configure_render(scene, params: IslandParams, samples: int, resolution: tuple[int, int]):
+    """Engine (``--engine``, ``auto`` by default), samples and resolution for the render.
+
+    Returns
+    -------
+    EngineChoice
+        The engine used and why (``auto``: EEVEE on a GPU, Cycles without one).
+    """
+    import bpy
+
+    from chance_island_addon.scene.render_engine import apply_render
+
+    choice = apply_render(scene, params.render)
     scene.render.resolution_x, scene.render.resolution_y = resolution
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
@@ -276,19 +284,16 @@ def configure_render(scene, engine: str, samples: int, resolution: tuple[int, in
     # only on the scene (the same on every worker).
     for flag in ("date", "time", "render_time", "memory", "hostname"):
         setattr(scene.render, f"use_stamp_{flag}", False)
-    if engine == "eevee":
+    if choice.name == "eevee":
         scene.eevee.taa_render_samples = samples
         # Anisotropic texture filtering is pathologically slow on software OpenGL (Mesa
         # llvmpipe, what headless render machines usually have): a 160x90 frame of the
         # island took minutes with it, seconds without. It is a preference, not saved
         # in the .blend, and this process starts from factory settings.
-        import bpy
-
         bpy.context.preferences.system.anisotropic_filter = "FILTER_0"
     else:
         scene.cycles.samples = samples
-        scene.cycles.device = "CPU"
-        scene.cycles.use_denoising = False
+    return choice
 
 
 def render_frame(bpy, scene, frame: int, path: str) -> None:
@@ -431,7 +436,8 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
     if not hasattr(bpy.types.Scene, "chance_island"):
         chance_island_addon.register()
     scene = bpy.context.scene
-    configure_render(scene, args.engine, args.samples, resolution)
+    choice = configure_render(scene, params, args.samples, resolution)
+    print(f"render.py: engine {choice.label}")
     props.write_params(scene, params)
     history = tempfile.mkdtemp(prefix="ci_trail_")
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
@@ -493,7 +499,7 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
         api.prepare_frame(scene)
         render_frame(bpy, scene, frame, path)
         print(
-            f"render.py: rendered {path} ({args.engine}, {resolution[0]}x{resolution[1]}, "
+            f"render.py: rendered {path} ({choice.name}, {resolution[0]}x{resolution[1]}, "
             f"{args.samples} samples) in {time.perf_counter() - t0:.1f} s"
         )
     shutil.rmtree(history, ignore_errors=True)

@@ -21,7 +21,15 @@ from .params import param, validate_fields
 from .staging import IslandBounds
 from .terrain import TerrainMaps
 
-__all__ = ["HierarchyParams", "Channel", "Node", "gimbal_nodes", "lighthouse_site", "AXES"]
+__all__ = [
+    "HierarchyParams",
+    "Channel",
+    "Node",
+    "gimbal_nodes",
+    "gimbal_reach",
+    "lighthouse_site",
+    "AXES",
+]
 
 AXES = "XYZ"
 
@@ -209,6 +217,42 @@ def gimbal_nodes(p: HierarchyParams, bounds: IslandBounds, maps: TerrainMaps) ->
         )
     )
     return nodes
+
+
+def _largest_scale(node: Node) -> float:
+    """The node's largest uniform scale over the loop (a pulsing channel's peak)."""
+    pulses = [abs(c.base) + abs(c.amplitude) for c in node.channels if c.path == "scale"]
+    return max([abs(node.scale), *pulses])
+
+
+def gimbal_reach(nodes: list[Node]) -> float:
+    """Radius about the root's origin that holds every node's shape at every frame.
+
+    Rings and spheres only turn and pulse about their parents' origins, and no parent
+    above a sphere is scaled (rings keep scale 1), so a node's origin stays within the
+    sum of the location lengths up its chain (the triangle inequality), and its shape
+    reaches at most its largest radius further. Culling uses it for a still camera
+    (one frustum, no frame walk).
+
+    Parameters
+    ----------
+    nodes:
+        From :func:`gimbal_nodes` (parents first).
+    """
+    offset: dict[str, float] = {}
+    reach = 0.0
+    for node in nodes:
+        base = offset.get(node.parent, 0.0) if node.parent else 0.0
+        offset[node.name] = base + float(np.linalg.norm(node.location)) if node.parent else 0.0
+        if node.kind == "ring":
+            size = node.radius + node.tube
+        elif node.kind == "sphere":
+            # The mesh is a unit sphere: its radius is the (pulsing) scale.
+            size = _largest_scale(node)
+        else:
+            size = 0.0
+        reach = max(reach, offset[node.name] + size)
+    return reach
 
 
 def _mountain_centre(maps: TerrainMaps, bounds: IslandBounds) -> tuple[float, float, float]:

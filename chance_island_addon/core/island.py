@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from .engine import RenderParams
 from .gimbal import HierarchyParams
 from .params import field_specs, from_mapping
 from .post import EffectsParams, MinimapParams
@@ -32,6 +33,7 @@ PARTS: dict[str, type] = {
     "rain": RainParams,
     "effects": EffectsParams,
     "minimap": MinimapParams,
+    "render": RenderParams,
 }
 """Part name → its frozen params dataclass, in panel order."""
 

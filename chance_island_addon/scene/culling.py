@@ -10,6 +10,12 @@ reflections of things just outside the view survive). Then
   that frame are excluded from rendering (``hide_render``), and shown again by the
   next culling pass if they come into view.
 
+A camera that does not move (no animation, driver or constraint on it or its parents)
+has the same frustum at every frame: it culls with that one frustum and no frame walk.
+Then a still object is tested with its bounding box, and an animated one with the sphere
+its builder wrote as :data:`MOTION_KEY` (all the places it reaches over the loop); an
+animated object without one is kept.
+
 Objects that are too big to matter (terrain, sea), lights, cameras, the scatter
 object (culled per instance) and anything with ``ci_keep_render`` set are left alone.
 """
@@ -29,6 +35,10 @@ from . import scatter as scatter_scene
 SETTINGS_KEY = "ci_culling"
 CULLED_KEY = "ci_culled"
 KEEP_KEY = "ci_keep_render"
+MOTION_KEY = "ci_motion_sphere"
+"""``[x, y, z, r]``: a sphere holding an animated object over the whole loop, in the
+space of the object named by :data:`MOTION_FRAME_KEY` (world space when absent)."""
+MOTION_FRAME_KEY = "ci_motion_frame"
 NEVER_CULL_ROLES = frozenset({"terrain", "sea", "scatter", "scatter_rock", "scatter_bush"})
 
 
@@ -42,6 +52,8 @@ class CullReport:
     instances_kept: int
     objects_total: int
     objects_culled: list[str]
+
+    still: bool = False
 
     @property
     def instances_culled(self) -> int:
@@ -57,7 +69,8 @@ class CullReport:
             )
         return (
             f"culled {self.instances_culled} of {self.instances_total} scatter instances and "
-            f"{len(self.objects_culled)} of {self.objects_total} objects over {self.frames} frames"
+            f"{len(self.objects_culled)} of {self.objects_total} objects over {self.frames} "
+            + ("frame (still camera)" if self.still else "frames")
         )
 
 
@@ -118,6 +131,81 @@ def _world_aabb(ob: bpy.types.Object) -> tuple[np.ndarray, np.ndarray]:
     return world.min(axis=0), world.max(axis=0)
 
 
+def is_animated(ob: bpy.types.Object | None) -> bool:
+    """Whether ``ob`` or any of its parents moves: an action, a driver or a constraint."""
+    while ob is not None:
+        ad = ob.animation_data
+        if ad is not None and (ad.action is not None or len(ad.drivers) > 0):
+            return True
+        if len(ob.constraints) > 0:
+            return True
+        ob = ob.parent
+    return False
+
+
+def set_motion_sphere(
+    ob: bpy.types.Object, centre, radius: float, frame: bpy.types.Object | None = None
+) -> None:
+    """Record where an animated object can be over the loop (see :data:`MOTION_KEY`).
+
+    Parameters
+    ----------
+    ob:
+        The animated object.
+    centre, radius:
+        A sphere holding the object at every frame, in ``frame``'s space.
+    frame:
+        The object whose (still) world matrix places the sphere; None = world space.
+    """
+    ob[MOTION_KEY] = [float(c) for c in centre] + [float(radius)]
+    if frame is not None:
+        ob[MOTION_FRAME_KEY] = frame.name
+    elif MOTION_FRAME_KEY in ob:
+        del ob[MOTION_FRAME_KEY]
+
+
+def _motion_sphere(ob: bpy.types.Object) -> tuple[np.ndarray, float] | None:
+    """World centre and radius of ``ob``'s motion sphere; None without a usable one."""
+    sphere = ob.get(MOTION_KEY)
+    if sphere is None or len(sphere) != 4:
+        return None
+    centre = np.array(sphere[:3], dtype=float)
+    name = ob.get(MOTION_FRAME_KEY)
+    if name:
+        frame = bpy.data.objects.get(name)
+        if frame is None or is_animated(frame):
+            return None
+        m = np.array(frame.matrix_world)
+        centre = m[:3, :3] @ centre + m[:3, 3]
+        # A scaled frame scales the sphere: take the largest axis.
+        return centre, float(sphere[3]) * float(np.linalg.norm(m[:3, :3], axis=0).max())
+    return centre, float(sphere[3])
+
+
+def _cull_still(
+    scene: bpy.types.Scene, objects: list[bpy.types.Object], margin: float
+) -> tuple[Frustum, np.ndarray]:
+    """One frustum (the camera does not move) and which ``objects`` may be seen."""
+    paused = _pause_geometry_nodes(scene, objects)
+    try:
+        # One evaluation brings matrices and drivers up to date; no frame changes.
+        scene.view_layers[0].update()
+        frustum = camera_frustum(scene, scene.camera, margin)
+        seen = np.ones(len(objects), dtype=bool)
+        for i, ob in enumerate(objects):
+            if is_animated(ob):
+                sphere = _motion_sphere(ob)
+                if sphere is not None:
+                    seen[i] = bool(spheres_in_any([frustum], sphere[0][None], sphere[1])[0])
+            else:
+                lo, hi = _world_aabb(ob)
+                seen[i] = bool(aabbs_in_any([frustum], lo[None], hi[None])[0])
+    finally:
+        for mod in paused:
+            mod.show_viewport = True
+    return frustum, seen
+
+
 def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None) -> CullReport:
     """Cull the island for the frames that will be rendered.
 
@@ -154,6 +242,31 @@ def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None)
             scatter_scene.write_points(scatter_ob, pts)
         return CullReport(False, len(frame_list), total, total, len(objects), [])
 
+    still = not is_animated(scene.camera)
+    culled = []
+    if still:
+        frustum, seen = _cull_still(scene, objects, margin)
+        frusta = [frustum]
+    else:
+        frusta, seen = _walk_frames(scene, objects, frame_list, margin)
+    for ob, keep in zip(objects, seen, strict=True):
+        if not keep:
+            ob.hide_render = True
+            ob[CULLED_KEY] = True
+            culled.append(ob.name)
+    kept = 0
+    if pts is not None:
+        keep = spheres_in_any(frusta, pts.positions, pts.radii)
+        scatter_scene.write_points(scatter_ob, pts.subset(keep))
+        kept = int(keep.sum())
+    frames = 1 if still else len(frame_list)
+    return CullReport(True, frames, total, kept, len(objects), culled, still)
+
+
+def _walk_frames(
+    scene: bpy.types.Scene, objects: list[bpy.types.Object], frame_list: list[int], margin: float
+) -> tuple[list[Frustum], np.ndarray]:
+    """A moving camera: one frustum per frame, objects' boxes at each frame's pose."""
     frusta, mins, maxs = [], [], []
     current = scene.frame_current, scene.frame_subframe
     # The walk needs transforms only: geometry nodes on objects that are not culled (the
@@ -171,18 +284,6 @@ def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None)
         for mod in paused:
             mod.show_viewport = True
         scene.frame_set(current[0], subframe=current[1])
-
-    culled = []
-    if objects:
-        seen = aabbs_in_any(frusta, np.array(mins), np.array(maxs))
-        for ob, keep in zip(objects, seen, strict=True):
-            if not keep:
-                ob.hide_render = True
-                ob[CULLED_KEY] = True
-                culled.append(ob.name)
-    kept = 0
-    if pts is not None:
-        keep = spheres_in_any(frusta, pts.positions, pts.radii)
-        scatter_scene.write_points(scatter_ob, pts.subset(keep))
-        kept = int(keep.sum())
-    return CullReport(True, len(frame_list), total, kept, len(objects), culled)
+    if not objects:
+        return frusta, np.zeros(0, dtype=bool)
+    return frusta, aabbs_in_any(frusta, np.array(mins), np.array(maxs))

@@ -20,7 +20,7 @@ from ..core import gimbal, staging
 from ..core.island import IslandParams
 from ..core.scatter import icosphere
 from ..core.terrain import TerrainMaps
-from . import animation, collections
+from . import animation, collections, culling
 from .collections import PREFIX
 
 PART = "Hierarchy"
@@ -162,7 +162,10 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
 
 def _build_gimbal(scene, p, bounds, maps, sphere, metal, built) -> None:
     objects: dict[str, bpy.types.Object] = {}
-    for node in gimbal.gimbal_nodes(p, bounds, maps):
+    nodes = gimbal.gimbal_nodes(p, bounds, maps)
+    # Where the turning, pulsing gimbal can be over the loop (still-camera culling).
+    centre, reach = nodes[0].location, gimbal.gimbal_reach(nodes)
+    for node in nodes:
         if node.kind == "ring":
             v, f = torus(node.radius, node.tube)
             data = mesh_from_arrays(f"{PREFIX}{node.name}", v, f, metal)
@@ -186,6 +189,8 @@ def _build_gimbal(scene, p, bounds, maps, sphere, metal, built) -> None:
             ob.empty_display_size = p.size * bounds.radius
         for channel in node.channels:
             _drive(scene, ob, channel)
+        if node.parent:
+            culling.set_motion_sphere(ob, centre, reach)
         objects[node.name] = ob
 
 
@@ -212,6 +217,9 @@ def _build_orbit_light(scene, p, bounds, sphere, built) -> None:
     )
     # The light sits inside its sphere: the sphere must not shadow it.
     ball.visible_shadow = False
+    # It circles the camera at this distance (culling of a still camera).
+    reach = math.hypot(radius, ORBIT_LIFT * radius) + ball.scale[0]
+    culling.set_motion_sphere(ball, (0.0, 0.0, 0.0), reach, frame=cam)
     light = bpy.data.lights.get(f"{PREFIX}Orbit Light")
     if light is None or light.type != "POINT":
         light = bpy.data.lights.new(f"{PREFIX}Orbit Light", "POINT")
@@ -251,9 +259,11 @@ def _build_lighthouse(scene, p, bounds, maps, sphere, metal, built) -> None:
     head.empty_display_size = width * 3
     sweep = gimbal.Channel("rotation_euler", 2, "linear", p.lighthouse_turns, base=heading)
     _drive(scene, head, sweep)
-    _place(
+    lamp = _place(
         scene, "lighthouse_lamp", "Lighthouse Lamp", sphere, head, scale=width * 0.8, built=built
     )
+    # The lamp turns on the spot, at the head: it never leaves this sphere.
+    culling.set_motion_sphere(lamp, (0.0, 0.0, height), width * 0.8, frame=base)
     spot = bpy.data.lights.get(f"{PREFIX}Lighthouse Beam")
     if spot is None or spot.type != "SPOT":
         spot = bpy.data.lights.new(f"{PREFIX}Lighthouse Beam", "SPOT")

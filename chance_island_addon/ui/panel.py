@@ -41,6 +41,15 @@ class CHANCE_ISLAND_PT_generate(bpy.types.Panel):
             layout.operator("chance_island.generate", icon="WORLD")
 
 
+def draw_engine_choice(layout: bpy.types.UILayout, requested: str) -> None:
+    """One line: the engine a render will use on this machine, and why."""
+    from ..scene.render_engine import engine_choice
+
+    choice = engine_choice(requested)
+    icon = "SHADING_RENDERED" if choice.name == "eevee" else "RENDER_STILL"
+    layout.label(text=f"Renders with {choice.label}", icon=icon)
+
+
 def _sub_panel(part: str, skip: tuple[str, ...] = ()) -> type:
     names = [f.name for f, _ in field_specs(PARTS[part]) if f.name not in skip]
 
@@ -51,6 +60,8 @@ def _sub_panel(part: str, skip: tuple[str, ...] = ()) -> type:
         group = getattr(context.scene.chance_island, part)
         for name in names:
             layout.prop(group, name)
+        if part == "render":
+            draw_engine_choice(layout, group.engine)
 
     return type(
         f"CHANCE_ISLAND_PT_{part}",

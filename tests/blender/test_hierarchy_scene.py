@@ -317,6 +317,52 @@ def test_objects_never_in_view_are_excluded_from_rendering(clean_scene):
     )
 
 
+def test_still_camera_culls_with_one_frustum_and_no_frame_walk(clean_scene):
+    """A camera that never moves culls once; what it hides is out of view at every frame."""
+    scene = clean_scene
+    report, _ = build(scene, camera={"lens": 70.0}, scatter={"density": 6.0})
+    assert report.culling.still and report.culling.frames == 1
+    # Turn the (still) camera aside: part of the island and of the hierarchy is out.
+    scene.camera.rotation_euler.z -= 0.3
+    walked = []
+
+    def count(scene_, *args):
+        walked.append(scene_.frame_current)
+
+    bpy.app.handlers.frame_change_pre.append(count)
+    try:
+        again = api.cull_for_frames(scene)
+    finally:
+        bpy.app.handlers.frame_change_pre.remove(count)
+    assert walked == []  # no frame was set: one frustum for the whole loop
+    assert again.still and again.frames == 1
+    assert 0 < again.instances_kept < again.instances_total
+    # The scatter decision is the one frustum's.
+    margin = scene["ci_culling"]["margin"]
+    f = culling_scene.camera_frustum(scene, scene.camera, margin)
+    cands = scatter_scene.candidates(scene)
+    ob = obj(scene, "scatter")
+    written = np.empty(len(ob.data.vertices) * 3, np.float32)
+    ob.data.attributes["position"].data.foreach_get("vector", written)
+    keep = f.intersects_spheres(cands.positions, cands.radii)
+    np.testing.assert_array_equal(written.reshape(-1, 3), cands.positions[keep])
+    # Culled objects (animated ones too) stay out of the view over the whole loop.
+    culled = [bpy.data.objects[n] for n in again.objects_culled]
+    assert culled, "the test view should hide something"
+    kept_moving = [
+        ob
+        for ob in culling_scene._cullable(scene)
+        if culling_scene.is_animated(ob) and not ob.hide_render
+    ]
+    for frame in range(scene.frame_start, scene.frame_end + 1, 12):
+        scene.frame_set(frame)
+        for ob in culled:
+            for corner in ob.bound_box:
+                v = world_to_camera_view(scene, scene.camera, ob.matrix_world @ Vector(corner))
+                assert not (0 < v.x < 1 and 0 < v.y < 1 and v.z > 0), (ob.name, frame)
+    assert kept_moving  # the gimbal in view is kept
+
+
 def _render(scene, path, seed: int = 0, samples: int = 2) -> np.ndarray:
     scene.render.engine = "CYCLES"
     scene.cycles.samples = samples

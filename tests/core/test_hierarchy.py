@@ -153,3 +153,44 @@ def test_world_normal_matrices_equation_13():
     assert np.dot(t, n) == 0
     for i in range(6):
         assert np.dot(w[i, :3, :3] @ t, wn[i] @ n) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_gimbal_reach_holds_every_node_over_the_loop():
+    """The still-camera culling sphere holds every ring and sphere at every phase."""
+    from chance_island_addon.core import gimbal, staging, terrain
+    from chance_island_addon.core.hierarchy import trs_matrix
+
+    maps = terrain.generate_terrain(terrain.TerrainParams(size=64, seed=3))
+    bounds = staging.island_bounds(maps)
+    p = gimbal.HierarchyParams(rings=4, pulse=0.5)
+    nodes = gimbal.gimbal_nodes(p, bounds, maps)
+    reach = gimbal.gimbal_reach(nodes)
+    names = [n.name for n in nodes]
+    parents = [names.index(n.parent) if n.parent else None for n in nodes]
+    centre = np.array(nodes[0].location)
+    farthest = 0.0
+    for phase in np.linspace(0.0, 1.0, 97):
+        locals_ = []
+        for n in nodes:
+            rot, scale = np.array(n.rotation, float), n.scale
+            for c in n.channels:
+                if c.path == "rotation_euler":
+                    rot[c.index] = c.value(phase)
+                else:
+                    scale = float(c.value(phase))
+            locals_.append(trs_matrix(np.array(n.location), rot, scale, order="TRS"))
+        world = world_matrices(parents, np.array(locals_))
+        for n, m in zip(nodes, world, strict=True):
+            if n.kind == "sphere":
+                # A unit sphere scaled by m: its farthest point from the centre.
+                d = np.linalg.norm(m[:3, 3] - centre) + np.linalg.norm(m[:3, 0])
+            elif n.kind == "ring":
+                a = np.linspace(0, 2 * np.pi, 64)
+                pts = np.stack([np.cos(a), np.sin(a), 0 * a], 1) * n.radius
+                d = np.linalg.norm(pts @ m[:3, :3].T + m[:3, 3] - centre, axis=1).max() + n.tube
+            else:
+                continue
+            farthest = max(farthest, d)
+    assert farthest <= reach * (1 + 1e-9)
+    # Tight enough to cull with: within a few per cent of the true farthest reach.
+    assert reach <= farthest * 1.1

@@ -1,0 +1,51 @@
+"""The render engine of the island's scene: ``auto`` resolves to EEVEE or Cycles here.
+
+The machine's GPU is probed once per process (:func:`engine_choice`); the choice is
+written to ``scene.render.engine`` when the island is built and whenever the setting
+changes (a live setting), and the Render panel shows it.
+"""
+
+from __future__ import annotations
+
+import bpy
+
+from .. import compat
+from ..core import engine as core_engine
+from ..core.engine import EngineChoice, RenderParams
+
+_DEVICE: list[tuple[str | None, str, bool]] = []
+
+
+def gpu_probe() -> tuple[str | None, str, bool]:
+    """``(device type, renderer, OS software guess)``, probed once per process."""
+    if not _DEVICE:
+        device, renderer = compat.gpu_device()
+        software = core_engine.software_gl_from_system() if device is None else False
+        _DEVICE.append((device, renderer, software))
+    return _DEVICE[0]
+
+
+def engine_choice(requested: str) -> EngineChoice:
+    """The engine a render with setting ``requested`` (auto, eevee, cycles) uses here."""
+    device, renderer, software = gpu_probe()
+    return core_engine.choose_engine(requested, device, renderer, software)
+
+
+def apply_render(scene: bpy.types.Scene, params: RenderParams) -> EngineChoice:
+    """Set the scene's engine from ``params``; Cycles renders on the CPU, denoised.
+
+    Returns
+    -------
+    EngineChoice
+        What was chosen and why.
+    """
+    choice = engine_choice(params.engine)
+    scene.render.engine = choice.blender_id
+    if choice.name == "cycles":
+        cyc = scene.cycles
+        cyc.device = "CPU"
+        # Few samples (the island's default is 16) need the denoiser to look clean.
+        cyc.use_denoising = True
+        cyc.denoiser = "OPENIMAGEDENOISE"
+    scene["ci_engine_reason"] = choice.label
+    return choice
