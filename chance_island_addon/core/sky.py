@@ -53,6 +53,8 @@ __all__ = [
     "sun_colour",
     "moon_strength",
     "night_factor",
+    "twilight_factor",
+    "lamp_factor",
     "sun_euler",
     "driver_expressions",
     "hour_for_elevation",
@@ -68,10 +70,23 @@ SUN_FADE = math.radians(5.0)
 MOON_FADE = math.radians(8.0)
 NIGHT_FADE = math.radians(6.0)
 WARM_RANGE = math.radians(35.0)
+TWILIGHT = (math.radians(1.0), math.radians(7.0), math.radians(16.0))
+"""Blue hour: the twilight glow rises as the sun goes 0-1 deg below the horizon, holds,
+and fades out between 7 and 16 deg below (nautical to astronomical twilight)."""
+LAMP_DAY = 0.05
+"""Share of their night power the hierarchy's lamps keep by day (they are lit, not off)."""
+LAMP_ON = (math.radians(-4.0), math.radians(6.0))
+"""Lamps come up as the sun sinks from 4 deg above the horizon to 6 deg below it."""
 # Sun colour at the horizon and the change towards white as the sun climbs (linear RGB).
 _SUN_LOW = (1.0, 0.42, 0.13)
 _SUN_HIGH = (1.0, 0.96, 0.9)
 MOON_COLOUR = (0.55, 0.65, 1.0)
+VIEW_TRANSFORM = "AgX"
+LOOK = "AgX - Punchy"
+"""Colour management of the island's scene, one setting for every hour: AgX keeps the
+bright sun and the dark night in range; its Punchy look restores the saturation AgX
+takes from skies (a golden horizon read pale, a noon sky white, without it)."""
+EXPOSURE = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,7 +127,7 @@ class SkyParams:
         live=True,
     )
     sun_heading: float = param(
-        35.0,
+        -25.0,
         "Sun Heading",
         "Turns the sun's path about the vertical, in degrees (0: sets due west)",
         minimum=-180.0,
@@ -128,7 +143,7 @@ class SkyParams:
         cli="sky-type",
     )
     sky_strength: float = param(
-        0.25,
+        0.1,
         "Sky Strength",
         "Brightness of the sky (light and background)",
         minimum=0.0,
@@ -267,6 +282,19 @@ def night_factor(elevation: float | np.ndarray) -> np.ndarray:
     return _smoothstep(0.0, NIGHT_FADE, -np.asarray(elevation, float))
 
 
+def twilight_factor(elevation: float | np.ndarray) -> np.ndarray:
+    """0 by day and deep night, 1 in the blue hour (sun 1-7 deg below the horizon)."""
+    below = -np.asarray(elevation, float)
+    rise = _smoothstep(0.0, TWILIGHT[0], below)
+    return rise * (1.0 - _smoothstep(TWILIGHT[1], TWILIGHT[2], below))
+
+
+def lamp_factor(elevation: float | np.ndarray) -> np.ndarray:
+    """Share of their power the hierarchy's lamps give: :data:`LAMP_DAY` by day, 1 at night."""
+    on = _smoothstep(LAMP_ON[0], LAMP_ON[1], -np.asarray(elevation, float))
+    return LAMP_DAY + (1.0 - LAMP_DAY) * on
+
+
 def sun_euler(direction: np.ndarray) -> tuple[float, float, float]:
     """XYZ Euler angles of a Blender light whose -Z axis travels along ``-direction``.
 
@@ -321,7 +349,8 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
     dict
         Keys: ``elevation``, ``azimuth`` (Sky Texture), ``sun_rot_x``, ``sun_rot_z``,
         ``moon_rot_x``, ``moon_rot_z`` (light objects), ``sun_energy``, ``sun_r``,
-        ``sun_g``, ``sun_b``, ``moon_energy``, ``night``.
+        ``sun_g``, ``sun_b``, ``moon_energy``, ``night``, ``twilight`` (blue hour,
+        0..1) and ``lamps`` (the hierarchy lamps' share of their power).
     """
     a, b, c, d, e = _coefficients(params.latitude)
     if params.animate:
@@ -346,6 +375,14 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
         "sun_energy": f"{_num(params.sun_strength)}*smoothstep(0,{_num(SUN_FADE)},{el})",
         "moon_energy": f"{_num(params.moon_strength)}*smoothstep(0,{_num(MOON_FADE)},-{el})",
         "night": f"smoothstep(0,{_num(NIGHT_FADE)},-{el})",
+        "twilight": (
+            f"smoothstep(0,{_num(TWILIGHT[0])},-{el})"
+            f"*(1-smoothstep({_num(TWILIGHT[1])},{_num(TWILIGHT[2])},-{el}))"
+        ),
+        "lamps": (
+            f"{_num(LAMP_DAY)}+{_num(1.0 - LAMP_DAY)}"
+            f"*smoothstep({_num(LAMP_ON[0])},{_num(LAMP_ON[1])},-{el})"
+        ),
     }
     for i, ch in enumerate("rgb"):
         out[f"sun_{ch}"] = f"{_num(low[i])}+{_num(high[i] - low[i])}*{w}"

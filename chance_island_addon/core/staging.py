@@ -24,7 +24,11 @@ __all__ = [
     "island_bounds",
     "cell_positions",
     "look_rotation",
+    "Framing",
     "frame_island",
+    "horizon_pitch",
+    "sky_fraction",
+    "view_rotation",
     "coast_radii",
     "coast_path",
     "loop_phase",
@@ -60,7 +64,19 @@ class CameraParams:
         cli="camera",
     )
     elevation: float = param(
-        30.0, "Elevation", "Angle above the horizon in degrees", minimum=5.0, maximum=85.0
+        14.0,
+        "Elevation",
+        "Height of the camera seen from the island's centre, degrees above the horizon",
+        minimum=5.0,
+        maximum=85.0,
+    )
+    sky: float = param(
+        0.3,
+        "Sky in Frame",
+        "Fraction of the picture's height above the horizon (a landscape photo's third); "
+        "a high elevation that cannot keep the horizon in view looks down at the island",
+        minimum=0.0,
+        maximum=0.6,
     )
     azimuth: float = param(
         0.0,
@@ -190,6 +206,89 @@ def look_rotation(position: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.stack([right, up, -look], axis=1)
 
 
+def horizon_pitch(fov_y: float, sky: float) -> float:
+    """Downward pitch (radians) that puts the horizon ``sky`` of the height from the top.
+
+    A camera pitched down by ``p`` sees the horizon (directions at elevation 0, infinitely
+    far: the sea's horizon in a flat world) at normalised height
+    ``tan(p) / tan(fov_y / 2)`` above the picture's centre, so the sky above it fills
+    ``(1 - tan(p) / tan(fov_y / 2)) / 2`` of the height.
+    """
+    return math.atan((1.0 - 2.0 * sky) * math.tan(fov_y / 2.0))
+
+
+def sky_fraction(pitch: float, fov_y: float) -> float:
+    """Fraction of the picture's height above the horizon for a downward ``pitch`` (0..1)."""
+    return min(max((1.0 - math.tan(pitch) / math.tan(fov_y / 2.0)) / 2.0, 0.0), 1.0)
+
+
+def view_rotation(azimuth_deg: float, pitch: float) -> np.ndarray:
+    """Rotation of a level camera (no roll) looking away from ``azimuth``, pitched down.
+
+    Azimuth 0 is a camera south of what it looks at, looking north (+Y).
+    """
+    az = math.radians(azimuth_deg)
+    look = np.array(
+        [-math.sin(az) * math.cos(pitch), math.cos(az) * math.cos(pitch), -math.sin(pitch)]
+    )
+    return look_rotation(np.zeros(3), look)
+
+
+@dataclasses.dataclass(frozen=True)
+class Framing:
+    """Where the camera stands and how it is turned.
+
+    Attributes
+    ----------
+    position:
+        ``(3,)`` camera position.
+    rotation:
+        3x3 camera rotation (columns right, up, -look), level: no roll.
+    pivot:
+        ``(3,)`` the point the camera is placed from (the land's middle, a third of the
+        way up the peaks): an orbit turns about it.
+    distance:
+        Distance from the pivot to the camera.
+    pitch:
+        Downward pitch of the view (radians).
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    pivot: np.ndarray
+    distance: float
+    pitch: float
+
+    @property
+    def look(self) -> np.ndarray:
+        """Unit view direction."""
+        return -self.rotation[:, 2]
+
+
+def _fit_distance(
+    rel: np.ndarray, u: np.ndarray, rot: np.ndarray, tx: float, ty: float
+) -> float | None:
+    """Smallest distance along ``u`` at which every point ``rel`` is inside the frame.
+
+    A point at camera coordinates ``x = rel.r - D u.r`` (likewise ``y``) and depth
+    ``z = rel.l - D u.l`` is inside when ``|x| <= tx z`` and ``|y| <= ty z``: four
+    inequalities ``a + D b >= 0``, linear in ``D``. None when no distance satisfies all.
+    """
+    right, up, look = rot[:, 0], rot[:, 1], -rot[:, 2]
+    lo, hi = 0.0, math.inf
+    for axis, t in ((right, tx), (up, ty)):
+        for sign in (1.0, -1.0):
+            a = t * (rel @ look) - sign * (rel @ axis)
+            b = -t * (u @ look) + sign * (u @ axis)
+            if b > 1e-12:
+                lo = max(lo, float((-a / b).max()))
+            elif b < -1e-12:
+                hi = min(hi, float((-a / b).min()))
+            elif (a < 0).any():
+                return None
+    return lo if lo <= hi else None
+
+
 def frame_island(
     bounds: IslandBounds,
     fov_x: float,
@@ -197,12 +296,18 @@ def frame_island(
     elevation_deg: float,
     azimuth_deg: float,
     fill: float = 0.92,
-) -> tuple[np.ndarray, np.ndarray, float]:
-    """Camera position and target that frame the whole island.
+    sky: float = 0.3,
+    orbit: bool = False,
+) -> Framing:
+    """A level camera that shows the whole island with the horizon and sky above it.
 
-    The camera looks at the middle of the land's bounding box from ``elevation``
-    above the horizon; its distance is the smallest at which all eight corners of
-    the box (sea level to the highest peak) project inside ``fill`` of the picture.
+    The camera stands ``elevation`` above the horizon as seen from the pivot (the land's
+    middle, a third of the way up the peaks) and is pitched so the horizon sits ``sky``
+    of the picture's height from the top, like a landscape photograph; its distance is
+    the smallest at which all eight corners of the land's box (sea level to the highest
+    peak) project inside ``fill`` of the picture. When no distance can hold the island
+    below that horizon (a high elevation), the camera pitches further down, up to looking
+    straight at the pivot (where the horizon may leave the frame).
 
     Parameters
     ----------
@@ -211,33 +316,55 @@ def frame_island(
     fov_x, fov_y:
         Horizontal and vertical fields of view (radians).
     elevation_deg:
-        Angle above the horizon.
+        Angle of the camera above the horizon, seen from the pivot.
     azimuth_deg:
         0 = camera south of the island looking north; counter-clockwise seen from above.
     fill:
         Fraction of the half-width and half-height the box may use (a border of sea).
+    sky:
+        Fraction of the picture's height above the horizon (0..0.6).
+    orbit:
+        Fit the island from every azimuth (a camera turning about the pivot).
 
     Returns
     -------
-    (position, target, distance)
+    Framing
     """
     el, az = math.radians(elevation_deg), math.radians(azimuth_deg)
     # Azimuth 0 puts the camera at -Y (south); it turns counter-clockwise about +Z.
-    direction = np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])
-    target = bounds.centre + np.array([0.0, 0.0, bounds.top / 3.0])
-    rot = look_rotation(target + direction, target)
-    right, up, look = rot[:, 0], rot[:, 1], -rot[:, 2]
+    u = np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])
+    pivot = bounds.centre + np.array([0.0, 0.0, bounds.top / 3.0])
     hx, hy = bounds.half
     corners = np.array(
         [[sx * hx, sy * hy, z] for sx in (-1, 1) for sy in (-1, 1) for z in (0.0, bounds.top)]
     ) + np.array([bounds.centre[0], bounds.centre[1], 0.0])
-    rel = corners - target
-    # A corner at camera coordinates (x, y) and depth D + look.rel is inside when
-    # |x| <= tan(fov_x/2) * fill * depth (and likewise y): solve for the distance D.
+    rel = corners - pivot
+    if orbit:
+        # Turning the camera about the pivot's vertical is turning the land the other way.
+        turns = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+        c, s_ = np.cos(turns)[:, None], np.sin(turns)[:, None]
+        x, y = rel[:, 0][None], rel[:, 1][None]
+        z = np.broadcast_to(rel[:, 2][None], (turns.size, rel.shape[0]))
+        rel = np.stack([c * x - s_ * y, s_ * x + c * y, z], -1).reshape(-1, 3)
     tx, ty = math.tan(fov_x / 2.0) * fill, math.tan(fov_y / 2.0) * fill
-    need = np.maximum(np.abs(rel @ right) / tx, np.abs(rel @ up) / ty) - rel @ look
-    distance = float(need.max())
-    return target + direction * distance, target, distance
+    # Candidate pitches from the horizon's to looking straight at the pivot. Near the
+    # steepest pitch that still holds the island below the horizon the distance grows
+    # without bound (the island shrinks to a sliver): take the shallowest pitch whose
+    # distance is within 15 % of the best one.
+    pitches = np.linspace(min(horizon_pitch(fov_y, sky), el), el, 49)
+    fits = []
+    for pitch in pitches:
+        rot = view_rotation(azimuth_deg, float(pitch))
+        distance = _fit_distance(rel, u, rot, tx, ty)
+        if distance is not None:
+            fits.append((float(pitch), rot, distance))
+    if not fits:  # looking at the pivot always fits; rounding aside
+        rot = view_rotation(azimuth_deg, el)
+        fits = [(el, rot, bounds.sphere_radius / ty)]
+    best = min(d for _, _, d in fits)
+    pitch, rot, distance = next(f for f in fits if f[2] <= 1.15 * best)
+    distance = max(float(distance), 1e-6)
+    return Framing(pivot + u * distance, rot, pivot, distance, float(pitch))
 
 
 def coast_radii(maps: TerrainMaps, bounds: IslandBounds, bins: int = 72) -> np.ndarray:

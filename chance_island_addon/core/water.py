@@ -21,7 +21,22 @@ import numpy as np
 
 from .params import param, validate_fields
 
-__all__ = ["WaterParams", "WAVES", "NORMAL_SCROLL", "wave_height_at"]
+__all__ = [
+    "WaterParams",
+    "WAVES",
+    "NORMAL_SCROLL",
+    "FAR_SEA",
+    "wave_height_at",
+    "far_sea_rings",
+]
+
+FAR_SEA = 1000.0
+"""Radius of the far-field sea in map extents.
+
+A flat sea seen from a height ``h`` ends ``atan(h / R)`` below the horizon: at
+``R = 1000`` extents (1000 km for a 1 km map) a camera 400 m up sees its edge 0.023 deg
+below the horizon, under a pixel of a 1080-row 35 mm frame (0.03 deg per row), so no band
+of empty world separates the sea from the sky."""
 
 # (direction in degrees, wavelength in metres, share of wave_height, speed factor, phase)
 WAVES: tuple[tuple[float, float, float, float, float], ...] = (
@@ -162,3 +177,39 @@ def wave_height_at(
         along = np.cos(a) * np.asarray(x) + np.sin(a) * np.asarray(y)
         z = z + share * wave_height * np.sin(k * along - k * speed * wave_speed * seconds + phase)
     return z
+
+
+def far_sea_rings(
+    half_width: float, radius: float, segments: int = 64, rings: int = 8
+) -> tuple[np.ndarray, np.ndarray]:
+    """A flat annulus from the square sea grid's border out to a circle of ``radius``.
+
+    Loop 0 runs along the square of half-width ``half_width`` (so it meets the grid's
+    border exactly: ``segments`` is a multiple of 8, so the corners are vertices); loops
+    1 .. ``rings - 1`` are circles whose radii grow geometrically to ``radius``, so a few
+    hundred vertices reach the horizon (the waves there are far below a pixel).
+
+    Returns
+    -------
+    (vertices, quads)
+        ``(segments * rings, 3)`` float positions (z = 0) and ``(segments * (rings - 1),
+        4)`` vertex indices, counter-clockwise seen from above.
+    """
+    if segments % 8:
+        raise ValueError(f"segments = {segments}: must be a multiple of 8 (square corners)")
+    if radius <= half_width * math.sqrt(2.0) * 1.05:
+        raise ValueError(f"radius {radius} must clear the grid's corners ({half_width} * sqrt 2)")
+    theta = np.arange(segments) * (2.0 * np.pi / segments)
+    c, s = np.cos(theta), np.sin(theta)
+    square = half_width / np.maximum(np.abs(c), np.abs(s))
+    # Circles from just outside the square's corners to the far radius, geometrically.
+    first = half_width * math.sqrt(2.0) * 1.05
+    radii = first * (radius / first) ** np.linspace(0.0, 1.0, rings - 1)
+    r = np.vstack([square[None], np.repeat(radii[:, None], segments, axis=1)])
+    verts = np.stack([r * c, r * s, np.zeros_like(r)], axis=-1).reshape(-1, 3)
+    j = np.arange(segments)
+    quads = []
+    for k in range(rings - 1):
+        a, b = k * segments + j, k * segments + (j + 1) % segments
+        quads.append(np.stack([a, a + segments, b + segments, b], axis=-1))
+    return verts, np.concatenate(quads)

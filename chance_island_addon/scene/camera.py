@@ -20,7 +20,7 @@ from mathutils import Matrix
 from ..core import staging
 from ..core.island import IslandParams
 from ..core.terrain import TerrainMaps
-from . import animation, collections
+from . import animation, collections, water
 from .collections import PREFIX
 
 PART = "Camera"
@@ -100,8 +100,12 @@ def build_camera(
 
     bounds = staging.island_bounds(maps)
     fov_x, fov_y = fields_of_view(scene, cam_data)
-    position, target, distance = staging.frame_island(bounds, fov_x, fov_y, p.elevation, p.azimuth)
-    far = distance + bounds.extent * 3.0
+    framing = staging.frame_island(
+        bounds, fov_x, fov_y, p.elevation, p.azimuth, sky=p.sky, orbit=p.move == "orbit"
+    )
+    position, target, distance = framing.position, framing.pivot, framing.distance
+    # Far enough for the far-field sea out to the horizon (scene/water.py).
+    far = max(distance + bounds.extent * 3.0, 1.01 * water.far_reach(bounds.extent))
     cam_data.clip_start = max(distance / 2000.0, 0.01)
     cam_data.clip_end = far
     fs, fe = scene.frame_start, scene.frame_end
@@ -116,7 +120,7 @@ def build_camera(
         expr = f"2 * pi * {p.orbit_turns} * {staging.LOOP_EXPRESSION}"
         animation.set_loop_driver(rig, "rotation_euler", 2, expr, scene)
         ob.parent = rig
-        ob.matrix_basis = _matrix(position - target, staging.look_rotation(position, target))
+        ob.matrix_basis = _matrix(position - target, framing.rotation)
     else:
         _remove_role(scene, RIG_ROLE)
 
@@ -145,7 +149,7 @@ def build_camera(
         _remove_role(scene, TARGET_ROLE)
 
     if p.move == "still":
-        ob.matrix_basis = _matrix(position, staging.look_rotation(position, target))
+        ob.matrix_basis = _matrix(position, framing.rotation)
 
     ob["ci_distance"] = float(distance)
     if scene.camera is None or scene.camera.get(collections.ROLE_KEY):

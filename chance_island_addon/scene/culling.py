@@ -39,7 +39,9 @@ MOTION_KEY = "ci_motion_sphere"
 """``[x, y, z, r]``: a sphere holding an animated object over the whole loop, in the
 space of the object named by :data:`MOTION_FRAME_KEY` (world space when absent)."""
 MOTION_FRAME_KEY = "ci_motion_frame"
-NEVER_CULL_ROLES = frozenset({"terrain", "sea", "scatter", "scatter_rock", "scatter_bush"})
+NEVER_CULL_ROLES = frozenset(
+    {"terrain", "sea", "sea_far", "scatter", "scatter_rock", "scatter_bush"}
+)
 
 
 @dataclasses.dataclass

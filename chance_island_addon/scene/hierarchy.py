@@ -20,7 +20,7 @@ from ..core import gimbal, staging
 from ..core.island import IslandParams
 from ..core.scatter import icosphere
 from ..core.terrain import TerrainMaps
-from . import animation, collections, culling
+from . import animation, collections, culling, sky
 from .collections import PREFIX
 
 PART = "Hierarchy"
@@ -148,6 +148,7 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
     """
     p = params.hierarchy
     built: set[str] = set()
+    # (the lamps' day-night drivers are written at the end, from the sky settings)
     if p.enabled:
         bounds = staging.island_bounds(maps)
         sphere = _unit_sphere()
@@ -158,6 +159,7 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
         if p.lighthouse:
             _build_lighthouse(scene, p, bounds, maps, sphere, metal, built)
     _remove_stale(scene, built)
+    sky.apply_lamp_drivers(scene, params.sky)
 
 
 def _build_gimbal(scene, p, bounds, maps, sphere, metal, built) -> None:
@@ -225,6 +227,7 @@ def _build_orbit_light(scene, p, bounds, sphere, built) -> None:
         light = bpy.data.lights.new(f"{PREFIX}Orbit Light", "POINT")
     light.color = (1.0, 0.72, 0.4)
     light.energy = POWER_PER_D2 * distance**2 * p.light_power
+    light[sky.LAMP_POWER_KEY] = light.energy  # dimmed by day (sky.apply_lamp_drivers)
     light.shadow_soft_size = 0.03 * radius
     lamp = _place(scene, "orbit_light", "Orbit Light", light, ball, built=built)
     # Undo the sphere's scale so the light's own size is in metres.
@@ -273,6 +276,7 @@ def _build_lighthouse(scene, p, bounds, maps, sphere, metal, built) -> None:
     spot.shadow_soft_size = width * 0.5
     reach = bounds.radius * 0.6
     spot.energy = POWER_PER_D2 * reach**2 * p.light_power * 2.0
+    spot[sky.LAMP_POWER_KEY] = spot.energy
     # A spot shines along its local -Z: turn -Z to +X (out of the head), 8 degrees down.
     beam = _place(
         scene,

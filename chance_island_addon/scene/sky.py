@@ -47,8 +47,20 @@ def build_sky(scene: bpy.types.Scene, params: SkyParams) -> bpy.types.World:
             light = bpy.data.lights.new(f"{PREFIX}{name}", "SUN")
         light.angle = math.radians(angle)
         collections.ensure_object(scene, "Lights", role, f"{PREFIX}{name}", light)
+    apply_colour_management(scene)
     apply_sky(scene, params)
     return world
+
+
+def apply_colour_management(scene: bpy.types.Scene) -> None:
+    """The view transform, look and exposure tuned once for all hours (core.sky)."""
+    view = scene.view_settings
+    try:
+        view.view_transform = core_sky.VIEW_TRANSFORM
+        view.look = core_sky.LOOK
+    except TypeError:  # a colour configuration without AgX or its looks: keep the user's
+        pass
+    view.exposure = core_sky.EXPOSURE
 
 
 def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
@@ -67,6 +79,7 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
     set_driver(tree, 'nodes["sky"].sun_elevation', -1, expr["elevation"])
     set_driver(tree, 'nodes["sky"].sun_rotation', -1, expr["azimuth"])
     set_driver(tree, 'nodes["night"].outputs[0].default_value', -1, expr["night"])
+    set_driver(tree, 'nodes["twilight"].outputs[0].default_value', -1, expr["twilight"])
     sun.rotation_euler = (0.0, 0.0, 0.0)
     moon.rotation_euler = (0.0, 0.0, 0.0)
     set_driver(sun, "rotation_euler", 0, expr["sun_rot_x"])
@@ -78,7 +91,28 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
         set_driver(sun.data, "color", i, expr[f"sun_{ch}"])
     moon.data.color = core_sky.MOON_COLOUR
     set_driver(moon.data, "energy", -1, expr["moon_energy"])
+    apply_lamp_drivers(scene, params)
     # Make the values right at once (a render or the viewport re-evaluates anyway).
     tree.update_tag()
     sun.update_tag()
     moon.update_tag()
+
+
+LAMP_POWER_KEY = "ci_night_energy"
+"""On a light's data: its power at night; the hierarchy's lamps carry it (dim by day)."""
+
+
+def apply_lamp_drivers(scene: bpy.types.Scene, params: SkyParams) -> None:
+    """Drive every island lamp that has a night power by the day-night state.
+
+    ``energy = night power * lamps`` (:func:`..core.sky.lamp_factor` as a simple
+    expression of the frame), so a saved .blend dims them by day with no Python.
+    """
+    root = collections.island_root(scene, create=False)
+    if root is None:
+        return
+    expr = core_sky.driver_expressions(params, scene.frame_start)["lamps"]
+    for ob in root.all_objects:
+        if ob.type == "LIGHT" and LAMP_POWER_KEY in ob.data:
+            power = float(ob.data[LAMP_POWER_KEY])
+            set_driver(ob.data, "energy", -1, f"{power!r}*({expr})")

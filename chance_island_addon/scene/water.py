@@ -13,12 +13,13 @@ import numpy as np
 
 from .. import compat
 from ..core.terrain import TerrainMaps
-from ..core.water import WaterParams
+from ..core.water import FAR_SEA, NORMAL_SCROLL, WaterParams, far_sea_rings
 from . import collections, images, terrain_mesh
 from .collections import PREFIX
 from .materials import ensure_material
 
 ROLE = "sea"
+FAR_ROLE = "sea_far"
 MODIFIER = "CI Sea Waves"
 SEA_SCALE = 3.0
 """Half-width of the sea in map extents: far enough that the camera sees water to the horizon."""
@@ -55,6 +56,34 @@ def _sea_mesh(resolution: int, extent: float) -> bpy.types.Mesh:
     return new
 
 
+def far_reach(extent: float) -> float:
+    """Radius of the far-field sea (metres): the camera's far clip must reach it."""
+    return FAR_SEA * extent
+
+
+def _far_sea_mesh(extent: float) -> bpy.types.Mesh:
+    """The flat far-field ring around the sea grid, out to :func:`far_reach`."""
+    name = f"{PREFIX}Sea Far"
+    key = f"{extent}"
+    me = bpy.data.meshes.get(name)
+    if me is not None and me.get("ci_sea_far") == key:
+        return me
+    verts, quads = far_sea_rings(SEA_SCALE * extent, far_reach(extent))
+    new = bpy.data.meshes.new(f"{name} new")
+    new.from_pydata(verts.tolist(), [], quads.tolist())
+    # The water material's two normal-map coordinates (the grid's modifier writes them,
+    # scrolling); here fixed: seen from this far, mip-mapping and samples average them.
+    for (tile, _), attr in zip(NORMAL_SCROLL, ("ci_uv_a", "ci_uv_b"), strict=True):
+        uv = new.attributes.new(attr, "FLOAT_VECTOR", "POINT")
+        uv.data.foreach_set("vector", (verts / tile).astype(np.float32).ravel())
+    new.shade_smooth()
+    if me is not None:
+        me.name = f"{name} old"
+    new.name = name
+    new["ci_sea_far"] = key
+    return new
+
+
 def build_water(
     scene: bpy.types.Scene, params: WaterParams, maps: TerrainMaps
 ) -> bpy.types.Object | None:
@@ -73,11 +102,12 @@ def build_water(
 
     extent = maps.params.extent
     if not params.enabled:
-        ob = collections.find_object(scene, ROLE)
-        if ob is not None:
-            me = ob.data
-            bpy.data.objects.remove(ob)
-            collections.free_if_unused(me)
+        for role in (ROLE, FAR_ROLE):
+            ob = collections.find_object(scene, role)
+            if ob is not None:
+                me = ob.data
+                bpy.data.objects.remove(ob)
+                collections.free_if_unused(me)
         return None
     images.ensure_normal_maps()
     images.ensure_depth_image(maps)
@@ -98,6 +128,15 @@ def build_water(
         # Waves first: the lighting step (added later) must see the displaced surface.
         ob.modifiers.move(len(ob.modifiers) - 1, 0)
     mod.node_group = group
+    # The sea beyond the grid, to the horizon: flat, few vertices, the same material.
+    far = collections.ensure_object(
+        scene, "Water", FAR_ROLE, f"{PREFIX}Sea Far", _far_sea_mesh(extent)
+    )
+    far["ci_extent"] = float(extent)
+    if not far.data.materials:
+        far.data.materials.append(mat)
+    elif far.data.materials[0] is not mat:
+        far.data.materials[0] = mat
     apply_water(scene, params)
     return ob
 

@@ -40,14 +40,15 @@ def load_pixels(path: str, non_color: bool = False) -> np.ndarray:
 
 
 def test_cli_renders_island_visible_against_sea(tmp_path):
+    """The default engine (auto): Cycles where OpenGL is software, EEVEE on a GPU."""
+    from chance_island_addon.scene.render_engine import engine_choice
+
     out = tmp_path / "island.png"
     proc = run_cli(
         "--size",
         "64",
         "--seed",
         "11",
-        "--engine",
-        "cycles",
         "--samples",
         "2",
         "--resolution",
@@ -57,6 +58,9 @@ def test_cli_renders_island_visible_against_sea(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "seed 11" in proc.stdout and str(out) in proc.stdout
+    expected = engine_choice("auto")  # the same probe, in this process on the same machine
+    assert f"render.py: engine {expected.label}" in proc.stdout
+    assert f"({expected.name}, 160x90, 2 samples)" in proc.stdout
     px = load_pixels(str(out))
     assert px.shape == (90, 160, 4)
     # Sea and sky are blue-dominant; sand, grass, rock and snow are not.

@@ -148,3 +148,45 @@ def test_phong_terms_specs_are_the_same_equations():
     assert geometry["tree_type"] == "GeometryNodeTree"
     for key in ("nodes", "links", "interface"):
         assert shader[key] == geometry[key]
+
+
+def test_twilight_and_lamps_follow_the_sun():
+    deg = math.radians
+    assert sky.twilight_factor(deg(20)) == 0.0 and sky.twilight_factor(deg(-30)) == 0.0
+    assert sky.twilight_factor(deg(-4)) == pytest.approx(1.0)
+    assert sky.lamp_factor(deg(40)) == pytest.approx(sky.LAMP_DAY)
+    assert sky.lamp_factor(deg(-20)) == pytest.approx(1.0)
+    assert sky.lamp_factor(deg(30)) < sky.lamp_factor(deg(1)) < sky.lamp_factor(deg(-5))
+    e = sky.driver_expressions(sky.SkyParams(time_of_day=6.0, day_length=96))
+    for frame in (1, 10, 30, 60, 90):
+        t = sky.time_at_frame(sky.SkyParams(time_of_day=6.0, day_length=96), frame)
+        el = float(sky.sun_elevation(t, 40.0))
+        assert _eval_simple(e["lamps"], frame) == pytest.approx(sky.lamp_factor(el), abs=1e-7)
+        assert _eval_simple(e["twilight"], frame) == pytest.approx(
+            sky.twilight_factor(el), abs=1e-7
+        )
+
+
+def test_far_sea_ring_meets_the_grid_and_reaches_the_horizon():
+    from chance_island_addon.core.water import far_sea_rings
+
+    half, radius = 3000.0, 1.0e6
+    v, q = far_sea_rings(half, radius)
+    assert v.shape == (64 * 8, 3) and q.shape == (64 * 7, 4)
+    inner = v[:64, :2]
+    # Loop 0 lies on the square border of the grid, corners included.
+    assert np.allclose(np.abs(inner).max(axis=1), half)
+    assert {(round(x), round(y)) for x, y in inner} >= {
+        (3000, 3000),
+        (-3000, 3000),
+        (3000, -3000),
+        (-3000, -3000),
+    }
+    r = np.hypot(v[:, 0], v[:, 1]).reshape(8, 64)
+    assert np.allclose(r[-1], radius) and (np.diff(r, axis=0) > 0).all()
+    # Every quad is counter-clockwise seen from above (faces point up).
+    a, b, c = v[q[:, 0], :2], v[q[:, 1], :2], v[q[:, 2], :2]
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    assert (cross > 0).all()
+    with pytest.raises(ValueError):
+        far_sea_rings(half, 4000.0)

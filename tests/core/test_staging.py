@@ -29,33 +29,95 @@ def _bbox_corners(b: staging.IslandBounds) -> np.ndarray:
     )
 
 
+def _frustum(fr: staging.Framing, fov_y: float, aspect: float, scale: float = 1.0) -> Frustum:
+    d = fr.distance
+    return Frustum.from_camera(
+        fr.position, fr.look, fr.rotation[:, 1], fov_y * scale, aspect, d / 100, d * 10
+    )
+
+
+FOV_X = math.radians(54.4)
+ASPECT = 16 / 9
+FOV_Y = 2 * math.atan(math.tan(FOV_X / 2) / ASPECT)
+
+
 @pytest.mark.parametrize("extent", [200.0, 1000.0, 5000.0])
-@pytest.mark.parametrize("elevation,azimuth", [(30.0, 0.0), (55.0, 120.0), (12.0, -90.0)])
+@pytest.mark.parametrize(
+    "elevation,azimuth", [(14.0, 0.0), (8.0, 45.0), (30.0, 0.0), (55.0, 120.0), (12.0, -90.0)]
+)
 def test_frame_island_fits_the_land_box_at_any_size(extent, elevation, azimuth):
     m = generate_terrain(TerrainParams(size=64, seed=2, extent=extent, height_scale=extent / 8))
     b = staging.island_bounds(m)
-    fov_x = math.radians(54.4)
-    aspect = 16 / 9
-    fov_y = 2 * math.atan(math.tan(fov_x / 2) / aspect)
-    pos, target, dist = staging.frame_island(b, fov_x, fov_y, elevation, azimuth, fill=0.9)
-    f = Frustum.from_camera(pos, target - pos, [0, 0, 1], fov_y, aspect, dist / 100, dist * 10)
+    fr = staging.frame_island(b, FOV_X, FOV_Y, elevation, azimuth, fill=0.9)
     corners = _bbox_corners(b)
-    assert f.contains_points(corners).all()
+    assert _frustum(fr, FOV_Y, ASPECT).contains_points(corners).all()
     # Tight: a slightly narrower lens would cut a corner (the distance is the smallest).
-    tight = Frustum.from_camera(
-        pos, target - pos, [0, 0, 1], fov_y * 0.85, aspect, dist / 100, dist * 10
-    )
-    assert not tight.contains_points(corners).all()
-    # Elevation as asked.
-    d = pos - target
+    assert not _frustum(fr, FOV_Y, ASPECT, 0.85).contains_points(corners).all()
+    # Elevation as asked (seen from the pivot), and a level camera (no roll).
+    d = fr.position - fr.pivot
     assert math.degrees(math.asin(d[2] / np.linalg.norm(d))) == pytest.approx(elevation)
+    assert abs(fr.rotation[2, 0]) < 1e-9  # the right axis is horizontal
+
+
+def _horizon_row(fr: staging.Framing, fov_y: float) -> float:
+    """Fraction of the height from the top where a far horizontal ray lands (camera maths)."""
+    right, up, look = fr.rotation[:, 0], fr.rotation[:, 1], fr.look
+    horizontal = np.array([look[0], look[1], 0.0]) / np.hypot(look[0], look[1])
+    far = fr.position + 1e7 * horizontal  # a point on the horizon straight ahead
+    rel = far - fr.position
+    y = (rel @ up) / (rel @ look) / math.tan(fov_y / 2)
+    assert abs(rel @ right) < 1e-6 * np.linalg.norm(rel)
+    return (1.0 - y) / 2.0
+
+
+@pytest.mark.parametrize("orbit", [False, True])
+@pytest.mark.parametrize("seed,extent", [(1, 1000.0), (5, 3000.0), (9, 400.0)])
+def test_default_camera_shows_the_island_under_the_sky(seed, extent, orbit):
+    """Sky 15-60 % of the frame above the horizon, the whole island below it, any size."""
+    m = generate_terrain(TerrainParams(size=96, seed=seed, extent=extent))
+    b = staging.island_bounds(m)
+    p = staging.CameraParams()
+    fr = staging.frame_island(b, FOV_X, FOV_Y, p.elevation, p.azimuth, sky=p.sky, orbit=orbit)
+    sky = _horizon_row(fr, FOV_Y)
+    assert sky == pytest.approx(staging.sky_fraction(fr.pitch, FOV_Y))
+    assert 0.15 <= sky <= 0.6
+    assert sky <= p.sky + 1e-9  # a tall island may pitch the camera down, never up
+    if not orbit and seed == 1:
+        assert sky == pytest.approx(p.sky, abs=1e-9)  # the horizon where it was asked
+    corners = _bbox_corners(b)
+    if orbit:
+        # Every heading of the orbit (the rig turns the camera about the pivot).
+        for turn in np.linspace(0, 2 * np.pi, 12, endpoint=False):
+            c, s = math.cos(turn), math.sin(turn)
+            rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+            pos = fr.pivot + rz @ (fr.position - fr.pivot)
+            turned = staging.Framing(pos, rz @ fr.rotation, fr.pivot, fr.distance, fr.pitch)
+            assert _frustum(turned, FOV_Y, ASPECT).contains_points(corners).all()
+    else:
+        assert _frustum(fr, FOV_Y, ASPECT).contains_points(corners).all()
+    # The land's box stays below the horizon's row except its peaks' tops (a landscape).
+    low = corners[corners[:, 2] == 0.0]
+    rel = low - fr.position
+    rows = (1 - (rel @ fr.rotation[:, 1]) / (rel @ fr.look) / math.tan(FOV_Y / 2)) / 2
+    assert (rows > sky).all()
+
+
+def test_high_elevation_looks_down_and_sky_setting_moves_the_horizon():
+    m = generate_terrain(TerrainParams(size=64, seed=2))
+    b = staging.island_bounds(m)
+    high = staging.frame_island(b, FOV_X, FOV_Y, 60.0, 0.0)
+    assert high.pitch > math.radians(40)  # no horizon can hold the island: look down
+    a = staging.frame_island(b, FOV_X, FOV_Y, 10.0, 0.0, sky=0.2)
+    c = staging.frame_island(b, FOV_X, FOV_Y, 10.0, 0.0, sky=0.45)
+    assert _horizon_row(a, FOV_Y) == pytest.approx(0.2)
+    assert _horizon_row(c, FOV_Y) == pytest.approx(0.45)
 
 
 def test_framing_scales_with_the_map(maps):
     big = generate_terrain(TerrainParams(size=96, seed=4, extent=3000.0, height_scale=360.0))
     args = (math.radians(50), math.radians(30), 30.0, 0.0)
-    _, _, d1 = staging.frame_island(staging.island_bounds(maps), *args)
-    _, _, d3 = staging.frame_island(staging.island_bounds(big), *args)
+    d1 = staging.frame_island(staging.island_bounds(maps), *args).distance
+    d3 = staging.frame_island(staging.island_bounds(big), *args).distance
     assert d3 == pytest.approx(3.0 * d1, rel=1e-6)
 
 
