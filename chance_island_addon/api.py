@@ -346,6 +346,15 @@ LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {
 """Part name → function that re-applies that part's live settings to a scene."""
 
 
+def apply_look(scene: bpy.types.Scene) -> None:
+    """The island's colour management: AgX with its Punchy look, tuned once for every hour.
+
+    The Generate operator and ``scripts/render.py`` call it after a build; scripts calling
+    :func:`generate_island` keep their scene's own view transform unless they call it.
+    """
+    sky.apply_colour_management(scene)
+
+
 def cull_for_frames(scene: bpy.types.Scene, frames: list[int] | None = None) -> culling.CullReport:
     """Frustum-cull the island for the frames that will be rendered.
 

@@ -227,6 +227,127 @@ def bench_culling(quick: bool) -> list[dict]:
     ]
 
 
+# ---------------------------------------------------------------------------------------
+# The frame (issue 11): the whole island process against Blender's own grid, still-camera
+# culling, and the default (auto) engine against Cycles at the same samples.
+
+_GRID_PROCESS = """
+import sys, bpy
+n = {size}
+bpy.ops.mesh.primitive_grid_add(x_subdivisions=n - 1, y_subdivisions=n - 1, size=2)
+bpy.ops.wm.save_as_mainfile(filepath={path!r}, check_existing=False)
+"""
+
+
+def _process_seconds(args: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(args, check=True, capture_output=True, cwd=ROOT)
+    return time.perf_counter() - t0
+
+
+def bench_frame(quick: bool) -> list[dict]:
+    """Rows of issue 11, each with its reference measured in the same run."""
+    import tempfile
+
+    rows = []
+    size = 256 if quick else 1024
+    with tempfile.TemporaryDirectory() as tmp:
+        grid = [sys.executable, "-c", _GRID_PROCESS.format(size=size, path=f"{tmp}/g.blend")]
+        isl = [
+            sys.executable,
+            os.path.join(ROOT, "scripts", "render.py"),
+            "--size",
+            str(size),
+            "--no-render",
+            "--overwrite",
+            "--save-blend",
+            f"{tmp}/i.blend",
+        ]
+        # Interleaved, best of three each: the least disturbed run of both.
+        times = {"grid": [], "island": []}
+        for _ in range(2 if quick else 3):
+            times["grid"].append(_process_seconds(grid))
+            times["island"].append(_process_seconds(isl))
+    island_s, grid_s = min(times["island"]), min(times["grid"])
+    rows.append(
+        {
+            "work": "island process (build+save)",
+            "size": size,
+            "seconds": island_s,
+            "reference": "grid_add process",
+            "reference_seconds": grid_s,
+            "ratio": island_s / grid_s,
+            "note": f"{island_s / grid_s:.2f}x a process making Blender's grid and saving it "
+            f"({grid_s:.2f} s); target <= 0.6x, at most 1.0x",
+        }
+    )
+    rows.extend(_bench_still_culling_and_engine(quick))
+    return rows
+
+
+def _bench_still_culling_and_engine(quick: bool) -> list[dict]:
+    import bpy
+
+    import chance_island_addon
+    from chance_island_addon import api
+    from chance_island_addon.core.island import IslandParams
+    from chance_island_addon.scene.render_engine import apply_render
+
+    if not hasattr(bpy.types.Scene, "chance_island"):
+        chance_island_addon.register()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    rows = []
+    cull = {}
+    for move in ("still", "coast"):
+        api.generate_island(scene, IslandParams.from_values({"camera": {"move": move}}))
+        t0 = time.perf_counter()
+        report = api.cull_for_frames(scene)
+        cull[move] = (time.perf_counter() - t0, report)
+    rows.append(
+        {
+            "work": "culling, still camera",
+            "size": 256,
+            "seconds": cull["still"][0],
+            "reference": f"coast flight ({cull['coast'][1].frames} frames)",
+            "reference_seconds": cull["coast"][0],
+            "note": f"{cull['still'][1].summary()}; coast flight {cull['coast'][0]:.3f} s",
+        }
+    )
+    # The default render: --engine auto on this machine, against Cycles without denoising
+    # at the same samples (what the issue compares with), the same scene.
+    api.generate_island(scene, IslandParams.from_values({}))
+    api.apply_look(scene)
+    w, h, samples = (160, 90, 4) if quick else (960, 540, 16)
+    scene.render.resolution_x, scene.render.resolution_y = w, h
+    scene.render.resolution_percentage = 100
+    timings = {}
+    for label in ("auto", "cycles"):
+        if label == "auto":
+            choice = apply_render(scene, IslandParams.from_values({}).render)
+        else:
+            scene.render.engine = "CYCLES"
+            scene.cycles.device = "CPU"
+            scene.cycles.use_denoising = False
+        scene.eevee.taa_render_samples = samples
+        scene.cycles.samples = samples
+        t0 = time.perf_counter()
+        bpy.ops.render.render(write_still=False)
+        timings[label] = time.perf_counter() - t0
+    rows.append(
+        {
+            "work": "default render (auto)",
+            "size": 256,
+            "seconds": timings["auto"],
+            "reference": "Cycles CPU, no denoise",
+            "reference_seconds": timings["cycles"],
+            "note": f"{choice.label}; {w}x{h}, {samples} samples: "
+            f"{timings['auto'] / timings['cycles']:.2f}x Cycles ({timings['cycles']:.1f} s)",
+        }
+    )
+    return rows
+
+
 TARGETS = {
     ("heightmap", 1024): 0.5,
     ("heightmap", 4096): 8.0,
@@ -251,6 +372,7 @@ def main(argv: list[str]) -> int:
     rows.extend(bench_mesh(mesh_sizes))
     rows.append(bench_scene())
     rows.extend(bench_culling(args.quick))
+    rows.extend(bench_frame(args.quick))
     for row in rows:
         target = TARGETS.get((row["work"], row["size"]), TARGETS.get((row["work"], None)))
         if target is not None:

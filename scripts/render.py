@@ -443,6 +443,7 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
     report = api.generate_island(scene, params)
+    api.apply_look(scene)
     terrain = params.terrain
     print(
         f"render.py: seed {terrain.seed}, size {terrain.size}x{terrain.size}, "

@@ -408,6 +408,7 @@ def coast_path(
     offset: float,
     altitude: float,
     lead: float = 0.06,
+    pitch: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """A closed flight along the coast, out at sea: positions and look-at targets.
 
@@ -425,6 +426,10 @@ def coast_path(
     lead:
         How far ahead (fraction of a lap) the camera looks; the target is pulled
         half-way towards the island centre, so the island stays in view.
+    pitch:
+        Downward pitch of the view (radians, e.g. :func:`horizon_pitch`): the targets'
+        height is set so a camera tracking them keeps the horizon at the same row.
+        None: targets a quarter of the way up the peaks.
 
     Returns
     -------
@@ -448,7 +453,12 @@ def coast_path(
     pos = np.column_stack([at(t), z])
     ahead = at(t + lead)
     target_xy = 0.5 * (ahead + bounds.centre[:2])
-    targets = np.column_stack([target_xy, np.full(samples, bounds.top / 4.0)])
+    if pitch is None:
+        target_z = np.full(samples, bounds.top / 4.0)
+    else:
+        reach = np.linalg.norm(target_xy - pos[:, :2], axis=1)
+        target_z = pos[:, 2] - reach * math.tan(pitch)
+    targets = np.column_stack([target_xy, target_z])
     return pos, targets
 
 

@@ -125,8 +125,10 @@ def build_camera(
         _remove_role(scene, RIG_ROLE)
 
     if p.move == "coast":
+        # Level flight with the horizon where the still camera has it.
+        pitch = staging.horizon_pitch(fov_y, p.sky)
         pos, targets = staging.coast_path(
-            maps, bounds, COAST_KEYS, p.coast_offset, p.coast_altitude
+            maps, bounds, COAST_KEYS, p.coast_offset, p.coast_altitude, pitch=pitch
         )
         aim = collections.ensure_object(scene, PART, TARGET_ROLE, f"{PREFIX}Camera Target", None)
         aim.empty_display_type = "SPHERE"

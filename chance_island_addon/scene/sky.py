@@ -47,7 +47,6 @@ def build_sky(scene: bpy.types.Scene, params: SkyParams) -> bpy.types.World:
             light = bpy.data.lights.new(f"{PREFIX}{name}", "SUN")
         light.angle = math.radians(angle)
         collections.ensure_object(scene, "Lights", role, f"{PREFIX}{name}", light)
-    apply_colour_management(scene)
     apply_sky(scene, params)
     return world
 

@@ -128,6 +128,7 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
             wm.progress_end()
             if workspace is not None:
                 workspace.status_text_set(None)
+        api.apply_look(scene)
         self.report({"INFO"}, report.summary())
         return {"FINISHED"}
 
@@ -181,6 +182,7 @@ class GenerateRunner:
         except (ValueError, MemoryError, api.GenerationError) as err:
             self.error = str(err)
             return "CANCELLED"
+        api.apply_look(self.build.scene)
         return "FINISHED"
 
     def cancel(self) -> None:

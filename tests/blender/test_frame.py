@@ -1,0 +1,203 @@
+"""The frame (issue 11): camera geometry with the horizon in view, the sea out to the
+horizon, and skies for every hour, measured on evaluated scenes and real renders."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
+from mathutils import Vector  # noqa: E402
+
+from chance_island_addon import api  # noqa: E402
+from chance_island_addon.core import staging  # noqa: E402
+from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.scene import camera as camera_scene  # noqa: E402
+from chance_island_addon.scene import collections  # noqa: E402
+from chance_island_addon.ui import props  # noqa: E402
+
+ROWS = 540  # the default render height: "no band" means under half a row of it
+
+
+def island(scene, **parts):
+    values = {"terrain": {"size": 64, "seed": 3}}
+    for part, fields in parts.items():
+        values.setdefault(part, {}).update(fields)
+    params = IslandParams.from_values(values)
+    props.write_params(scene, params)
+    report = api.generate_island(scene, params)
+    scene.frame_set(scene.frame_start)
+    return params, report
+
+
+def _horizon_and_land(scene):
+    """Horizon row (fraction from the top) and the land box's rows/columns in the view."""
+    cam = scene.camera
+    m = np.array(cam.matrix_world)
+    look = -m[:3, 2] / np.linalg.norm(m[:3, 2])
+    ahead = np.array([look[0], look[1], 0.0])
+    ahead /= np.linalg.norm(ahead)
+    far = Vector((m[:3, 3] + 1.0e8 * ahead).tolist())
+    v = world_to_camera_view(scene, cam, far)
+    b = staging.island_bounds(api_maps(scene))
+    hx, hy = b.half
+    corners = [
+        Vector((b.centre[0] + sx * hx, b.centre[1] + sy * hy, z))
+        for sx in (-1, 1)
+        for sy in (-1, 1)
+        for z in (0.0, b.top)
+    ]
+    land = np.array([tuple(world_to_camera_view(scene, cam, c)) for c in corners])
+    return 1.0 - v.y, land, abs(v.x - 0.5)
+
+
+_MAPS = {}
+
+
+def api_maps(scene):
+    return _MAPS[scene.name]
+
+
+@pytest.mark.parametrize("move", ["still", "orbit", "coast"])
+def test_default_cameras_show_the_horizon_and_the_whole_island(clean_scene, move):
+    scene = clean_scene
+    scene.render.resolution_x, scene.render.resolution_y = 960, 540
+    params, report = island(scene, camera={"move": move})
+    _MAPS[scene.name] = report.maps
+    fov_x, fov_y = camera_scene.fields_of_view(scene, scene.camera.data)
+    for frame in (1, 61, 121, 181):
+        scene.frame_set(frame)
+        sky, land, centred = _horizon_and_land(scene)
+        assert centred < 1e-6  # a level camera: the horizon ahead is mid-frame, no roll
+        assert 0.15 <= sky <= 0.6, (frame, sky)
+        if move != "coast":
+            # The whole island inside the frame, the sea-level box below the horizon.
+            assert (land[:, :2] > 0).all() and (land[:, :2] < 1).all(), (frame, land)
+            low = land[[0, 2, 4, 6]]
+            assert (1.0 - low[:, 1] > sky).all()
+        # The sea reaches beyond where the ray half a row below the horizon meets it.
+        m = np.array(scene.camera.matrix_world)
+        height = m[2, 3]
+        dip = 0.5 * fov_y / ROWS  # half a row below the horizon (radians, near enough)
+        reach = height / math.tan(dip)
+        far = collections.find_object(scene, "sea_far")
+        ev = far.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+        co = np.empty(len(ev.vertices) * 3, np.float32)
+        ev.vertices.foreach_get("co", co)
+        radius = np.hypot(co[0::3], co[1::3]).min()  # the outer circle is everywhere past it
+        outer = np.hypot(co[0::3], co[1::3]).max()
+        assert outer > reach + np.hypot(m[0, 3], m[1, 3]), (outer, reach)
+        assert radius < 1.01 * 3.0 * report.maps.params.extent  # it meets the sea grid
+        assert scene.camera.data.clip_end > outer
+        far.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
+
+
+def test_low_camera_sees_sea_up_to_the_horizon_in_a_render(clean_scene, tmp_path):
+    """From 8 degrees the rows just below the horizon are sea (reflecting), not an empty
+    band: their colour continues the sea's rows below them and differs from the sky's."""
+    scene = clean_scene
+    island(scene, camera={"elevation": 8.0}, sky={"time_of_day": 12.0, "animate": False})
+    scene.render.resolution_x, scene.render.resolution_y = 160, 90
+    # Only the sea and the sky: the land would hide rows of it.
+    for ob in scene.objects:
+        if ob.type == "MESH" and ob.get("ci_role") not in ("sea", "sea_far"):
+            ob.hide_render = True
+    px = _render(scene, tmp_path / "low.exr")
+    _, fov_y = camera_scene.fields_of_view(scene, scene.camera.data)
+    pitch = -math.asin(float(np.array(scene.camera.matrix_world)[2, 2]) * -1.0)
+    row = staging.sky_fraction(abs(pitch), fov_y) * px.shape[0]
+    h = int(round(row))
+    top_down = px[::-1]
+    lum = top_down[..., :3].mean(axis=2).mean(axis=1)
+    # Rows 2-4 below the horizon, further down the sea, and the sky above.
+    near, lower, above = lum[h + 2 : h + 5].mean(), lum[h + 8 : h + 14].mean(), lum[h - 6 : h - 2]
+    # No dark band: the grazing sea reflects the sky, as bright as the sky near it, and
+    # it continues the sea's rows below.
+    assert near > 0.5 * above.mean(), (near, lower, above)
+    assert abs(near - lower) <= 0.6 * max(near, lower), (near, lower, above)
+
+
+def _render(scene, path, samples=1):
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = samples
+    scene.cycles.use_denoising = False
+    scene.cycles.device = "CPU"
+    scene.render.image_settings.file_format = "OPEN_EXR" if str(path).endswith("exr") else "PNG"
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    img = bpy.data.images.load(str(path))
+    w, h = img.size
+    px = np.empty(w * h * 4, np.float32)
+    img.pixels.foreach_get(px)
+    bpy.data.images.remove(img)
+    return px.reshape(h, w, 4)
+
+
+def _sky_band(scene, path) -> np.ndarray:
+    """Mean display colour of the sky just above the horizon (a PNG, as a viewer sees it)."""
+    px = _render(scene, path)[::-1, :, :3]  # top row first
+    _, fov_y = camera_scene.fields_of_view(scene, scene.camera.data)
+    look_z = -float(np.array(scene.camera.matrix_world)[2, 2])
+    row = staging.sky_fraction(math.asin(-look_z), fov_y)
+    h = px.shape[0]
+    return px[int(0.55 * row * h) : int(0.92 * row * h)].reshape(-1, 3).mean(axis=0)
+
+
+def test_skies_for_every_hour(clean_scene, tmp_path):
+    scene = clean_scene
+    island(scene, sky={"animate": False}, hierarchy={"enabled": False})
+    api.apply_look(scene)  # the product's colour management (as render.py sets it)
+    scene.render.resolution_x, scene.render.resolution_y = 48, 27
+    for ob in scene.objects:
+        if ob.type == "MESH" and ob.get("ci_role") not in ("sea", "sea_far"):
+            ob.hide_render = True
+    sky = scene.chance_island.sky
+    cam = scene.camera
+    z0 = cam.rotation_euler.z
+    ratio = {}
+    colour = {}
+    for name, hour in (("golden", 18.4), ("noon", 12.0)):
+        sky.time_of_day = hour  # live
+        best = 0.0
+        for k in range(4):  # four headings, as a photographer would turn
+            cam.rotation_euler.z = z0 + k * math.pi / 2
+            c = _sky_band(scene, tmp_path / f"{name}{k}.png")
+            best = max(best, c[0] / c[2])
+            if k == 0:
+                colour[name] = c
+        ratio[name] = best
+    cam.rotation_euler.z = z0
+    assert ratio["golden"] >= 1.3 * ratio["noon"], ratio
+    noon = colour["noon"]
+    assert noon[2] > noon[0] * 1.1 and noon.max() < 0.92, colour  # blue, not washed out
+    # The default view itself shows the warm sky (the sun sets in front, to the left).
+    golden = colour["golden"]
+    assert golden[0] > golden[2] * 1.2, colour
+    for name, hour in (("blue hour", 19.6), ("night", 23.5)):
+        sky.time_of_day = hour
+        colour[name] = _sky_band(scene, tmp_path / f"{name}.png")
+    blue, night = colour["blue hour"], colour["night"]
+    assert blue[2] > 1.5 * blue[0] and night[2] > 1.5 * night[0], colour  # blue, not grey
+    assert noon.mean() > blue.mean() > night.mean() > 0.01, colour  # dark, not black
+
+
+def test_hierarchy_lamps_dim_by_day(clean_scene):
+    scene = clean_scene
+    island(scene, sky={"time_of_day": 6.0, "day_length": 48})
+    lamps = [
+        collections.find_object(scene, role).data for role in ("orbit_light", "lighthouse_spot")
+    ]
+    assert all(lamp.animation_data and lamp.animation_data.drivers for lamp in lamps)
+    sky = scene.chance_island.sky
+    energy = {}
+    for name, hour in (("noon", 12.0), ("night", 0.5)):
+        sky.time_of_day = hour
+        sky.animate = False
+        scene.frame_set(scene.frame_start)
+        energy[name] = [lamp.energy for lamp in lamps]
+    for day, night in zip(energy["noon"], energy["night"], strict=True):
+        assert night > 0 and day < 0.1 * night, energy
