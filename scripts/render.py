@@ -101,7 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--render-output",
         metavar="PATH",
         default=DEFAULT_OUTPUT,
-        help=f"image to write; #### becomes the frame number (default {DEFAULT_OUTPUT})",
+        help=f"image to write (.png, .jpg or .exr); #### becomes the frame number "
+        f"(default {DEFAULT_OUTPUT})",
     )
     out.add_argument(
         "--render-frame",
@@ -296,10 +297,24 @@ def configure_render(scene, params: IslandParams, samples: int, resolution: tupl
     return choice
 
 
+IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".exr": "OPEN_EXR"}
+"""Output formats by the extension of --render-output (anything else: PNG)."""
+
+
+def set_image_format(scene, path: str) -> None:
+    """PNG, JPEG (quality 80: small files for documentation) or EXR, from ``path``."""
+    settings = scene.render.image_settings
+    settings.file_format = IMAGE_FORMATS.get(os.path.splitext(path)[1].lower(), "PNG")
+    if settings.file_format == "JPEG":
+        settings.color_mode = "RGB"
+        settings.quality = 80
+
+
 def render_frame(bpy, scene, frame: int, path: str) -> None:
     """Render one frame to ``path`` through a temporary file, so failures leave nothing."""
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    tmp = f"{path}.partial.png"
+    tmp = f"{path}.partial{os.path.splitext(path)[1] or '.png'}"
+    set_image_format(scene, path)
     scene.frame_set(frame)
     scene.render.filepath = tmp
     try:

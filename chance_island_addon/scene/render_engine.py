@@ -19,9 +19,13 @@ _DEVICE: list[tuple[str | None, str, bool]] = []
 def gpu_probe() -> tuple[str | None, str, bool]:
     """``(device type, renderer, OS software guess)``, probed once per process."""
     if not _DEVICE:
-        device, renderer = compat.gpu_device()
-        software = core_engine.software_gl_from_system() if device is None else False
-        _DEVICE.append((device, renderer, software))
+        if core_engine.software_gl_from_system():
+            # No GPU device file at all (or Mesa forced to software): OpenGL can only be
+            # a software rasteriser, and asking Blender (gpu.init) would cost 0.1 s.
+            _DEVICE.append((None, "", True))
+        else:
+            device, renderer = compat.gpu_device()
+            _DEVICE.append((device, renderer, False))
     return _DEVICE[0]
 
 

@@ -201,3 +201,21 @@ def test_hierarchy_lamps_dim_by_day(clean_scene):
         energy[name] = [lamp.energy for lamp in lamps]
     for day, night in zip(energy["noon"], energy["night"], strict=True):
         assert night > 0 and day < 0.1 * night, energy
+
+
+def test_gpu_probe_agrees_with_the_system_guess():
+    """Blender's own answer (5.2+ in background mode) and the OS guess agree here."""
+    import gpu
+
+    from chance_island_addon import compat
+    from chance_island_addon.core.engine import choose_engine, software_gl_from_system
+
+    device, renderer = compat.gpu_device()
+    if not hasattr(gpu, "init"):
+        assert device is None  # 5.0 in background mode cannot tell: the OS guess decides
+        return
+    assert device is not None and renderer
+    software = software_gl_from_system()
+    if software:
+        assert device == "SOFTWARE", (device, renderer)
+    assert choose_engine("auto", device, renderer).name == ("cycles" if software else "eevee")
