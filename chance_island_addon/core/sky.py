@@ -73,6 +73,8 @@ WARM_RANGE = math.radians(35.0)
 TWILIGHT = (math.radians(1.0), math.radians(7.0), math.radians(16.0))
 """Blue hour: the twilight glow rises as the sun goes 0-1 deg below the horizon, holds,
 and fades out between 7 and 16 deg below (nautical to astronomical twilight)."""
+MAX_EXPRESSION = 255
+"""Longest driver expression Blender keeps (``ChannelDriver.expression`` is 256 bytes)."""
 LAMP_DAY = 0.05
 """Share of their night power the hierarchy's lamps keep by day (they are lit, not off)."""
 LAMP_ON = (math.radians(-4.0), math.radians(6.0))
@@ -349,14 +351,19 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
     dict
         Keys: ``elevation``, ``azimuth`` (Sky Texture), ``sun_rot_x``, ``sun_rot_z``,
         ``moon_rot_x``, ``moon_rot_z`` (light objects), ``sun_energy``, ``sun_r``,
-        ``sun_g``, ``sun_b``, ``moon_energy``, ``night``, ``twilight`` (blue hour,
-        0..1) and ``lamps`` (the hierarchy lamps' share of their power).
+        ``sun_g``, ``sun_b``, ``moon_energy``, ``night``, ``depression`` (radians the
+        sun is below the horizon, for the blue hour: :func:`twilight_factor`) and
+        ``lamps`` (the hierarchy lamps' share of their power). Each is shorter than
+        :data:`MAX_EXPRESSION` characters.
     """
     a, b, c, d, e = _coefficients(params.latitude)
+    # A UI float (18.399999619) to the microhour: Blender keeps 255 characters of a
+    # driver expression, and a longer one silently stops being a simple expression.
+    hour = round(params.time_of_day, 6)
     if params.animate:
-        t = f"({_num(params.time_of_day)}+{_num(24.0 / params.day_length)}*(frame-{frame_start}))"
+        t = f"({_num(hour)}+{_num(24.0 / params.day_length)}*(frame-{frame_start}))"
     else:
-        t = _num(params.time_of_day)
+        t = _num(hour)
     h = f"(({t}-12)*{_num(math.pi / 12.0)})"
     up = f"({_num(a)}+{_num(b)}*cos({h}))"
     north = f"({_num(c)}-{_num(d)}*cos({h}))"
@@ -375,10 +382,9 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
         "sun_energy": f"{_num(params.sun_strength)}*smoothstep(0,{_num(SUN_FADE)},{el})",
         "moon_energy": f"{_num(params.moon_strength)}*smoothstep(0,{_num(MOON_FADE)},-{el})",
         "night": f"smoothstep(0,{_num(NIGHT_FADE)},-{el})",
-        "twilight": (
-            f"smoothstep(0,{_num(TWILIGHT[0])},-{el})"
-            f"*(1-smoothstep({_num(TWILIGHT[1])},{_num(TWILIGHT[2])},-{el}))"
-        ),
+        # The sun's depression below the horizon: the world's nodes shape the blue hour
+        # from it (TWILIGHT), as one copy of the elevation keeps the driver short.
+        "depression": f"-{el}",
         "lamps": (
             f"{_num(LAMP_DAY)}+{_num(1.0 - LAMP_DAY)}"
             f"*smoothstep({_num(LAMP_ON[0])},{_num(LAMP_ON[1])},-{el})"

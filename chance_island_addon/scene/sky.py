@@ -78,7 +78,7 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
     set_driver(tree, 'nodes["sky"].sun_elevation', -1, expr["elevation"])
     set_driver(tree, 'nodes["sky"].sun_rotation', -1, expr["azimuth"])
     set_driver(tree, 'nodes["night"].outputs[0].default_value', -1, expr["night"])
-    set_driver(tree, 'nodes["twilight"].outputs[0].default_value', -1, expr["twilight"])
+    set_driver(tree, 'nodes["depression"].outputs[0].default_value', -1, expr["depression"])
     sun.rotation_euler = (0.0, 0.0, 0.0)
     moon.rotation_euler = (0.0, 0.0, 0.0)
     set_driver(sun, "rotation_euler", 0, expr["sun_rot_x"])
@@ -113,5 +113,5 @@ def apply_lamp_drivers(scene: bpy.types.Scene, params: SkyParams) -> None:
     expr = core_sky.driver_expressions(params, scene.frame_start)["lamps"]
     for ob in root.all_objects:
         if ob.type == "LIGHT" and LAMP_POWER_KEY in ob.data:
-            power = float(ob.data[LAMP_POWER_KEY])
+            power = float(f"{float(ob.data[LAMP_POWER_KEY]):.6g}")
             set_driver(ob.data, "energy", -1, f"{power!r}*({expr})")

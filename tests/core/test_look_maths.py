@@ -162,9 +162,31 @@ def test_twilight_and_lamps_follow_the_sun():
         t = sky.time_at_frame(sky.SkyParams(time_of_day=6.0, day_length=96), frame)
         el = float(sky.sun_elevation(t, 40.0))
         assert _eval_simple(e["lamps"], frame) == pytest.approx(sky.lamp_factor(el), abs=1e-7)
-        assert _eval_simple(e["twilight"], frame) == pytest.approx(
-            sky.twilight_factor(el), abs=1e-7
-        )
+        assert _eval_simple(e["depression"], frame) == pytest.approx(-el, abs=1e-7)
+
+
+def test_driver_expressions_fit_blenders_buffer():
+    """Blender keeps 255 characters of an expression: a UI float must not overflow it."""
+    p = sky.SkyParams(
+        time_of_day=18.399999619, day_length=7, latitude=-33.3333333, sun_heading=12.3456789
+    )
+    for key, expr in sky.driver_expressions(p, frame_start=100001).items():
+        assert len(expr) <= sky.MAX_EXPRESSION, (key, len(expr))
+
+
+def test_sky_spec_shapes_the_blue_hour_as_the_core_does():
+    spec = json.load(open(os.path.join(ROOT, "node_groups", "ci_sky.json")))
+    rise, fall = spec["nodes"]["twilight_rise"]["inputs"], spec["nodes"]["twilight_fall"]["inputs"]
+    assert rise["From Max"] == pytest.approx(sky.TWILIGHT[0])
+    assert (fall["From Min"], fall["From Max"]) == pytest.approx(sky.TWILIGHT[1:])
+    for below in np.radians([0.0, 0.5, 3.0, 10.0, 20.0]):
+
+        def smooth(a, b, x):
+            t = min(max((x - a) / (b - a), 0.0), 1.0)
+            return t * t * (3 - 2 * t)
+
+        nodes = smooth(0.0, sky.TWILIGHT[0], below) - smooth(*sky.TWILIGHT[1:], below)
+        assert nodes == pytest.approx(float(sky.twilight_factor(-below)), abs=1e-9)
 
 
 def test_far_sea_ring_meets_the_grid_and_reaches_the_horizon():
