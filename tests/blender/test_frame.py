@@ -69,7 +69,8 @@ def test_default_cameras_show_the_horizon_and_the_whole_island(clean_scene, move
     params, report = island(scene, camera={"move": move})
     _MAPS[scene.name] = report.maps
     fov_x, fov_y = camera_scene.fields_of_view(scene, scene.camera.data)
-    for frame in (1, 61, 121, 181):
+    # A still camera is the same at every frame; a moving one at two far-apart frames.
+    for frame in (1,) if move == "still" else (1, 121):
         scene.frame_set(frame)
         sky, land, centred = _horizon_and_land(scene)
         assert centred < 1e-6  # a level camera: the horizon ahead is mid-frame, no roll
@@ -101,7 +102,8 @@ def test_low_camera_sees_sea_up_to_the_horizon_in_a_render(clean_scene, tmp_path
     band: their colour continues the sea's rows below them and differs from the sky's."""
     scene = clean_scene
     island(scene, camera={"elevation": 8.0}, sky={"time_of_day": 12.0, "animate": False})
-    scene.render.resolution_x, scene.render.resolution_y = 160, 90
+    scene.render.resolution_x, scene.render.resolution_y = 128, 72
+    scene.world.cycles.sampling_method = "NONE"
     # Only the sea and the sky: the land would hide rows of it.
     for ob in scene.objects:
         if ob.type == "MESH" and ob.get("ci_role") not in ("sea", "sea_far"):
@@ -151,6 +153,9 @@ def test_skies_for_every_hour(clean_scene, tmp_path):
     scene = clean_scene
     island(scene, sky={"animate": False}, hierarchy={"enabled": False})
     api.apply_look(scene)  # the product's colour management (as render.py sets it)
+    # Camera rays read the sky directly: no importance map of the world to rebuild at
+    # every hour (seconds each on a CPU), the pixels are the same.
+    scene.world.cycles.sampling_method = "NONE"
     scene.render.resolution_x, scene.render.resolution_y = 48, 27
     for ob in scene.objects:
         if ob.type == "MESH" and ob.get("ci_role") not in ("sea", "sea_far"):
@@ -163,7 +168,9 @@ def test_skies_for_every_hour(clean_scene, tmp_path):
     for name, hour in (("golden", 18.4), ("noon", 12.0)):
         sky.time_of_day = hour  # live
         best = 0.0
-        for k in range(4):  # four headings, as a photographer would turn
+        # Four headings at golden hour, as a photographer would turn; the noon sky is
+        # the same all round the horizon (two suffice).
+        for k in range(4) if name == "golden" else (0, 2):
             cam.rotation_euler.z = z0 + k * math.pi / 2
             c = _sky_band(scene, tmp_path / f"{name}{k}.png")
             best = max(best, c[0] / c[2])

@@ -366,7 +366,9 @@ def _inset_box(scene, size, corner):
 def test_minimap_shows_island_from_above_and_follows_camera(clean_scene, tmp_path):
     scene = clean_scene
     size = 0.45
-    params = _island(scene, res=(160, 120), minimap={"enabled": False, "size": size})
+    # A high sun: land and sea differ clearly from above (golden hour is dark and low).
+    noon = {"time_of_day": 12.0, "animate": False}
+    params = _island(scene, res=(160, 120), minimap={"enabled": False, "size": size}, sky=noon)
     plain = render(scene, tmp_path / "plain.exr")
     cam = scene.camera
     start = cam.location.copy()
