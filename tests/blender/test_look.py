@@ -243,7 +243,9 @@ def test_water_ripples_scroll_and_depth_colours(clean_scene, tmp_path):
     a = render(clean_scene, tmp_path / "w1.exr", exr=True)[..., :3]
     clean_scene.frame_set(40)
     b = render(clean_scene, tmp_path / "w2.exr", exr=True)[..., :3]
-    assert np.abs(a - b).mean() > 0.005  # the two normal maps scrolled
+    # The two normal maps scrolled: the reflection changes by a few per cent of its
+    # brightness (relative: the sky's strength sets how bright the reflection is).
+    assert np.abs(a - b).mean() > 0.02 * a.mean(), (np.abs(a - b).mean(), a.mean())
     # Depth colour: water over the shelf next to the coast is greener than the open sea.
     from chance_island_addon.core.terrain import generate_terrain
 
