@@ -322,13 +322,20 @@ def _bench_still_culling_and_engine(quick: bool) -> list[dict]:
     scene.render.resolution_x, scene.render.resolution_y = w, h
     scene.render.resolution_percentage = 100
     timings = {}
-    for label in ("auto", "cycles"):
+    # The reference first: it pays the cold start (BVH, images) the default then reuses
+    # less of than it would if it went second; each once, the same scene.
+    for label in ("cycles", "auto"):
         if label == "auto":
             choice = apply_render(scene, IslandParams.from_values({}).render)
-        else:
+        else:  # Blender's own Cycles settings, on the CPU, without the denoiser
             scene.render.engine = "CYCLES"
-            scene.cycles.device = "CPU"
-            scene.cycles.use_denoising = False
+            cyc = scene.cycles
+            for name in ("max_bounces", "diffuse_bounces", "glossy_bounces"):
+                setattr(cyc, name, type(cyc).bl_rna.properties[name].default)
+            cyc.transmission_bounces = type(cyc).bl_rna.properties["transmission_bounces"].default
+            cyc.caustics_reflective = cyc.caustics_refractive = True
+            cyc.device = "CPU"
+            cyc.use_denoising = False
         scene.eevee.taa_render_samples = samples
         scene.cycles.samples = samples
         t0 = time.perf_counter()

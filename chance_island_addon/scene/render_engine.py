@@ -48,8 +48,19 @@ def apply_render(scene: bpy.types.Scene, params: RenderParams) -> EngineChoice:
     if choice.name == "cycles":
         cyc = scene.cycles
         cyc.device = "CPU"
-        # Few samples (the island's default is 16) need the denoiser to look clean.
+        # Few samples (the island's default is 16) need the denoiser to look clean; its
+        # fast prefilter and quality keep it a small part of a CPU render.
         cyc.use_denoising = True
         cyc.denoiser = "OPENIMAGEDENOISE"
+        for name, value in (("denoising_prefilter", "FAST"), ("denoising_quality", "BALANCED")):
+            if hasattr(cyc, name):
+                setattr(cyc, name, value)
+        # An open-air scene: sky, sun and a sea. Light that bounces more than four times
+        # or through caustics adds nothing visible here and costs CPU time per sample.
+        cyc.max_bounces = 4
+        cyc.diffuse_bounces = 2
+        cyc.glossy_bounces = 2
+        cyc.transmission_bounces = 4
+        cyc.caustics_reflective = cyc.caustics_refractive = False
     scene["ci_engine_reason"] = choice.label
     return choice
