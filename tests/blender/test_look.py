@@ -117,7 +117,10 @@ def test_noon_sunset_midnight_renders(clean_scene, tmp_path):
         px = render(clean_scene, tmp_path / f"{name}.png", engine="EEVEE")
         means[name] = px[..., :3].reshape(-1, 3).mean(axis=0)
     noon, sunset, midnight = means["noon"], means["sunset"], means["midnight"]
-    assert noon.mean() > 6.0 * midnight.mean(), means
+    # The frame holds the sky now (30 % of it), and the night sky is a deliberate dark blue:
+    # night is still far darker than noon, and blue.
+    assert noon.mean() > 4.0 * midnight.mean(), means
+    assert midnight[2] > 1.5 * midnight[0], means
     assert sunset[0] / sunset[2] > 1.15 * noon[0] / noon[2], means
     assert midnight.mean() > 0.002  # moon and stars: not pitch black
 

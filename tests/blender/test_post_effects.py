@@ -326,7 +326,8 @@ def test_rain_changes_only_rainy_pixels_and_moves_content_up(clean_scene, tmp_pa
     wet, r = _rain_layer_image(scene, tmp_path)
     dry_px = r < 1e-6
     assert 0.02 < (r > 0.2).mean() < 0.9  # drops are there, not everywhere
-    np.testing.assert_allclose(wet[dry_px], dry[dry_px], atol=1e-6)  # no rain: untouched
+    # No rain: untouched, to float32 precision (values reach 1.4 here).
+    np.testing.assert_allclose(wet[dry_px], dry[dry_px], rtol=1e-5, atol=1e-6)
     changed = np.abs(wet - dry)[..., :3].max(axis=-1) > 1e-3
     assert changed[~dry_px].mean() > 0.2
     up = fx.rain_displace(dry, r, shift=0.1, darken=0.0)
