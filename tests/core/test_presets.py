@@ -54,7 +54,20 @@ def island_stats(name: str, seed: int) -> dict[str, float]:
         "lagoon": lagoon / land.size,
         "peak": float(maps.heights.max()),
         "mountain": float((maps.mountain > 0.5).mean() / max(land.mean(), 1e-9)),
+        "slope_median": float(np.median(maps.slope[land])) if land.any() else 0.0,
+        "crests": crest_fraction(maps.heights, maps.heights > 2.0),
     }
+
+
+def crest_fraction(h: np.ndarray, land: np.ndarray) -> float:
+    """Share of land cells higher than both neighbours along x or y: crest lines.
+
+    Ridged relief has crests everywhere; one smooth cone or pyramid has a few.
+    """
+    crest = np.zeros_like(h, dtype=bool)
+    crest[1:-1, :] |= (h[1:-1] > h[:-2]) & (h[1:-1] > h[2:])
+    crest[:, 1:-1] |= (h[:, 1:-1] > h[:, :-2]) & (h[:, 1:-1] > h[:, 2:])
+    return float(crest[land].mean()) if land.any() else 0.0
 
 
 @pytest.fixture(scope="module")
@@ -113,7 +126,12 @@ def test_volcanic_is_small_and_tall(stats):
 
 def test_alpine_is_mountainous(stats):
     assert mean(stats, "Alpine", "mountain") > 2.0 * mean(stats, "Default", "mountain")
-    assert mean(stats, "Alpine", "peak") > 2.0 * mean(stats, "Default", "peak")
+    # Peaks are bounded by the island's size and the talus angle, not by height_scale, so
+    # Alpine reads as alpine by its relief: higher, much steeper, and ridged all over (the
+    # earlier faceted pyramid had 0.7x the Default's crests).
+    assert mean(stats, "Alpine", "peak") > mean(stats, "Default", "peak")
+    assert mean(stats, "Alpine", "slope_median") > 1.5 * mean(stats, "Default", "slope_median")
+    assert mean(stats, "Alpine", "crests") >= mean(stats, "Default", "crests")
     assert mean(stats, "Alpine", "land") >= mean(stats, "Default", "land")
 
 
