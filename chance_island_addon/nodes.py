@@ -473,7 +473,6 @@ class _Builder:
             built[key] = node
         for key, nd in norm["nodes"].items():
             try:
-                apply_reference_defaults(built[key], tree.bl_idname, "props")
                 _apply_node(built[key], nd, built, self.resolve_id)
             except NodeSpecError:
                 raise
@@ -492,10 +491,13 @@ def _apply_node(node, nd: Mapping[str, Any], built: Mapping[str, Any], resolve_i
         node.width = nd["width"]
     node.hide = nd.get("hide", False)
     node.mute = nd.get("mute", False)
-    # Properties first: they decide which sockets exist (ShaderNodeMix data_type).
+    # Properties first: they decide which sockets exist (ShaderNodeMix data_type). The
+    # spec format's own defaults go first of all, so the spec's values override them.
+    tree_type = node.id_data.bl_idname
+    apply_reference_defaults(node, tree_type, "props")
     for attr, value in nd.get("props", {}).items():
         _set_rna(node, attr, value, resolve_id)
-    apply_reference_defaults(node, node.id_data.bl_idname, "inputs")
+    apply_reference_defaults(node, tree_type, "inputs")
     # Location after the parent: it is relative to the frame.
     node.location = nd.get("location", (0.0, 0.0))
     for is_output, section in ((False, "inputs"), (True, "outputs")):
