@@ -12,8 +12,9 @@ import os
 
 import numpy as np
 import pytest
+from terrain_maps import maps
 
-from chance_island_addon.core.terrain import TerrainMaps, TerrainParams, generate_terrain
+from chance_island_addon.core.terrain import TerrainMaps, TerrainParams
 from chance_island_addon.core.terrain.erosion import (
     fill_depressions,
     flow_accumulation,
@@ -22,15 +23,6 @@ from chance_island_addon.core.terrain.erosion import (
 )
 from chance_island_addon.core.terrain.measures import measure_relief, slope_degrees
 from chance_island_addon.core.terrain.relief import shore_profile
-
-_cache: dict[tuple, TerrainMaps] = {}
-
-
-def maps(**kw) -> TerrainMaps:
-    key = tuple(sorted(kw.items()))
-    if key not in _cache:
-        _cache[key] = generate_terrain(TerrainParams(**kw))
-    return _cache[key]
 
 
 def measures(**kw):

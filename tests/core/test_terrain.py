@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from terrain_maps import maps
 
 from chance_island_addon.core import terrain
 from chance_island_addon.core.params import field_specs
@@ -34,16 +35,6 @@ REPO = Path(__file__).resolve().parents[2]
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
 GOLDEN_64_SEED_7 = "d647356bcb26aaf7a9cfbb58276bfc4ce58710f7cc3a71dd5eb2dc239f2091f3"
-
-_cache: dict[tuple, TerrainMaps] = {}
-
-
-def maps(**kw) -> TerrainMaps:
-    """Generate (once per parameter set in this test session)."""
-    key = tuple(sorted(kw.items()))
-    if key not in _cache:
-        _cache[key] = generate_terrain(TerrainParams(**kw))
-    return _cache[key]
 
 
 def heights_hash(m: TerrainMaps) -> str:
