@@ -94,16 +94,21 @@ def grid_positions(heights: np.ndarray, extent: float) -> np.ndarray:
     return co.reshape(-1)
 
 
-def grid_uvs(n: int, corner_vert: np.ndarray) -> np.ndarray:
-    """Per-corner UVs (float32, flat) mapping the grid onto the unit square."""
+def grid_uvs(n: int) -> np.ndarray:
+    """Per-corner UVs (float32, flat) mapping the grid onto the unit square.
+
+    Corners follow :func:`grid_topology`: face ``(r, c)`` has corners ``(c, r)``,
+    ``(c+1, r)``, ``(c+1, r+1)``, ``(c, r+1)`` in grid steps. Written with eight
+    broadcast slices instead of gathering per-vertex UVs by ``corner_vert``: the gather
+    over 4M corners was the slowest step of a cold 1024² build.
+    """
+    m = n - 1
     axis = np.linspace(0.0, 1.0, n, dtype=np.float32)
-    uv = np.empty((n, n, 2), dtype=np.float32)
-    uv[..., 0] = axis[None, :]
-    uv[..., 1] = axis[:, None]
-    # Gather each (u, v) pair as one 8-byte item: a 1-D take is several times faster
-    # than a fancy-indexed (N, 2) gather over 4M corners.
-    packed = uv.reshape(-1).view(np.int64)
-    return np.take(packed, corner_vert).view(np.float32)
+    uv = np.empty((m, m, 4, 2), dtype=np.float32)
+    for corner, (dc, dr) in enumerate(((0, 0), (1, 0), (1, 1), (0, 1))):
+        uv[:, :, corner, 0] = axis[dc : dc + m][None, :]
+        uv[:, :, corner, 1] = axis[dr : dr + m][:, None]
+    return uv.reshape(-1)
 
 
 def build_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
@@ -121,7 +126,7 @@ def build_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
     attrs[".edge_verts"].data.foreach_set("value", topo["edge_verts"])
     me.polygons.foreach_set("loop_start", topo["loop_start"])
     uv = attrs.new("UVMap", "FLOAT2", "CORNER")
-    uv.data.foreach_set("vector", grid_uvs(n, topo["corner_vert"]))
+    uv.data.foreach_set("vector", grid_uvs(n))
     # A mesh built with polygons.add() has no sharp_face attribute: it is smooth already.
     me[GRID_KEY] = n
     me.update()

@@ -95,12 +95,13 @@ def test_fast_mesh_matches_reference_build_and_validates(clean_scene):
         for k, li in enumerate(poly.loop_indices):
             expected = edge_index[frozenset((ring[k], ring[(k + 1) % 4]))]
             assert fast.loops[li].edge_index == expected
-    uv = fast.uv_layers["UVMap"].data
-    for poly in fast.polygons[:20]:
-        for li in poly.loop_indices:
-            vi = fast.loops[li].vertex_index
-            assert uv[li].uv[0] == pytest.approx((vi % n) / (n - 1))
-            assert uv[li].uv[1] == pytest.approx((vi // n) / (n - 1))
+    # Every corner's UV is its vertex's grid position over (n - 1).
+    uv = np.empty(len(fast.loops) * 2, dtype=np.float32)
+    fast.attributes["UVMap"].data.foreach_get("vector", uv)
+    corner_vert = np.empty(len(fast.loops), dtype=np.int32)
+    fast.attributes[".corner_vert"].data.foreach_get("value", corner_vert)
+    expected = np.stack([corner_vert % n, corner_vert // n], axis=-1) / (n - 1)
+    np.testing.assert_allclose(uv.reshape(-1, 2), expected, atol=1e-6)
 
 
 def test_regenerating_twenty_times_leaks_nothing_and_spares_user_data(clean_scene):
