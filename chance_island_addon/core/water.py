@@ -142,6 +142,24 @@ class WaterParams:
         live=True,
     )
 
+    foam: float = param(
+        0.8,
+        "Foam",
+        "Strength of the foam where the sea meets the shore (0: none)",
+        minimum=0.0,
+        maximum=1.0,
+        live=True,
+    )
+    foam_depth: float = param(
+        0.6,
+        "Foam Depth",
+        "Water depth (m) up to which the shore foam reaches",
+        unit="LENGTH",
+        minimum=0.01,
+        maximum=20.0,
+        live=True,
+    )
+
     def __post_init__(self) -> None:
         validate_fields(self)
 

@@ -3,7 +3,8 @@
 Geometry nodes (``CI Sea Waves``) move the vertices with the scene time, so the waves play
 in a saved .blend with no driver; the material (``CI Water``) mixes two scrolling normal
 maps 70 % / 30 %, colours the water by its depth over the terrain (a packed image of the
-heightmap) and reflects the sky with the Principled BSDF's Fresnel.
+heightmap), lays foam along the shore (within ``foam_depth`` of the waterline, a lace that
+drifts with the ripples) and reflects the sky with the Principled BSDF's Fresnel.
 """
 
 from __future__ import annotations
@@ -167,4 +168,6 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         nt["deep"].outputs[0].default_value = (*params.deep_colour, 1.0)
         nt["shallow"].outputs[0].default_value = (*params.shallow_colour, 1.0)
         nt["shallow_depth"].outputs[0].default_value = params.shallow_depth
+        nt["foam_strength"].outputs[0].default_value = params.foam
+        nt["foam_depth"].outputs[0].default_value = params.foam_depth
     ob.update_tag()

@@ -275,6 +275,48 @@ def test_water_ripples_scroll_and_depth_colours(clean_scene, tmp_path):
     assert np.abs(c - d).mean() < 0.2 * np.abs(a - b).mean()
 
 
+def test_shore_foam_whitens_the_waterline_and_drifts(clean_scene, tmp_path):
+    island(
+        clean_scene,
+        sky={"time_of_day": 11.0, "animate": False},
+        # Fast ripples: the lace drifts several of its cells in 40 frames.
+        water={"resolution": 64, "wave_height": 0.0, "normal_strength": 0.0, "ripple_speed": 8.0},
+    )
+    _top_down(clean_scene, 64)
+    for ob in clean_scene.objects:
+        ob.hide_render = ob.get("ci_role") not in ("sea", "sun", "camera")
+    from chance_island_addon.core.terrain import generate_terrain
+
+    h = generate_terrain(IslandParams.from_values({"terrain": {"size": 64, "seed": 3}}).terrain)
+    heights = h.heights
+    band = _cells(heights, 64, (heights < -0.05) & (heights > -0.6))
+    deep = _cells(heights, 64, heights < -30.0)
+    assert band[0].size > 10 and deep[0].size
+    water = clean_scene.chance_island.water
+    assert water.foam > 0.0  # on by default
+    foam = render(clean_scene, tmp_path / "f1.exr", exr=True)[..., :3]
+    clean_scene.frame_set(40)
+    later = render(clean_scene, tmp_path / "f2.exr", exr=True)[..., :3]
+    water.foam = 0.0  # live
+    clean_scene.frame_set(1)
+    plain = render(clean_scene, tmp_path / "f0.exr", exr=True)[..., :3]
+
+    def whiteness(img, cells):
+        # The weakest channel: high only where all three are (white foam, not blue sea).
+        return img[cells].min(axis=-1).mean()
+
+    assert whiteness(foam, band) > 1.5 * whiteness(plain, band), (
+        whiteness(foam, band),
+        whiteness(plain, band),
+    )
+    # Open sea keeps its colour.
+    np.testing.assert_allclose(foam[deep].mean(axis=0), plain[deep].mean(axis=0), rtol=0.05)
+    # The lace drifts with the ripples: the band changes between frames, the open sea not.
+    changed = np.abs(foam[band] - later[band]).max(axis=-1) > 0.05 * foam[band].max(axis=-1)
+    assert changed.mean() > 0.25, changed.mean()
+    assert np.abs(foam[deep] - later[deep]).mean() < 0.01 * foam[deep].mean()
+
+
 # --------------------------------------------------------------------- lighting
 
 
