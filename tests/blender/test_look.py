@@ -317,6 +317,59 @@ def test_shore_foam_whitens_the_waterline_and_drifts(clean_scene, tmp_path):
     assert np.abs(foam[deep] - later[deep]).mean() < 0.01 * foam[deep].mean()
 
 
+def test_sea_depth_colour_shows_no_texel_lattice(clean_scene, tmp_path):
+    """Close up, the depth colour is smooth across the depth image's texels.
+
+    Linear sampling has a kink at every texel centre: its second difference spikes
+    there, which EEVEE shows as a grid of lines on the shallow sea.
+    """
+    island(
+        clean_scene,
+        sky={"time_of_day": 11.0, "animate": False},
+        water={"resolution": 64, "wave_height": 0.0, "normal_strength": 0.0, "foam": 0.0},
+    )
+    extent = _top_down(clean_scene, 128)
+    for ob in clean_scene.objects:
+        ob.hide_render = ob.get("ci_role") not in ("sea", "sun", "camera")
+    from chance_island_addon.core.terrain import generate_terrain
+
+    heights = generate_terrain(
+        IslandParams.from_values({"terrain": {"size": 64, "seed": 3}}).terrain
+    ).heights
+    n = heights.shape[0]  # the depth image has one texel per cell here
+    texel = extent / n
+    # Eight texels across, centred on a texel corner of the shallow shelf.
+    iy, ix = np.argwhere((heights < -1.0) & (heights > -6.0))[0]
+    cam = clean_scene.camera
+    cam.data.ortho_scale = 8 * texel
+    # Texel k of the image spans [k, k + 1] * texel from the map's corner.
+    cam.location = (-extent / 2 + ix * texel, -extent / 2 + iy * texel, 500.0)
+
+    # The water colour alone, as emission: a glossy render at one sample is too noisy.
+    mat = collections.find_object(clean_scene, "sea").data.materials[0]
+    shipped_interpolation = mat.node_tree.nodes["depth_img"].interpolation
+    nt = mat.node_tree
+    emit = nt.nodes.new("ShaderNodeEmission")
+    nt.links.new(nt.nodes["foam_mix"].outputs["Result"], emit.inputs["Color"])
+    nt.links.new(emit.outputs["Emission"], nt.nodes["output"].inputs["Surface"])
+
+    def lattice(interpolation):
+        nt.nodes["depth_img"].interpolation = interpolation
+        img = render(clean_scene, tmp_path / f"{interpolation}.exr", exr=True)[..., 1]
+        d2 = np.abs(np.diff(img, 2, axis=1)).mean(axis=0)  # per column, second difference
+        px = img.shape[1] / 8  # pixels per texel
+        # d2[i] is centred on pixel i + 1 (centre x = i + 1.5 pixels); linear sampling
+        # kinks at texel centres, half a texel off the camera's texel corner.
+        t = (np.arange(d2.size) + 1.5) / px - 0.5
+        at_kink = np.abs(t - np.round(t)) * px < 1.0
+        return d2[at_kink].mean() / max(d2[~at_kink].mean(), 1e-9)
+
+    shipped = lattice(shipped_interpolation)
+    linear = lattice("Linear")
+    assert linear > 3.0, linear  # the measure sees the lattice
+    assert shipped < 2.0, (shipped, linear)
+
+
 # --------------------------------------------------------------------- lighting
 
 
