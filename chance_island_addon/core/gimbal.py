@@ -28,10 +28,35 @@ __all__ = [
     "gimbal_nodes",
     "gimbal_reach",
     "lighthouse_site",
+    "lamp_power",
     "AXES",
+    "ORBIT_REACH",
+    "BEAM_REACH",
 ]
 
 AXES = "XYZ"
+ORBIT_REACH = 0.2
+"""The orbiting light gives ``light_power`` W/m² at this fraction of the camera distance
+(its own surroundings); on the island, a camera distance away, 1/25 of that: a lamp
+lights locally and the night stays moonlit (issue 11)."""
+BEAM_REACH = 0.6
+"""The lighthouse beam gives ``2 * light_power`` W/m² this fraction of the island radius
+out: a lit patch on the sea where the 18 degree cone lands, nothing elsewhere."""
+
+
+def lamp_power(irradiance: float, distance: float) -> float:
+    """Power (W) of a Blender point light that gives ``irradiance`` W/m² at ``distance``.
+
+    Blender's point light of power ``P`` gives ``P / (4 pi^2 d^2)`` at ``d``.
+
+    Parameters
+    ----------
+    irradiance:
+        W/m² wanted at ``distance``.
+    distance:
+        Metres from the light.
+    """
+    return 4.0 * math.pi**2 * distance**2 * irradiance
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,8 +117,8 @@ class HierarchyParams:
     light_power: float = param(
         1.0,
         "Light Power",
-        "Brightness of the orbiting point light and the lighthouse (1 = about a quarter "
-        "of the sun on the island)",
+        "Brightness of the orbiting point light and the lighthouse at night (1: a quarter "
+        "of the sun near the lamp, 1/25 of that a camera distance away; 5 % by day)",
         minimum=0.0,
         maximum=100.0,
     )

@@ -41,6 +41,7 @@ import math
 import numpy as np
 
 from .params import param, validate_fields
+from .rain import SUN_HIDDEN, sun_through_clouds
 
 __all__ = [
     "SkyParams",
@@ -52,6 +53,7 @@ __all__ = [
     "sun_strength",
     "sun_colour",
     "moon_strength",
+    "moon_vector",
     "night_factor",
     "twilight_factor",
     "lamp_factor",
@@ -75,6 +77,12 @@ TWILIGHT = (math.radians(1.0), math.radians(7.0), math.radians(16.0))
 and fades out between 7 and 16 deg below (nautical to astronomical twilight)."""
 MAX_EXPRESSION = 255
 """Longest driver expression Blender keeps (``ChannelDriver.expression`` is 256 bytes)."""
+MOON_RADIUS = math.radians(1.0)
+"""Angular radius of the moon's disc in the sky (twice the real one: it reads in a frame)."""
+MOON_BRIGHTNESS = 4.0
+"""Emission of the moon's disc at night (above the sky: a bright disc under AgX)."""
+OVERCAST_VARIABLE = "overcast"
+"""Driver variable of the sun's energy: the world's overcast amount (rain, core.rain)."""
 LAMP_DAY = 0.05
 """Share of their night power the hierarchy's lamps keep by day (they are lit, not off)."""
 LAMP_ON = (math.radians(-4.0), math.radians(6.0))
@@ -259,9 +267,15 @@ def _smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
     return t * t * (3.0 - 2.0 * t)
 
 
-def sun_strength(elevation: float | np.ndarray, strength: float) -> np.ndarray:
-    """Sun light strength at an elevation (radians): zero at and below the horizon."""
-    return strength * _smoothstep(0.0, SUN_FADE, elevation)
+def sun_strength(
+    elevation: float | np.ndarray, strength: float, overcast: float = 0.0
+) -> np.ndarray:
+    """Sun light strength at an elevation (radians): zero at and below the horizon.
+
+    ``overcast`` (rain's clouds, 0-1) takes ``SUN_HIDDEN * overcast`` of it
+    (:func:`.rain.sun_through_clouds`).
+    """
+    return strength * _smoothstep(0.0, SUN_FADE, elevation) * sun_through_clouds(overcast)
 
 
 def sun_colour(elevation: float | np.ndarray) -> np.ndarray:
@@ -277,6 +291,13 @@ def sun_colour(elevation: float | np.ndarray) -> np.ndarray:
 def moon_strength(elevation: float | np.ndarray, strength: float) -> np.ndarray:
     """Moon light strength for a *sun* elevation: it takes over when the sun is down."""
     return strength * _smoothstep(0.0, MOON_FADE, -np.asarray(elevation, float))
+
+
+def moon_vector(
+    hour: float | np.ndarray, latitude: float = 40.0, heading: float = 0.0
+) -> np.ndarray:
+    """Unit vector towards the moon: opposite the sun (a full moon), ``(..., 3)``."""
+    return -sun_vector(hour, latitude, heading)
 
 
 def night_factor(elevation: float | np.ndarray) -> np.ndarray:
@@ -352,8 +373,11 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
         Keys: ``elevation``, ``azimuth`` (Sky Texture), ``sun_rot_x``, ``sun_rot_z``,
         ``moon_rot_x``, ``moon_rot_z`` (light objects), ``sun_energy``, ``sun_r``,
         ``sun_g``, ``sun_b``, ``moon_energy``, ``night``, ``depression`` (radians the
-        sun is below the horizon, for the blue hour: :func:`twilight_factor`) and
-        ``lamps`` (the hierarchy lamps' share of their power). Each is shorter than
+        sun is below the horizon, for the blue hour: :func:`twilight_factor`),
+        ``lamps`` (the hierarchy lamps' share of their power) and ``moon_x``,
+        ``moon_y``, ``moon_z`` (:func:`moon_vector`, for the moon's disc in the world).
+        ``sun_energy`` reads one variable, :data:`OVERCAST_VARIABLE` (the world's
+        overcast amount); the others only ``frame``. Each is shorter than
         :data:`MAX_EXPRESSION` characters.
     """
     a, b, c, d, e = _coefficients(params.latitude)
@@ -369,7 +393,8 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
     north = f"({_num(c)}-{_num(d)}*cos({h}))"
     east = f"(-{_num(e)}*sin({h}))"
     el = f"asin(clamp({up},-1,1))"
-    th = f"({_num(math.radians(params.sun_heading))})"
+    th_rad = math.radians(params.sun_heading)
+    th = f"({_num(th_rad)})"
     w = f"clamp({el}/{_num(WARM_RANGE)},0,1)"
     low, high = _SUN_LOW, _SUN_HIGH
     out = {
@@ -379,7 +404,13 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
         "sun_rot_z": f"atan2({east},-{north})+{th}",
         "moon_rot_x": f"acos(clamp(-{up},-1,1))",
         "moon_rot_z": f"atan2(-{east},{north})+{th}",
-        "sun_energy": f"{_num(params.sun_strength)}*smoothstep(0,{_num(SUN_FADE)},{el})",
+        "sun_energy": (
+            f"{_num(params.sun_strength)}*smoothstep(0,{_num(SUN_FADE)},{el})"
+            f"*(1-{_num(SUN_HIDDEN)}*{OVERCAST_VARIABLE})"
+        ),
+        "moon_x": f"-(({_num(math.cos(th_rad))})*{east}-({_num(math.sin(th_rad))})*{north})",
+        "moon_y": f"-(({_num(math.sin(th_rad))})*{east}+({_num(math.cos(th_rad))})*{north})",
+        "moon_z": f"-{up}",
         "moon_energy": f"{_num(params.moon_strength)}*smoothstep(0,{_num(MOON_FADE)},-{el})",
         "night": f"smoothstep(0,{_num(NIGHT_FADE)},-{el})",
         # The sun's depression below the horizon: the world's nodes shape the blue hour

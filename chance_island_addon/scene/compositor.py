@@ -40,8 +40,10 @@ from ..core import post
 from ..core.effects import GREY_WEIGHTS
 from ..core.island import PARTS
 from ..core.params import from_mapping
+from ..core.rain import weather_of
 from . import minimap as minimap_scene
 from . import rain as rain_scene
+from . import sky as sky_scene
 from .collections import PREFIX
 
 TREE_KEY = "ci_compositor"
@@ -172,6 +174,8 @@ def build_compositor(scene: bpy.types.Scene, seed: int | None = None) -> bpy.typ
         seed = int(scene.get("ci_last_seed", terrain.seed))
 
     rain_scene.apply_rain(scene, rain, seed)
+    # Rain is also the weather: an overcast sky, a dimmer sun, wet ground (core.rain).
+    sky_scene.apply_weather(scene, weather_of(rain))
     top = float(scene.get("ci_terrain_top", terrain.height_scale))
     mini = minimap_scene.build_minimap(scene, minimap, terrain.extent, top)
 

@@ -35,9 +35,6 @@ MATERIALS = {
 # Orbiting light: height of its circle above the camera's view axis, as a fraction of
 # the orbit radius (so it crosses the upper part of the picture, not the middle).
 ORBIT_LIFT = 0.18
-# Blender's point-light irradiance at distance d is power / (4 pi^2 d^2): this power per
-# d^2 gives about a quarter of a strength-4 sun (before light_power).
-POWER_PER_D2 = 4.0 * math.pi**2 * 1.0
 
 
 def material(kind: str) -> bpy.types.Material:
@@ -226,7 +223,7 @@ def _build_orbit_light(scene, p, bounds, sphere, built) -> None:
     if light is None or light.type != "POINT":
         light = bpy.data.lights.new(f"{PREFIX}Orbit Light", "POINT")
     light.color = (1.0, 0.72, 0.4)
-    light.energy = POWER_PER_D2 * distance**2 * p.light_power
+    light.energy = gimbal.lamp_power(p.light_power, gimbal.ORBIT_REACH * distance)
     light[sky.LAMP_POWER_KEY] = light.energy  # dimmed by day (sky.apply_lamp_drivers)
     light.shadow_soft_size = 0.03 * radius
     lamp = _place(scene, "orbit_light", "Orbit Light", light, ball, built=built)
@@ -274,8 +271,7 @@ def _build_lighthouse(scene, p, bounds, maps, sphere, metal, built) -> None:
     spot.spot_size = math.radians(18.0)
     spot.spot_blend = 0.4
     spot.shadow_soft_size = width * 0.5
-    reach = bounds.radius * 0.6
-    spot.energy = POWER_PER_D2 * reach**2 * p.light_power * 2.0
+    spot.energy = gimbal.lamp_power(2.0 * p.light_power, gimbal.BEAM_REACH * bounds.radius)
     spot[sky.LAMP_POWER_KEY] = spot.energy
     # A spot shines along its local -Z: turn -Z to +X (out of the head), 8 degrees down.
     beam = _place(

@@ -25,6 +25,7 @@ from .. import compat
 from ..core.rain import RainParams, drop_count
 from . import collections
 from .collections import PREFIX
+from .drivers import set_driver
 
 LAYER_NAME = f"{PREFIX}Rain"
 PART = "Rain"
@@ -102,10 +103,12 @@ def _set_inputs(ob: bpy.types.Object, rain: RainParams, seed: int) -> None:
         "Length": rain.drop_length,
         "Width": rain.drop_width,
         "Material": bpy.data.materials.get(MATERIAL_SPEC),
+        "Min Pixels": rain.min_pixels,
         **_cull_inputs(ob, rain),
     }
     for name, value in values.items():
         compat.set_modifier_input(mod, items[name].identifier, value)
+    _drive_pixel_tangent(ob, mod, items["Pixel Tan"].identifier)
     # A modifier input change is only seen after a tag (BLENDER5.md §4).
     ob.update_tag()
 
@@ -129,6 +132,31 @@ def _cull_inputs(ob: bpy.types.Object, rain: RainParams) -> dict[str, object]:
         "Tan Y": max(abs(v.y) for v in frame) / depth,
         "Margin": rain.cull_margin,
     }
+
+
+def _drive_pixel_tangent(ob: bpy.types.Object, mod, identifier: str) -> None:
+    """Drive the group's Pixel Tan by the render width: ``2 tan(fov_x / 2) / pixels``.
+
+    A driver on the scene's resolution, so the drops keep their width in pixels when the
+    resolution changes after the build (and in a saved .blend, without Python).
+    """
+    scene = ob.users_scene[0] if ob.users_scene else bpy.context.scene
+    cam = scene.camera
+    tan_x = 0.4663
+    if cam is not None and cam.type == "CAMERA" and cam.data.type == "PERSP":
+        frame = cam.data.view_frame(scene=scene)
+        tan_x = max(abs(v.x) for v in frame) / max(abs(v.z) for v in frame)
+    span = f"{2.0 * tan_x:.6g}"
+    set_driver(
+        ob,
+        compat.modifier_input_path(mod, identifier),
+        -1,
+        f"{span}/max(rx*pct/100,1)",
+        variables=[
+            ("rx", scene, "render.resolution_x"),
+            ("pct", scene, "render.resolution_percentage"),
+        ],
+    )
 
 
 def _setup_layers(scene: bpy.types.Scene, rain: RainParams) -> None:

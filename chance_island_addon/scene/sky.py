@@ -13,6 +13,7 @@ import math
 import bpy
 
 from ..core import sky as core_sky
+from ..core.rain import Weather
 from ..core.sky import SkyParams
 from . import collections
 from .collections import PREFIX
@@ -20,6 +21,8 @@ from .drivers import set_driver
 
 WORLD_SPEC = "CI Sky"
 WORLD_NAME = f"{PREFIX}Sky"
+OVERCAST_PATH = 'node_tree.nodes["overcast"].outputs[0].default_value'
+"""On our world: the overcast amount the weather sets (the sun's driver reads it)."""
 
 
 def build_sky(scene: bpy.types.Scene, params: SkyParams) -> bpy.types.World:
@@ -71,12 +74,15 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
         return
     expr = core_sky.driver_expressions(params, scene.frame_start)
     tree = world.node_tree
-    sky = tree.nodes["sky"]
-    sky.sky_type = params.sky_type
+    # "zenith" is the clear sky straight up: the overcast grey's level (weather).
+    for key in ("sky", "zenith"):
+        tree.nodes[key].sky_type = params.sky_type
+        set_driver(tree, f'nodes["{key}"].sun_elevation', -1, expr["elevation"])
+        set_driver(tree, f'nodes["{key}"].sun_rotation', -1, expr["azimuth"])
     tree.nodes["sky_strength"].outputs[0].default_value = params.sky_strength
     tree.nodes["stars"].outputs[0].default_value = params.stars
-    set_driver(tree, 'nodes["sky"].sun_elevation', -1, expr["elevation"])
-    set_driver(tree, 'nodes["sky"].sun_rotation', -1, expr["azimuth"])
+    for i, axis in enumerate("xyz"):
+        set_driver(tree, f'nodes["moon_dir"].inputs[{i}].default_value', -1, expr[f"moon_{axis}"])
     set_driver(tree, 'nodes["night"].outputs[0].default_value', -1, expr["night"])
     set_driver(tree, 'nodes["depression"].outputs[0].default_value', -1, expr["depression"])
     sun.rotation_euler = (0.0, 0.0, 0.0)
@@ -85,7 +91,9 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
     set_driver(sun, "rotation_euler", 2, expr["sun_rot_z"])
     set_driver(moon, "rotation_euler", 0, expr["moon_rot_x"])
     set_driver(moon, "rotation_euler", 2, expr["moon_rot_z"])
-    set_driver(sun.data, "energy", -1, expr["sun_energy"])
+    # The clouds dim the sun: its driver reads the world's overcast amount (weather).
+    overcast = (core_sky.OVERCAST_VARIABLE, world, OVERCAST_PATH)
+    set_driver(sun.data, "energy", -1, expr["sun_energy"], variables=[overcast])
     for i, ch in enumerate("rgb"):
         set_driver(sun.data, "color", i, expr[f"sun_{ch}"])
     moon.data.color = core_sky.MOON_COLOUR
@@ -95,6 +103,33 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
     tree.update_tag()
     sun.update_tag()
     moon.update_tag()
+
+
+def apply_weather(scene: bpy.types.Scene, weather: Weather) -> None:
+    """Set the weather (live): the world's overcast amount and the terrain's wetness.
+
+    The sun's energy driver reads the overcast amount, so the sun dims with it (also in a
+    saved .blend, with no Python); the world greys its sky and hides the stars and moon.
+
+    Parameters
+    ----------
+    scene:
+        The island's scene.
+    weather:
+        What the weather does (:func:`..core.rain.weather_of`).
+    """
+    world = scene.world
+    if world is not None and world.name == WORLD_NAME and "overcast" in world.node_tree.nodes:
+        world.node_tree.nodes["overcast"].outputs[0].default_value = weather.overcast
+        world.node_tree.update_tag()
+        sun = collections.find_object(scene, "sun")
+        if sun is not None:
+            sun.data.update_tag()
+    terrain = collections.find_object(scene, "terrain")
+    mat = terrain.active_material if terrain is not None else None
+    if mat is not None and mat.node_tree is not None and "wetness" in mat.node_tree.nodes:
+        mat.node_tree.nodes["wetness"].outputs[0].default_value = weather.wetness
+        mat.node_tree.update_tag()
 
 
 LAMP_POWER_KEY = "ci_night_energy"
