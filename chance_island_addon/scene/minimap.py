@@ -1,18 +1,25 @@
 """Minimap (seed figure 1e): a second scene that looks straight down on the island.
 
-The scene ``CI Minimap <scene>`` links the island's Terrain, Water and Lights
-collections (no copies), has an orthographic camera framing the whole map from above
+The scene ``CI Minimap <scene>`` links the island's Terrain and Water collections (no
+copies), has an orthographic camera framing the whole map from above
 and a red arrow marker that follows the main scene's camera with two constraints
 (Copy Location without Z, Copy Rotation of Z only). Constraints need no Python, so a
 saved .blend keeps the marker moving per frame without the add-on, and an animated
 camera moves it on every frame. The compositor renders this scene with a second
 Render Layers node and lays it into a corner (``CI Minimap Inset``).
 
+A map must read at every hour, so it is lit on its own, never by the island's sky:
+a neutral grey world (``CI Minimap World``) and a high sun from the south-west
+(``CI Minimap Sun``) that shades the relief; the island's sun, moon and lamps are not
+in it. Its mean brightness at golden hour and at noon is the same.
+
 The main camera is looked up as ``scene.camera`` each time the settings are applied,
 never by name.
 """
 
 from __future__ import annotations
+
+import math
 
 import bpy
 
@@ -21,7 +28,11 @@ from . import collections
 from .collections import PREFIX
 
 SCENE_KEY = "ci_minimap_of"
-LINKED_PARTS = ("Terrain", "Water", "Lights")
+LINKED_PARTS = ("Terrain", "Water")
+MAP_WORLD_COLOUR = (0.45, 0.47, 0.5)
+"""Background and ambient light of the map (a neutral grey, the same at every hour)."""
+MAP_SUN = (3.0, (math.radians(35.0), 0.0, math.radians(-45.0)))
+"""Strength and rotation of the map's own sun: 55 degrees high, from the south-west."""
 MARKER_SPEC = "CI Minimap Marker"
 
 
@@ -87,7 +98,17 @@ def build_minimap(
         coll = collections.part_collection(scene, part)
         if coll.name not in mini.collection.children:
             mini.collection.children.link(coll)
-    mini.world = scene.world
+    lights = collections.part_collection(scene, "Lights")  # maps made before their own sun
+    if lights.name in mini.collection.children:
+        mini.collection.children.unlink(lights)
+    mini.world = _map_world()
+    sun_data = bpy.data.lights.get(f"{PREFIX}Minimap Sun")
+    if sun_data is None or sun_data.type != "SUN":
+        sun_data = bpy.data.lights.new(f"{PREFIX}Minimap Sun", "SUN")
+    sun_data.energy = MAP_SUN[0]
+    sun_data.angle = math.radians(10.0)
+    sun = _object(mini, f"{PREFIX}Minimap Sun", sun_data)
+    sun.rotation_euler = MAP_SUN[1]
     _copy_render_settings(scene, mini)
 
     cam_data = bpy.data.cameras.get(f"{PREFIX}Minimap Camera") or bpy.data.cameras.new(
@@ -113,6 +134,21 @@ def build_minimap(
     marker.location = (0.0, 0.0, max(top, 0.0) + extent * 0.02)
     _follow(marker, scene.camera, extent)
     return mini
+
+
+def _map_world() -> bpy.types.World:
+    """The map's own world: a flat neutral grey, lighting and background alike."""
+    world = bpy.data.worlds.get(f"{PREFIX}Minimap World")
+    if world is None:
+        world = bpy.data.worlds.new(f"{PREFIX}Minimap World")
+    world.color = MAP_WORLD_COLOUR
+    tree = world.node_tree
+    if tree is not None:
+        bg = tree.nodes.get("Background")
+        if bg is not None:
+            bg.inputs["Color"].default_value = (*MAP_WORLD_COLOUR, 1.0)
+            bg.inputs["Strength"].default_value = 1.0
+    return world
 
 
 def _follow(marker: bpy.types.Object, camera: bpy.types.Object | None, extent: float) -> None:
@@ -163,3 +199,6 @@ def remove_minimap(scene: bpy.types.Scene) -> None:
     bpy.data.scenes.remove(mini)
     for data in datas:
         collections.free_if_unused(data)
+    world = bpy.data.worlds.get(f"{PREFIX}Minimap World")
+    if world is not None and world.users == 0:
+        bpy.data.worlds.remove(world)

@@ -86,8 +86,11 @@ def test_time_at_frame_and_euler():
     np.testing.assert_allclose(minus_z, -d, atol=1e-12)
 
 
-def _eval_simple(expr: str, frame: float) -> float:
-    """Evaluate a driver expression with Python's maths (same functions as Blender's)."""
+def _eval_simple(expr: str, frame: float, overcast: float = 0.0) -> float:
+    """Evaluate a driver expression with Python's maths (same functions as Blender's).
+
+    ``overcast`` is the one driver variable (the sun's energy reads the weather).
+    """
 
     def clamp(x, a, b):
         return min(max(x, a), b)
@@ -98,6 +101,7 @@ def _eval_simple(expr: str, frame: float) -> float:
 
     env = {k: getattr(math, k) for k in ("sin", "cos", "asin", "acos", "atan2", "sqrt")}
     env.update(clamp=clamp, smoothstep=smoothstep, frame=frame, pi=math.pi)
+    env[sky.OVERCAST_VARIABLE] = overcast
     return eval(expr, {"__builtins__": {}}, env)  # noqa: S307 - our own strings
 
 
@@ -116,6 +120,11 @@ def test_driver_expressions_equal_the_numeric_model(frame):
     assert _eval_simple(e["sun_energy"], frame) == pytest.approx(
         float(sky.sun_strength(el, p.sun_strength)), abs=1e-6
     )
+    assert _eval_simple(e["sun_energy"], frame, overcast=0.7) == pytest.approx(
+        float(sky.sun_strength(el, p.sun_strength, overcast=0.7)), abs=1e-6
+    )
+    moon = [_eval_simple(e[f"moon_{c}"], frame) for c in "xyz"]
+    np.testing.assert_allclose(moon, sky.moon_vector(t, p.latitude, p.sun_heading), atol=1e-7)
     rgb = [_eval_simple(e[f"sun_{c}"], frame) for c in "rgb"]
     np.testing.assert_allclose(rgb, sky.sun_colour(el), atol=1e-6)
 
