@@ -37,6 +37,7 @@ __all__ = [
     "pixel_tangent",
     "weather_of",
     "overcast_sky",
+    "clear_share",
     "sun_through_clouds",
     "wet_surface",
 ]
@@ -184,6 +185,8 @@ OVERCAST_TINT = (0.86, 0.9, 0.97)
 OVERCAST_LEVEL = (0.35, 0.9)
 """Grey level of the overcast sky: ``0.35 * luminance(sky here) + 0.9 * luminance(zenith)``
 (the clouds even out the sky: the bright glow round the sun is mostly gone)."""
+CLOUDS_HIDE = 0.6
+"""Overcast amount from which the stars and the moon are hidden (linearly fading before)."""
 WET_ALBEDO = 0.45
 """Albedo factor of fully wet ground (wet soil and sand reflect about half)."""
 WET_ROUGHNESS = 0.3
@@ -208,6 +211,11 @@ def weather_of(rain: RainParams) -> Weather:
 def sun_through_clouds(overcast: float | np.ndarray) -> np.ndarray:
     """Factor on the sun's strength under an overcast amount: ``1 - SUN_HIDDEN * o``."""
     return 1.0 - SUN_HIDDEN * np.asarray(overcast, float)
+
+
+def clear_share(overcast: float | np.ndarray) -> np.ndarray:
+    """How much of the stars and the moon shows through clouds: 1 clear, 0 from CLOUDS_HIDE."""
+    return np.clip(1.0 - np.asarray(overcast, float) / CLOUDS_HIDE, 0.0, 1.0)
 
 
 def overcast_sky(sky_rgb: np.ndarray, zenith_rgb: np.ndarray, overcast: float) -> np.ndarray:

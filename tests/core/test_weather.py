@@ -73,6 +73,10 @@ def test_terrain_and_sky_specs_use_the_core_constants():
     assert world["cloud_level"]["inputs"]["Value_001"] == pytest.approx(rain.OVERCAST_LEVEL[0])
     assert world["zenith_level"]["inputs"]["Value_001"] == pytest.approx(rain.OVERCAST_LEVEL[1])
     assert world["cloud_tint"]["outputs"]["Color"][:3] == pytest.approx(rain.OVERCAST_TINT)
+    clear = world["clear"]["inputs"]
+    assert clear["From Max"] == pytest.approx(rain.CLOUDS_HIDE)
+    assert (clear["To Min"], clear["To Max"]) == (1.0, 0.0)
+    assert rain.clear_share(0.0) == 1.0 and rain.clear_share(RainParams().overcast) == 0.0
     disc = world["moon_disc"]["inputs"]
     assert math.acos(disc["From Max"]) == pytest.approx(sky.MOON_RADIUS, rel=1e-2)
     assert disc["From Min"] < disc["From Max"]  # bright inside the radius
