@@ -170,7 +170,7 @@ class SkyParams:
         live=True,
     )
     moon_strength: float = param(
-        0.12,
+        0.25,
         "Moon Strength",
         "Moon light strength at night (W/m²)",
         minimum=0.0,
