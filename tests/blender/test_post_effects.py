@@ -310,6 +310,10 @@ RAIN = {
     "radius": 6.0,
     "drop_width": 0.08,
     "drop_length": 1.0,
+    # Clear weather: these tests compare the compositing with the dry render exactly (the
+    # rainy weather, overcast and wet, is tested in test_weather_night.py).
+    "overcast": 0.0,
+    "wetness": 0.0,
 }
 
 
