@@ -118,7 +118,7 @@ class HierarchyParams:
         1.0,
         "Light Power",
         "Brightness of the orbiting point light and the lighthouse at night (1: a quarter "
-        "of the sun near the lamp, 1/25 of that a camera distance away; 5 % by day)",
+        "of the sun near the lamp, 1/25 of that a camera distance away; a twentieth by day)",
         minimum=0.0,
         maximum=100.0,
     )
