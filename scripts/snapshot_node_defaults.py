@@ -23,6 +23,11 @@ if ROOT not in sys.path:
 
 def main() -> int:
     """Write the record to the path given on the command line."""
+    args = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else sys.argv[1:]
+    # Without an argument, sys.argv[-1] would be this script itself: refuse.
+    if len(args) != 1 or not args[0].endswith(".json"):
+        print("usage: snapshot_node_defaults.py OUTPUT.json", file=sys.stderr)
+        return 2
     import bpy
 
     from chance_island_addon.core import node_spec as ns
@@ -37,7 +42,7 @@ def main() -> int:
         tree = bpy.data.node_groups.new(".snapshot", tree_type)
         record["nodes"][f"{tree_type}/{bl_idname}"] = new_node_defaults(tree, bl_idname)
         bpy.data.node_groups.remove(tree)
-    with open(sys.argv[-1], "w", encoding="utf-8") as fh:
+    with open(args[0], "w", encoding="utf-8") as fh:
         json.dump(record, fh, indent=1, sort_keys=True)
         fh.write("\n")
     return 0

@@ -85,6 +85,15 @@ class LightingParams:
         maximum=1.0,
         live=True,
     )
+    surface_detail: float = param(
+        1.0,
+        "Surface Detail",
+        "Close-up terrain detail (rock strata and cracks, grain) as bump and shading; "
+        "0 turns it off",
+        minimum=0.0,
+        maximum=1.0,
+        live=True,
+    )
 
     def __post_init__(self) -> None:
         validate_fields(self)

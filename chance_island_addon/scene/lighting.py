@@ -215,6 +215,10 @@ def apply_lighting(scene: bpy.types.Scene, params: LightingParams) -> None:
                 params.shininess * shine,
             )
     set_shading_model(scene, params.shading_model)
+    terrain = collections.find_object(scene, "terrain")
+    mat = terrain.active_material if terrain is not None else None
+    if mat is not None and mat.node_tree is not None and "detail_amount" in mat.node_tree.nodes:
+        mat.node_tree.nodes["detail_amount"].outputs[0].default_value = params.surface_detail
 
 
 def spot_cone(spot_size: float, spot_blend: float) -> tuple[float, float]:

@@ -36,10 +36,10 @@ def island(scene, **parts):
     return params
 
 
-def render(scene, path, engine="CYCLES", exr=False):
+def render(scene, path, engine="CYCLES", exr=False, samples=1):
     scene.render.engine = "BLENDER_EEVEE" if engine == "EEVEE" else "CYCLES"
-    scene.eevee.taa_render_samples = 1
-    scene.cycles.samples = 1
+    scene.eevee.taa_render_samples = samples
+    scene.cycles.samples = samples
     scene.cycles.use_denoising = False
     scene.cycles.filter_width = 0.01  # one ray through the pixel centre
     scene.render.filter_size = 0.0  # EEVEE: no film filter either
@@ -209,6 +209,32 @@ def test_terrain_normal_map_is_visible(clean_scene, tmp_path):
 
 
 # ------------------------------------------------------------------------ water
+
+
+def test_surface_detail_adds_close_up_relief_on_rock(clean_scene, tmp_path):
+    params = island(clean_scene, sky={"time_of_day": 10.0, "animate": False})
+    from chance_island_addon.core.terrain import generate_terrain
+
+    maps = generate_terrain(params.terrain)
+    extent = _top_down(clean_scene, 48)
+    n = maps.heights.shape[0]
+    iy, ix = np.unravel_index(np.argmax(maps.slope), maps.slope.shape)
+    cam = clean_scene.camera
+    cam.data.ortho_scale = 30.0  # a 30 m patch of the steepest rock: 0.6 m per pixel
+    step = extent / (n - 1)
+    cam.location = (-extent / 2 + ix * step, -extent / 2 + iy * step, 500.0)
+
+    def high_pass_energy(detail):
+        clean_scene.chance_island.lighting.surface_detail = detail  # live
+        img = render(clean_scene, tmp_path / f"d{detail}.exr", exr=True, samples=16)
+        img = img[..., :3].mean(axis=-1)
+        blur = sum(np.roll(np.roll(img, dy, 0), dx, 1) for dy in (-1, 0, 1) for dx in (-1, 0, 1))
+        return (img - blur / 9.0)[2:-2, 2:-2].std() / img.mean()
+
+    plain, detailed = high_pass_energy(0.0), high_pass_energy(1.0)
+    # Same samples and seed: the noise is the same in both, the detail is not (1.75x
+    # measured on 5.2.4).
+    assert detailed > 1.4 * plain, (detailed, plain)
 
 
 def _sea_positions(scene, frame):
