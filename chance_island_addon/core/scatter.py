@@ -1,67 +1,180 @@
-"""Scattered rocks and low vegetation: placement from the terrain masks, and their meshes.
+"""Scattered vegetation and rocks: placement from the terrain's maps, tint and size.
 
-Pure numpy. Points are drawn with the seed's ``numpy.random.Generator`` (a stream of
-its own, so changing the density never changes the terrain), accepted by masks of
-slope and height, and culled against the camera's frusta (:mod:`.frustum`) before
-Blender sees them. ``scene/scatter.py`` writes them as a vertex-only mesh that a
-geometry-nodes tree instances.
+Pure numpy. Each kind (:data:`KINDS`) draws its own candidates, uniformly over the map at
+a rate per hectare, from the island's seed in a stream of its own (changing the density
+never changes the terrain, and one kind's share never moves another kind's plants). A
+candidate is kept with the probability its kind's mask gives at that spot, read from the
+terrain maps: height above the sea, slope, distance to the coast, and wetness from the
+``flow`` (drainage) and ``sediment`` maps — plants are denser and greener along gullies.
+The kept points are culled against the camera's frusta (:mod:`.frustum`) before Blender
+sees them; ``scene/scatter.py`` writes them as a vertex-only mesh that a geometry-nodes
+tree instances with the prototypes of :mod:`.plants` (a low-poly stand-in far from the
+camera).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
+from . import plants
 from .params import param, validate_fields
 from .terrain import TerrainMaps
 
 __all__ = [
     "ScatterParams",
     "ScatterPoints",
+    "KindRule",
     "KINDS",
+    "RULES",
+    "VARIANTS",
+    "MAX_CANDIDATES",
     "scatter_points",
     "sample_grid",
-    "rock_mesh",
-    "bush_mesh",
+    "wetness",
+    "prototype_index",
+    "standin_index",
     "icosphere",
 ]
 
-KINDS = ("rock", "bush")
-"""Instance kinds, in the order of the ``kind`` attribute (0 = rock, 1 = bush)."""
+KINDS = ("rock", "bush", "palm", "broadleaf", "conifer", "grass")
+"""Instance kinds, in the order of the ``kind`` attribute (0 = rock, 1 = bush, ...)."""
+
+TREES = ("palm", "broadleaf", "conifer")
+
+VARIANTS = 3
+"""Prototype variants per kind."""
+
+MAX_CANDIDATES = 400_000
+"""Candidates over all kinds are capped here (a large map is thinned, not refused)."""
+
+icosphere = plants.icosphere
+
+
+@dataclasses.dataclass(frozen=True)
+class KindRule:
+    """Where a kind grows and how big it is (see :data:`RULES`).
+
+    Attributes
+    ----------
+    rate:
+        Candidates per hectare at density 1 and share 1.
+    size:
+        ``(low, high)`` bounding radius of an instance in metres (about the height of a
+        plant, the radius of a rock).
+    max_slope:
+        Steepest ground it stands on, degrees.
+    sink:
+        How deep it is set into the ground, fraction of its size, plus ``foot`` times the
+        slope (a wide base on a slope must not float on the downhill side).
+    foot:
+        Base radius as a fraction of the size.
+    colour:
+        Linear RGB of the foliage (of the stone, for rocks) on average ground.
+    lush:
+        Linear RGB it tends to where the ground is wet.
+    """
+
+    rate: float
+    size: tuple[float, float]
+    max_slope: float
+    sink: float
+    foot: float
+    colour: tuple[float, float, float]
+    lush: tuple[float, float, float]
+
+
+RULES: dict[str, KindRule] = {
+    "rock": KindRule(60.0, (0.5, 3.0), 90.0, 0.3, 0.6, (0.30, 0.27, 0.23), (0.22, 0.22, 0.2)),
+    "bush": KindRule(
+        150.0, (1.0, 2.2), 32.0, 0.08, 0.45, (0.09, 0.17, 0.035), (0.04, 0.15, 0.025)
+    ),
+    "palm": KindRule(150.0, (9.0, 14.0), 20.0, 0.02, 0.04, (0.16, 0.26, 0.05), (0.1, 0.24, 0.04)),
+    "broadleaf": KindRule(
+        500.0, (9.0, 16.0), 32.0, 0.02, 0.05, (0.07, 0.16, 0.03), (0.03, 0.14, 0.02)
+    ),
+    "conifer": KindRule(
+        600.0, (12.0, 22.0), 40.0, 0.02, 0.04, (0.025, 0.085, 0.04), (0.015, 0.08, 0.035)
+    ),
+    "grass": KindRule(900.0, (0.5, 0.9), 30.0, 0.05, 0.3, (0.2, 0.25, 0.06), (0.1, 0.24, 0.04)),
+}
+"""Per-kind placement and look rules (sizes for a map of realistic scale, in metres)."""
+
+
+def _share(kind: str, label: str, default: float = 1.0) -> float:
+    return param(
+        default,
+        label,
+        f"How many {label.lower()} relative to the default mix (0: none)",
+        minimum=0.0,
+        maximum=10.0,
+        soft_max=4.0,
+        cli=f"scatter-{kind}",
+    )
 
 
 @dataclasses.dataclass(frozen=True)
 class ScatterParams:
-    """Rocks on steep or high ground, bushes on gentle green land."""
+    """Vegetation and rocks: how dense, which species, which random draw."""
 
-    enabled: bool = param(True, "Scatter", "Scatter rocks and low vegetation", cli="scatter")
+    enabled: bool = param(True, "Scatter", "Scatter trees, shrubs, grass and rocks", cli="scatter")
     density: float = param(
         1.0,
         "Density",
-        "Candidate props per square one hundredth of the map wide (the masks keep some)",
+        "Scale of every kind's candidates per hectare (the terrain's masks keep some)",
         minimum=0.0,
-        maximum=50.0,
-        soft_max=10.0,
+        maximum=20.0,
+        soft_max=5.0,
         cli="scatter-density",
     )
-    rock_size: float = param(
-        0.004,
-        "Rock Size",
-        "Typical rock diameter as a fraction of the map width",
-        minimum=0.0001,
-        maximum=0.05,
+    rocks: float = _share("rocks", "Rocks")
+    shrubs: float = _share("shrubs", "Shrubs")
+    palms: float = _share("palms", "Palms")
+    broadleaf: float = _share("broadleaf", "Broadleaf Trees")
+    conifers: float = _share("conifers", "Conifers")
+    grass: float = _share("grass", "Grass Tufts")
+    seed: int = param(
+        0,
+        "Scatter Seed",
+        "Another draw of the same vegetation (0 follows the island's seed)",
+        minimum=0,
+        maximum=2**31 - 1,
+        cli="scatter-seed",
     )
-    bush_size: float = param(
-        0.005,
-        "Bush Size",
-        "Typical bush diameter as a fraction of the map width",
-        minimum=0.0001,
-        maximum=0.05,
+    standin_distance: float = param(
+        150.0,
+        "Stand-in Distance",
+        "Beyond this many plant sizes from the camera a low-poly stand-in is drawn",
+        minimum=1.0,
+        maximum=100000.0,
+        soft_max=1000.0,
+    )
+    clearance: float = param(
+        1.0,
+        "Shore Clearance",
+        "Lowest height above sea level an instance stands at (keeps the waves off them)",
+        unit="LENGTH",
+        minimum=0.0,
+        maximum=100.0,
     )
 
     def __post_init__(self) -> None:
         validate_fields(self)
+
+    def share(self, kind: str) -> float:
+        """The mix share of ``kind`` (one of :data:`KINDS`)."""
+        return float(
+            {
+                "rock": self.rocks,
+                "bush": self.shrubs,
+                "palm": self.palms,
+                "broadleaf": self.broadleaf,
+                "conifer": self.conifers,
+                "grass": self.grass,
+            }[kind]
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,19 +184,25 @@ class ScatterPoints:
     Attributes
     ----------
     positions:
-        ``(n, 3)`` float32, world metres (on the terrain surface).
+        ``(n, 3)`` float32, world metres (the instance's base, set into the ground).
     kind:
         ``(n,)`` int32 index into :data:`KINDS`.
     rotation:
         ``(n, 3)`` float32 XYZ Euler radians.
     scale:
         ``(n,)`` float32 uniform scale of the unit-size prototype (metres).
+    variant:
+        ``(n,)`` int32 prototype variant, ``0 .. VARIANTS - 1``.
+    colour:
+        ``(n, 3)`` float32 linear RGB tint of the foliage (of the stone, for rocks).
     """
 
     positions: np.ndarray
     kind: np.ndarray
     rotation: np.ndarray
     scale: np.ndarray
+    variant: np.ndarray
+    colour: np.ndarray
 
     def __len__(self) -> int:
         return int(self.kind.size)
@@ -96,8 +215,23 @@ class ScatterPoints:
     def subset(self, keep: np.ndarray) -> ScatterPoints:
         """The instances where ``keep`` is True."""
         return ScatterPoints(
-            self.positions[keep], self.kind[keep], self.rotation[keep], self.scale[keep]
+            *(getattr(self, f.name)[keep] for f in dataclasses.fields(ScatterPoints))
         )
+
+    def counts(self) -> dict[str, int]:
+        """Instances per kind."""
+        n = np.bincount(self.kind, minlength=len(KINDS))
+        return {k: int(c) for k, c in zip(KINDS, n, strict=True)}
+
+
+def prototype_index(kind: np.ndarray, variant: np.ndarray) -> np.ndarray:
+    """Index of each instance's full prototype in the instancing order (kind-major)."""
+    return (np.asarray(kind) * VARIANTS + np.asarray(variant)).astype(np.int32)
+
+
+def standin_index(kind: np.ndarray) -> np.ndarray:
+    """Index of each instance's stand-in: after all full prototypes, one per kind."""
+    return (len(KINDS) * VARIANTS + np.asarray(kind)).astype(np.int32)
 
 
 def sample_grid(maps: TerrainMaps, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
@@ -118,125 +252,184 @@ def sample_grid(maps: TerrainMaps, grid: np.ndarray, xy: np.ndarray) -> np.ndarr
     )
 
 
-def scatter_points(maps: TerrainMaps, p: ScatterParams, seed: int) -> ScatterPoints:
-    """Place rocks and bushes on ``maps``.
+def wetness(flow: np.ndarray | None, sediment: np.ndarray | None) -> np.ndarray | float:
+    """0 (dry slope) .. 1 (gully floor, sediment fan) from the drainage maps.
 
-    ``density * 100**2`` candidates are spread uniformly over the map; each becomes
-    a rock with probability ``rock_mask`` or else a bush with ``bush_mask``:
+    ``flow`` is log10 of the drainage area in m²: from 10² m² (a hillside) to 10⁴ m²
+    (a gully draining a hectare) the wetness rises from 0 to 1; half a metre of
+    sediment counts as wet too. Without maps, 0.3 everywhere.
+    """
+    if flow is None:
+        return 0.3
+    wet = np.clip((flow - 2.0) / 2.0, 0.0, 1.0)
+    if sediment is not None:
+        wet = np.maximum(wet, np.clip(sediment / 0.5, 0.0, 1.0))
+    return wet
 
-    - rocks: steep ground (slope above ~0.35) or high ground (over 55 % of the highest
-      peak), never under water;
-    - bushes: land a little above the beach, below the snow, on gentle slopes.
+
+def _band(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """0 below ``lo`` rising linearly to 1 at ``hi`` (falling when ``hi < lo``)."""
+    return np.clip((x - lo) / (hi - lo), 0.0, 1.0)
+
+
+def _groves(rng: np.random.Generator, extent: float, xy: np.ndarray, cell: float) -> np.ndarray:
+    """Smooth value noise 0..1 at ``xy``, features about ``cell`` metres across."""
+    g = max(int(extent / cell) + 2, 3)
+    out = np.zeros(len(xy))
+    for octave, weight in ((1, 0.7), (2, 0.3)):
+        n = (g - 1) * octave + 1
+        grid = rng.random((n, n))
+        u = (xy[:, 0] / extent + 0.5) * (n - 1)
+        v = (xy[:, 1] / extent + 0.5) * (n - 1)
+        i = np.clip(np.floor(u).astype(int), 0, n - 2)
+        j = np.clip(np.floor(v).astype(int), 0, n - 2)
+        fu = u - i
+        fv = v - j
+        fu = fu * fu * (3 - 2 * fu)
+        fv = fv * fv * (3 - 2 * fv)
+        out += weight * (
+            grid[j, i] * (1 - fu) * (1 - fv)
+            + grid[j, i + 1] * fu * (1 - fv)
+            + grid[j + 1, i] * (1 - fu) * fv
+            + grid[j + 1, i + 1] * fu * fv
+        )
+    return out
+
+
+def _masks(kind: str, m: dict[str, np.ndarray], beach: float) -> np.ndarray:
+    """Acceptance 0..1 of ``kind``'s candidates from the sampled maps ``m``."""
+    h, rel, slope, coast, wet, grove = (
+        m["height"], m["rel"], m["slope"], m["coast"], m["wet"], m["grove"]
+    )  # fmt: skip
+    deg = np.degrees(np.arctan(slope))
+    if kind == "rock":
+        steep = _band(deg, 22.0, 45.0)
+        high = _band(rel, 0.55, 0.8)
+        shore = 0.35 * (coast < 1.5 * beach)
+        return np.clip(np.maximum.reduce([steep, high, shore]), 0, 1) * 0.8
+    if kind == "palm":
+        band = 2.5 * beach
+        return _band(coast, band, 0.4 * band) * (coast > 3.0) * _band(rel, 0.25, 0.12) * 0.9
+    if kind == "broadleaf":
+        lowland = _band(coast, 0.8 * beach, 2.0 * beach) * _band(rel, 0.35, 0.2)
+        return lowland * _band(grove, 0.3, 0.55) * (0.45 + 0.55 * wet)
+    if kind == "conifer":
+        upland = _band(rel, 0.12, 0.3) * _band(rel, 0.8, 0.62)
+        return upland * _band(grove, 0.3, 0.55) * (0.5 + 0.5 * wet)
+    if kind == "bush":
+        ground = _band(coast, 0.5 * beach, 1.2 * beach) * _band(rel, 0.7, 0.5)
+        return ground * (0.2 + 0.8 * wet)
+    if kind == "grass":
+        ground = _band(coast, 0.8 * beach, 1.5 * beach) * _band(rel, 0.6, 0.4)
+        return ground * (0.25 + 0.75 * wet)
+    raise ValueError(f"unknown scatter kind {kind!r}")
+
+
+def scatter_points(
+    maps: TerrainMaps, p: ScatterParams, seed: int, beach_width: float | None = None
+) -> ScatterPoints:
+    """Place rocks, shrubs, grass tufts and trees on ``maps``.
+
+    Every kind draws ``density * share * rate`` candidates per hectare (:data:`RULES`)
+    uniformly over the map and keeps each with the probability of its mask:
+
+    - palms: within 2.5 beach widths of the coast, low, on gentle ground;
+    - broadleaf trees: the lowland beyond the beach, in groves;
+    - conifers: higher ground (a fifth to four fifths of the highest peak), in groves;
+    - shrubs and grass tufts: land above the sand, below the high ground;
+    - rocks: slopes steeper than ~22°, cliffs, high ground, and a few on the beaches.
+
+    Vegetation is denser and greener where the ground is wet (:func:`wetness`), nothing
+    stands on ground steeper than its kind allows (``max_slope``), and nothing lower
+    than ``clearance`` above the sea.
 
     Parameters
     ----------
     maps:
-        The terrain.
+        The terrain (``flow`` and ``sediment`` are used when present).
     p:
         Scatter settings.
     seed:
-        The island's seed (a separate stream is derived from it).
+        The island's seed (a separate stream is derived from it and ``p.seed``).
+    beach_width:
+        Width of the beach in metres (default the terrain's ``beach_width``).
 
     Returns
     -------
     ScatterPoints
     """
-    rng = np.random.default_rng([seed, 0x5CA77E2])
+    rng = np.random.default_rng([seed, p.seed, 0x5CA77E2])
     extent = maps.params.extent
-    count = int(round(p.density * 100**2))
-    xy = (rng.random((count, 2)) - 0.5) * extent * (1 - 2 / maps.params.size)
-    height = sample_grid(maps, maps.heights, xy)
-    slope = sample_grid(maps, maps.slope, xy)
-    land = sample_grid(maps, maps.land, xy)
+    beach = max(float(maps.params.beach_width if beach_width is None else beach_width), 5.0)
     top = max(float(maps.heights.max()), 1e-6)
-    rel = height / top
-    on_land = (land > 0.99) & (height > 0.015 * top)
-    rock_mask = np.clip((slope - 0.25) / 0.3, 0, 1) + np.clip((rel - 0.55) / 0.2, 0, 1)
-    rock_mask = np.where(on_land, np.clip(rock_mask, 0, 1) * 0.9, 0.0)
-    bush_mask = np.where(
-        on_land & (rel > 0.03) & (rel < 0.6),
-        np.clip(1 - slope / 0.45, 0, 1) * np.clip((0.6 - rel) / 0.15, 0, 1),
-        0.0,
+    hectares = extent**2 / 1e4
+    counts = np.array(
+        [p.density * p.share(k) * RULES[k].rate * hectares for k in KINDS], dtype=float
     )
-    draw = rng.random(count)
-    is_rock = draw < rock_mask
-    is_bush = ~is_rock & (rng.random(count) < bush_mask)
-    keep = is_rock | is_bush
-    kind = np.where(is_rock, 0, 1).astype(np.int32)
-    size = np.where(is_rock, p.rock_size, p.bush_size) * extent
-    scale = size * (0.6 + 0.8 * rng.random(count)) / 2.0  # radius of a unit-radius prototype
-    rotation = np.column_stack(
-        [rng.normal(0, 0.15, count), rng.normal(0, 0.15, count), rng.random(count) * 2 * np.pi]
-    )
-    # Sunk by a fifth of the size so rocks sit in the ground on the bilinear surface.
-    z = height - np.where(is_rock, 0.35, 0.15) * scale
-    positions = np.column_stack([xy, z])
+    total = counts.sum()
+    if total > MAX_CANDIDATES:
+        counts *= MAX_CANDIDATES / total
+    counts = np.round(counts).astype(int)
+    groves = rng.integers(0, 2**31, size=len(KINDS))
+    wet_all = wetness(maps.flow, maps.sediment)
+    out = []
+    for k, kind in enumerate(KINDS):
+        rule = RULES[kind]
+        count = int(counts[k])
+        sub = np.random.default_rng([seed, p.seed, 0x5CA77E2, k])
+        xy = (sub.random((count, 2)) - 0.5) * extent * (1 - 2 / maps.params.size)
+        size = sub.random(count)
+        draw = sub.random(count)
+        # Water never carries anything: drop it before the costlier masks.
+        on_land = sample_grid(maps, maps.land, xy) > 0.99
+        xy, size, draw = xy[on_land], size[on_land], draw[on_land]
+        count = len(xy)
+        height = sample_grid(maps, maps.heights, xy)
+        slope = sample_grid(maps, maps.slope, xy)
+        wet = (
+            sample_grid(maps, wet_all, xy)
+            if isinstance(wet_all, np.ndarray)
+            else np.full(count, wet_all)
+        )
+        m = {
+            "height": height,
+            "rel": height / top,
+            "slope": slope,
+            "coast": sample_grid(maps, maps.coast_distance, xy),
+            "wet": wet,
+            "grove": _groves(np.random.default_rng(groves[k]), extent, xy, 60.0),
+        }
+        lo, hi = rule.size
+        size = lo + (hi - lo) * size**1.5
+        sink = size * (rule.sink + rule.foot * np.minimum(slope, 1.0))
+        z = height - sink
+        accept = _masks(kind, m, beach)
+        ok = (slope <= math.tan(math.radians(min(rule.max_slope, 89.0)))) & (z > p.clearance)
+        keep = ok & (draw < accept)
+        n = int(keep.sum())
+        tilt = 0.25 if kind == "rock" else 0.04
+        rotation = np.column_stack(
+            [sub.normal(0, tilt, n), sub.normal(0, tilt, n), sub.random(n) * 2 * np.pi]
+        )
+        # Tint: the kind's colour, greener where wet, each instance its own shade.
+        w = wet[keep][:, None]
+        base = np.asarray(rule.colour) * (1 - w) + np.asarray(rule.lush) * w
+        shade = 0.75 + 0.5 * sub.random((n, 1))
+        hue = 1 + 0.12 * sub.normal(size=(n, 3))
+        colour = np.clip(base * shade * hue, 0.0, 1.0)
+        out.append(
+            ScatterPoints(
+                np.column_stack([xy[keep], z[keep]]).astype(np.float32),
+                np.full(n, k, dtype=np.int32),
+                rotation.astype(np.float32),
+                size[keep].astype(np.float32),
+                sub.integers(0, VARIANTS, n).astype(np.int32),
+                colour.astype(np.float32),
+            )
+        )
     return ScatterPoints(
-        positions[keep].astype(np.float32),
-        kind[keep],
-        rotation[keep].astype(np.float32),
-        scale[keep].astype(np.float32),
+        *(
+            np.concatenate([getattr(o, f.name) for o in out])
+            for f in dataclasses.fields(ScatterPoints)
+        )
     )
-
-
-def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
-    """Unit icosphere: ``(verts (n, 3), triangles (m, 3))``, ``subdivisions`` times split."""
-    t = (1 + 5**0.5) / 2
-    verts = np.array(
-        [
-            [-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0],
-            [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t],
-            [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1],
-        ],
-        dtype=float,
-    )  # fmt: skip
-    faces = np.array(
-        [
-            [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-            [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-            [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-            [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
-        ]
-    )  # fmt: skip
-    verts = list(verts / np.linalg.norm(verts, axis=1, keepdims=True))
-    for _ in range(subdivisions):
-        cache: dict[tuple[int, int], int] = {}
-
-        def mid(a: int, b: int, cache: dict = cache) -> int:
-            key = (min(a, b), max(a, b))
-            if key not in cache:
-                m = verts[a] + verts[b]
-                verts.append(m / np.linalg.norm(m))
-                cache[key] = len(verts) - 1
-            return cache[key]
-
-        new = []
-        for a, b, c in faces:
-            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
-            new += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
-        faces = np.array(new)
-    return np.array(verts), faces
-
-
-def rock_mesh(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """A lumpy, flattened rock inside the unit sphere: ``(verts (n, 3), triangles (m, 3))``."""
-    verts, faces = icosphere(1)
-    rng = np.random.default_rng([seed, 0x20C4])
-    verts = verts * (0.75 + 0.25 * rng.random((len(verts), 1)))
-    verts[:, 2] *= 0.6
-    return verts / np.linalg.norm(verts, axis=1).max(), faces
-
-
-def bush_mesh() -> tuple[np.ndarray, np.ndarray]:
-    """A low bush of three squashed lobes inside the unit sphere."""
-    lobes = []
-    faces = []
-    base, tri = icosphere(1)
-    for k, (x, y, r) in enumerate([(-0.35, -0.1, 0.55), (0.35, -0.05, 0.5), (0.0, 0.35, 0.5)]):
-        v = base * r
-        v[:, 2] = v[:, 2] * 0.8 + 0.3
-        v[:, :2] += (x, y)
-        faces.append(tri + k * len(base))
-        lobes.append(v)
-    verts = np.concatenate(lobes)
-    return verts / np.linalg.norm(verts, axis=1).max(), np.concatenate(faces)

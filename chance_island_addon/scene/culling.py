@@ -40,7 +40,7 @@ MOTION_KEY = "ci_motion_sphere"
 space of the object named by :data:`MOTION_FRAME_KEY` (world space when absent)."""
 MOTION_FRAME_KEY = "ci_motion_frame"
 NEVER_CULL_ROLES = frozenset(
-    {"terrain", "sea", "sea_far", "scatter", "scatter_rock", "scatter_bush"}
+    {"terrain", "sea", "sea_far", "scatter", *scatter_scene.PROTO_ROLES.values()}
 )
 
 

@@ -1,10 +1,11 @@
-"""Scattered rocks and bushes: numpy points, frustum-culled, instanced by geometry nodes.
+"""Scattered trees, shrubs, grass and rocks: numpy points, frustum-culled, instanced by GN.
 
 The points (``core.scatter.scatter_points``) are culled against the camera's frusta
 over the rendered frames (``scene/culling.py``) *before* they are written, so props
 the camera never sees are never generated. What is written is a vertex-only mesh with
-point attributes ``kind``, ``rotation`` and ``scale``; the ``CI Scatter Instances``
-geometry-nodes group puts a rock or bush prototype on each point.
+point attributes (see :func:`write_points`); the ``CI Scatter Instances``
+geometry-nodes group puts a prototype on each point: one of a few variants of its kind
+near the camera, the kind's low-poly stand-in beyond ``standin_distance`` plant sizes.
 """
 
 from __future__ import annotations
@@ -13,38 +14,70 @@ import bpy
 import numpy as np
 
 from .. import compat, nodes
+from ..core import plants
 from ..core import scatter as core_scatter
 from ..core.island import IslandParams
 from ..core.terrain import TerrainMaps, TerrainParams
 from . import collections
 from .collections import PREFIX
-from .hierarchy import mesh_from_arrays
 
 PART = "Scatter"
 ROLE = "scatter"
-PROTO_ROLES = {"rock": "scatter_rock", "bush": "scatter_bush"}
 GROUP = "CI Scatter Instances"
+PROTO_NAMES = [
+    f"{kind.title()} {v + 1}" for kind in core_scatter.KINDS for v in range(core_scatter.VARIANTS)
+] + [f"{kind.title()} Far" for kind in core_scatter.KINDS]
+"""Prototype objects in instancing order (see ``core.scatter.prototype_index``); the
+names are the ``CI Scatter Instances`` group's object inputs."""
+PROTO_ROLES = {name: "scatter_" + name.lower().replace(" ", "_") for name in PROTO_NAMES}
 MATERIALS = {
     "rock": (f"{PREFIX}Scatter Rock", "CI Scatter Rock"),
-    "bush": (f"{PREFIX}Scatter Bush", "CI Scatter Bush"),
+    "bark": (f"{PREFIX}Scatter Bark", "CI Scatter Bark"),
+    "foliage": (f"{PREFIX}Scatter Foliage", "CI Scatter Foliage"),
 }
-SETTINGS_KEYS = ("density", "rock_size", "bush_size")
+FLOAT_KEYS = (
+    "density", "rocks", "shrubs", "palms", "broadleaf", "conifers", "grass",
+    "standin_distance", "clearance",
+)  # fmt: skip
+SETTINGS_KEYS = (*FLOAT_KEYS, "seed")
+LEGACY_ROLES = ("scatter_rock", "scatter_bush")
+"""Prototype roles of earlier versions (one rock, one bush), removed on rebuild."""
 
 
-def _material(kind: str) -> bpy.types.Material:
-    name, spec = MATERIALS[kind]
+def _material(key: str) -> bpy.types.Material:
+    name, spec = MATERIALS[key]
     mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
     nodes.build_material(spec, mat)
     return mat
 
 
-def _prototype(scene: bpy.types.Scene, kind: str) -> bpy.types.Object:
-    verts, faces = core_scatter.rock_mesh() if kind == "rock" else core_scatter.bush_mesh()
-    me = mesh_from_arrays(f"{PREFIX}Scatter {kind.title()}", verts, faces, _material(kind))
-    ob = collections.ensure_object(
-        scene, PART, PROTO_ROLES[kind], f"{PREFIX}Scatter {kind.title()}", me
-    )
-    # The prototype itself stays out of the picture: only its instances render.
+def _prototype_mesh(name: str, proto: plants.Prototype, mats: list) -> bpy.types.Mesh:
+    """A flat-shaded triangle mesh with one material slot per entry of ``mats``."""
+    me = bpy.data.meshes.get(name)
+    if me is None:
+        me = bpy.data.meshes.new(name)
+    else:
+        me.clear_geometry()
+    me.from_pydata(proto.verts.tolist(), [], proto.faces.tolist(), shade_flat=False)
+    me.materials.clear()
+    for mat in mats:
+        me.materials.append(mat)
+    me.polygons.foreach_set("material_index", np.minimum(proto.slots, len(mats) - 1))
+    me.update()
+    return me
+
+
+def _prototype(scene: bpy.types.Scene, index: int) -> bpy.types.Object:
+    """Prototype object ``index`` of :data:`PROTO_NAMES` (hidden: only instances render)."""
+    n_full = len(core_scatter.KINDS) * core_scatter.VARIANTS
+    standin = index >= n_full
+    k = index - n_full if standin else index // core_scatter.VARIANTS
+    kind = core_scatter.KINDS[k]
+    proto = plants.prototype(kind, 0 if standin else index % core_scatter.VARIANTS, standin)
+    mats = [_material("rock")] if kind == "rock" else [_material("bark"), _material("foliage")]
+    name = f"{PREFIX}Scatter {PROTO_NAMES[index]}"
+    me = _prototype_mesh(name, proto, mats)
+    ob = collections.ensure_object(scene, PART, PROTO_ROLES[PROTO_NAMES[index]], name, me)
     ob.hide_render = True
     ob.hide_viewport = False
     ob.location = (0.0, 0.0, 0.0)
@@ -62,22 +95,30 @@ def build_scatter(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
     if not p.enabled:
         remove_scatter(scene)
         return
+    _remove_roles(scene, LEGACY_ROLES)
     me = bpy.data.meshes.get(f"{PREFIX}Scatter Points") or bpy.data.meshes.new(
         f"{PREFIX}Scatter Points"
     )
     ob = collections.ensure_object(scene, PART, ROLE, f"{PREFIX}Scatter", me)
-    for key in SETTINGS_KEYS:
+    for key in FLOAT_KEYS:
         ob[f"ci_{key}"] = float(getattr(p, key))
+    ob["ci_scatter_seed"] = int(p.seed)
     ob["ci_seed"] = int(params.terrain.seed)
-    rock = _prototype(scene, "rock")
-    bush = _prototype(scene, "bush")
+    ob["ci_beach_width"] = float(params.terrain.beach_width)
     group = nodes.build_group(GROUP)
     mod = ob.modifiers.get("CI Scatter") or ob.modifiers.new("CI Scatter", "NODES")
     mod.node_group = group
     items = group.interface.items_tree
-    compat.set_modifier_input(mod, items["Rock"].identifier, rock)
-    compat.set_modifier_input(mod, items["Bush"].identifier, bush)
+    for i, name in enumerate(PROTO_NAMES):
+        compat.set_modifier_input(mod, items[name].identifier, _prototype(scene, i))
     write_points(ob, candidates(scene, maps))
+
+
+def settings(ob: bpy.types.Object) -> core_scatter.ScatterParams:
+    """The scatter settings stored on the scatter object by :func:`build_scatter`."""
+    values = {k: float(ob[f"ci_{k}"]) for k in FLOAT_KEYS if f"ci_{k}" in ob}
+    values["seed"] = int(ob.get("ci_scatter_seed", 0))
+    return core_scatter.ScatterParams(**values)
 
 
 def candidates(
@@ -86,14 +127,14 @@ def candidates(
     """All scatter points before culling, from the settings stored on the scatter object.
 
     Without ``maps`` the terrain is read back from the terrain mesh's point attributes
-    (``height``, ``slope``, ``land``), so re-culling for other frames needs no
+    (``height``, ``slope``, ``land``, ``coast_distance``, ``flow``, ``sediment``), so re-culling for other frames needs no
     regeneration.
     """
     ob = collections.find_object(scene, ROLE)
-    p = core_scatter.ScatterParams(**{k: float(ob[f"ci_{k}"]) for k in SETTINGS_KEYS})
     if maps is None:
         maps = maps_from_terrain(scene)
-    return core_scatter.scatter_points(maps, p, int(ob["ci_seed"]))
+    beach = float(ob.get("ci_beach_width", maps.params.beach_width))
+    return core_scatter.scatter_points(maps, settings(ob), int(ob["ci_seed"]), beach)
 
 
 def maps_from_terrain(scene: bpy.types.Scene) -> TerrainMaps:
@@ -102,7 +143,10 @@ def maps_from_terrain(scene: bpy.types.Scene) -> TerrainMaps:
     me = terrain.data
     n = int(round(len(me.vertices) ** 0.5))
     arrays = {}
-    for name in ("height", "slope", "land", "mountain", "coast_distance"):
+    for name in ("height", "slope", "land", "mountain", "coast_distance", "flow", "sediment"):
+        if name not in me.attributes:
+            arrays[name] = None
+            continue
         buf = np.empty(n * n, dtype=np.float32)
         me.attributes[name].data.foreach_get("value", buf)
         arrays[name] = buf.reshape(n, n)
@@ -114,21 +158,34 @@ def maps_from_terrain(scene: bpy.types.Scene) -> TerrainMaps:
         land=arrays["land"],
         mountain=arrays["mountain"],
         coast_distance=arrays["coast_distance"],
+        flow=arrays["flow"],
+        sediment=arrays["sediment"],
     )
 
 
 def write_points(ob: bpy.types.Object, pts: core_scatter.ScatterPoints) -> None:
-    """Replace the scatter mesh's points with ``pts`` (vertices plus attributes)."""
+    """Replace the scatter mesh's points with ``pts`` (vertices plus attributes).
+
+    Point attributes: ``kind``, ``proto`` and ``standin`` (prototype indices),
+    ``reach`` (metres from the camera within which the full prototype is drawn),
+    ``rotation``, ``scale`` and ``ci_color`` (the tint the materials read).
+    """
     me = ob.data
     me.clear_geometry()
     n = len(pts)
     me.vertices.add(n)
     if n:
         me.attributes["position"].data.foreach_set("vector", pts.positions.ravel())
+    ratio = float(ob.get("ci_standin_distance", 150.0))
+    colour = np.column_stack([pts.colour, np.ones(n, np.float32)])
     for name, dtype, values, field in (
         ("kind", "INT", pts.kind, "value"),
+        ("proto", "INT", core_scatter.prototype_index(pts.kind, pts.variant), "value"),
+        ("standin", "INT", core_scatter.standin_index(pts.kind), "value"),
+        ("reach", "FLOAT", (2.0 * ratio * pts.scale).astype(np.float32), "value"),
         ("rotation", "FLOAT_VECTOR", pts.rotation, "vector"),
         ("scale", "FLOAT", pts.scale, "value"),
+        ("ci_color", "FLOAT_COLOR", colour.astype(np.float32), "color"),
     ):
         attr = me.attributes.get(name) or me.attributes.new(name, dtype, "POINT")
         if n:
@@ -138,17 +195,22 @@ def write_points(ob: bpy.types.Object, pts: core_scatter.ScatterPoints) -> None:
     ob.update_tag()
 
 
-def remove_scatter(scene: bpy.types.Scene) -> None:
-    """Remove the scatter object, its prototypes and their data."""
-    for role in (ROLE, *PROTO_ROLES.values()):
+def _remove_roles(scene: bpy.types.Scene, roles) -> None:
+    for role in roles:
         ob = collections.find_object(scene, role)
         if ob is None:
             continue
         data = ob.data
         bpy.data.objects.remove(ob)
         collections.free_if_unused(data)
+
+
+def remove_scatter(scene: bpy.types.Scene) -> None:
+    """Remove the scatter object, its prototypes and their data."""
+    _remove_roles(scene, (ROLE, *PROTO_ROLES.values(), *LEGACY_ROLES))
     for name, _ in MATERIALS.values():
         collections.free_if_unused(bpy.data.materials.get(name))
+    collections.free_if_unused(bpy.data.materials.get(f"{PREFIX}Scatter Bush"))
     group = bpy.data.node_groups.get(GROUP)
     if group is not None and group.users == 0:
         bpy.data.node_groups.remove(group)
