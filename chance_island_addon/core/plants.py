@@ -10,6 +10,7 @@ stand-in drawn far from the camera.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 
 import numpy as np
@@ -262,7 +263,7 @@ def conifer(variant: int = 0, standin: bool = False) -> Prototype:
         v, f = cone(0.12, 1.0, 0.24, 5)
         parts.append((v, f, FOLIAGE))
         return _join(parts)
-    tiers = 3 + variant % 2
+    tiers = 3 + variant % 3
     width = 0.27 + 0.04 * rng.random()
     for k in range(tiers):
         z0 = 0.12 + 0.78 * k / tiers
@@ -308,6 +309,7 @@ BUILDERS: dict[str, Callable[..., Prototype]] = {
 """Prototype builder of every scatter kind (see ``core.scatter.KINDS``)."""
 
 
+@functools.lru_cache(maxsize=64)
 def prototype(kind: str, variant: int = 0, standin: bool = False) -> Prototype:
-    """The prototype mesh of ``kind`` (one of :data:`BUILDERS`)."""
+    """The prototype mesh of ``kind`` (one of :data:`BUILDERS`); cached, do not modify."""
     return BUILDERS[kind](variant, standin)

@@ -93,10 +93,10 @@ RULES: dict[str, KindRule] = {
     ),
     "palm": KindRule(150.0, (9.0, 14.0), 20.0, 0.02, 0.04, (0.16, 0.26, 0.05), (0.1, 0.24, 0.04)),
     "broadleaf": KindRule(
-        500.0, (9.0, 16.0), 32.0, 0.02, 0.05, (0.07, 0.16, 0.03), (0.03, 0.14, 0.02)
+        320.0, (9.0, 16.0), 32.0, 0.02, 0.05, (0.07, 0.16, 0.03), (0.03, 0.14, 0.02)
     ),
     "conifer": KindRule(
-        600.0, (12.0, 22.0), 40.0, 0.02, 0.04, (0.025, 0.085, 0.04), (0.015, 0.08, 0.035)
+        450.0, (12.0, 22.0), 40.0, 0.02, 0.04, (0.025, 0.085, 0.04), (0.015, 0.08, 0.035)
     ),
     "grass": KindRule(900.0, (0.5, 0.9), 30.0, 0.05, 0.3, (0.2, 0.25, 0.06), (0.1, 0.24, 0.04)),
 }
@@ -298,9 +298,7 @@ def _groves(rng: np.random.Generator, extent: float, xy: np.ndarray, cell: float
 
 def _masks(kind: str, m: dict[str, np.ndarray], beach: float) -> np.ndarray:
     """Acceptance 0..1 of ``kind``'s candidates from the sampled maps ``m``."""
-    h, rel, slope, coast, wet, grove = (
-        m["height"], m["rel"], m["slope"], m["coast"], m["wet"], m["grove"]
-    )  # fmt: skip
+    rel, slope, coast, wet, grove = m["rel"], m["slope"], m["coast"], m["wet"], m["grove"]
     deg = np.degrees(np.arctan(slope))
     if kind == "rock":
         steep = _band(deg, 22.0, 45.0)
@@ -312,7 +310,7 @@ def _masks(kind: str, m: dict[str, np.ndarray], beach: float) -> np.ndarray:
         return _band(coast, band, 0.4 * band) * (coast > 3.0) * _band(rel, 0.25, 0.12) * 0.9
     if kind == "broadleaf":
         lowland = _band(coast, 0.8 * beach, 2.0 * beach) * _band(rel, 0.35, 0.2)
-        return lowland * _band(grove, 0.3, 0.55) * (0.45 + 0.55 * wet)
+        return lowland * _band(grove, 0.35, 0.6) * (0.45 + 0.55 * wet)
     if kind == "conifer":
         upland = _band(rel, 0.12, 0.3) * _band(rel, 0.8, 0.62)
         return upland * _band(grove, 0.3, 0.55) * (0.5 + 0.5 * wet)

@@ -67,7 +67,7 @@ def _prototype_mesh(name: str, proto: plants.Prototype, mats: list) -> bpy.types
     return me
 
 
-def _prototype(scene: bpy.types.Scene, index: int) -> bpy.types.Object:
+def _prototype(scene: bpy.types.Scene, index: int, materials: dict) -> bpy.types.Object:
     """Prototype object ``index`` of :data:`PROTO_NAMES` (hidden: only instances render)."""
     n_full = len(core_scatter.KINDS) * core_scatter.VARIANTS
     standin = index >= n_full
@@ -109,8 +109,9 @@ def build_scatter(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
     mod = ob.modifiers.get("CI Scatter") or ob.modifiers.new("CI Scatter", "NODES")
     mod.node_group = group
     items = group.interface.items_tree
+    materials = {key: _material(key) for key in MATERIALS}
     for i, name in enumerate(PROTO_NAMES):
-        compat.set_modifier_input(mod, items[name].identifier, _prototype(scene, i))
+        compat.set_modifier_input(mod, items[name].identifier, _prototype(scene, i, materials))
     write_points(ob, candidates(scene, maps))
 
 
@@ -127,8 +128,8 @@ def candidates(
     """All scatter points before culling, from the settings stored on the scatter object.
 
     Without ``maps`` the terrain is read back from the terrain mesh's point attributes
-    (``height``, ``slope``, ``land``, ``coast_distance``, ``flow``, ``sediment``), so re-culling for other frames needs no
-    regeneration.
+    (``height``, ``slope``, ``land``, ``coast_distance``, ``flow``, ``sediment``), so
+    re-culling for other frames needs no regeneration.
     """
     ob = collections.find_object(scene, ROLE)
     if maps is None:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from chance_island_addon.core import gimbal, scatter, staging
+from chance_island_addon.core import gimbal, plants, scatter, staging
 from chance_island_addon.core.frustum import Frustum, aabbs_in_any, spheres_in_any
 from chance_island_addon.core.terrain import TerrainParams, generate_terrain
 
@@ -218,26 +218,36 @@ def test_scatter_is_deterministic_masked_and_scales_with_density(maps):
     a = scatter.scatter_points(maps, p, 7)
     b = scatter.scatter_points(maps, p, 7)
     np.testing.assert_array_equal(a.positions, b.positions)
-    assert len(a) > 100 and set(np.unique(a.kind)) == {0, 1}
-    # Only on land, on the terrain surface (sunk by a fraction of the size).
+    assert len(a) > 100 and set(np.unique(a.kind)) == set(range(len(scatter.KINDS)))
+    # Only on land, set into the terrain surface (by at most the instance's size).
     assert (scatter.sample_grid(maps, maps.land, a.positions[:, :2]) > 0.99).all()
     ground = scatter.sample_grid(maps, maps.heights, a.positions[:, :2])
     assert np.all(a.positions[:, 2] <= ground) and np.all(a.positions[:, 2] > ground - a.scale)
-    # Rocks on steep or high ground, bushes on the gentler, lower land.
+    # Rocks on steep or high ground or by the shore; vegetation below the high ground.
     top = maps.heights.max()
     slope = scatter.sample_grid(maps, maps.slope, a.positions[:, :2])
-    rocks, bushes = a.kind == 0, a.kind == 1
-    assert np.all((slope[rocks] > 0.25) | (ground[rocks] > 0.55 * top))
-    assert np.all(ground[bushes] < 0.6 * top)
+    coast = scatter.sample_grid(maps, maps.coast_distance, a.positions[:, :2])
+    rocks = a.kind == 0
+    beach = maps.params.beach_width
+    assert np.all(
+        (slope[rocks] > np.tan(np.radians(22)))
+        | (ground[rocks] > 0.55 * top)
+        | (coast[rocks] < 1.5 * beach)
+    )
+    assert np.all(ground[a.kind == scatter.KINDS.index("bush")] < 0.7 * top)
     half = scatter.scatter_points(maps, scatter.ScatterParams(density=1.0), 7)
     assert len(half) / len(a) == pytest.approx(0.5, rel=0.15)
     assert len(scatter.scatter_points(maps, scatter.ScatterParams(density=0.0), 7)) == 0
 
 
 def test_prototype_meshes_fit_the_unit_sphere():
-    for verts, faces in (scatter.rock_mesh(), scatter.bush_mesh()):
-        assert np.linalg.norm(verts, axis=1).max() == pytest.approx(1.0)
-        assert faces.min() >= 0 and faces.max() < len(verts)
+    for kind in scatter.KINDS:
+        for variant in range(scatter.VARIANTS):
+            for standin in (False, True):
+                m = plants.prototype(kind, variant, standin)
+                assert np.linalg.norm(m.verts, axis=1).max() == pytest.approx(1.0)
+                assert m.faces.min() >= 0 and m.faces.max() < len(m.verts)
+                assert len(m.slots) == len(m.faces)
 
 
 def _random_frustum(rng) -> Frustum:
