@@ -6,10 +6,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+from terrain_maps import maps as terrain_maps
 
 from chance_island_addon.core import plants, scatter
-
-from terrain_maps import maps as terrain_maps
 
 
 @pytest.fixture(scope="module")
