@@ -165,6 +165,33 @@ def bench_scene() -> dict:
     return {"work": "whole scene build", "size": params.terrain.size, "seconds": seconds}
 
 
+def bench_scatter() -> dict:
+    """The scatter step alone (candidates, prototypes, points) in a default scene."""
+    import bpy
+
+    import chance_island_addon
+    from chance_island_addon import api
+    from chance_island_addon.core.island import IslandParams
+    from chance_island_addon.scene import scatter
+
+    if not hasattr(bpy.types.Scene, "chance_island"):
+        chance_island_addon.register()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    params = IslandParams.from_values({})
+    scene = bpy.context.scene
+    api.generate_island(scene, params)
+    maps = scatter.maps_from_terrain(scene)
+    seconds = best_of(lambda: scatter.build_scatter(scene, params, maps), 3)
+    counts = scatter.candidates(scene, maps).counts()
+    return {
+        "work": "scatter build",
+        "size": params.terrain.size,
+        "seconds": seconds,
+        "instances": sum(counts.values()),
+        "note": ", ".join(f"{n} {k}" for k, n in counts.items()),
+    }
+
+
 def bench_culling(quick: bool) -> list[dict]:
     """Frustum culling: scatter instances and render time with and without it.
 
@@ -181,7 +208,11 @@ def bench_culling(quick: bool) -> list[dict]:
         chance_island_addon.register()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    size, density, frames = (64, 3.0, [1, 2]) if quick else (256, 20.0, [1, 12, 24])
+    from chance_island_addon.core.scatter import ScatterParams
+
+    # The vegetation at its default density (trees, shrubs, grass tufts, rocks).
+    density = ScatterParams().density
+    size, frames = (64, [1, 2]) if quick else (256, [1, 12, 24])
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
     scene.cycles.samples = 1 if quick else 4
@@ -217,6 +248,7 @@ def bench_culling(quick: bool) -> list[dict]:
             "instances_reference": off[0].instances_kept,
             "objects_culled": len(on[0].objects_culled),
             "frames": len(frames),
+            "density": density,
         },
         {
             "work": "culling pass",
@@ -418,18 +450,27 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
+    parser.add_argument(
+        "--only",
+        choices=("scatter",),
+        help="only these rows: scatter = scene build, scatter build, culled/unculled render",
+    )
     args = parser.parse_args(argv)
     hm_sizes = [256, 512] if args.quick else [256, 512, 1024, 2048, 4096]
     mesh_sizes = [256, 512] if args.quick else [256, 512, 1024, 2048]
 
-    rows = bench_heightmap(hm_sizes)
-    peak_size = 512 if args.quick else 4096
-    rows.append(bench_peak_memory(peak_size))
-    rows.extend(bench_mesh(mesh_sizes))
-    rows.append(bench_scene())
-    rows.extend(bench_culling(args.quick))
-    rows.extend(bench_relief(args.quick))
-    rows.extend(bench_frame(args.quick))
+    if args.only == "scatter":
+        rows = [bench_scene(), bench_scatter(), *bench_culling(args.quick)]
+    else:
+        rows = bench_heightmap(hm_sizes)
+        peak_size = 512 if args.quick else 4096
+        rows.append(bench_peak_memory(peak_size))
+        rows.extend(bench_mesh(mesh_sizes))
+        rows.append(bench_scene())
+        rows.append(bench_scatter())
+        rows.extend(bench_culling(args.quick))
+        rows.extend(bench_relief(args.quick))
+        rows.extend(bench_frame(args.quick))
     for row in rows:
         target = TARGETS.get((row["work"], row["size"]), TARGETS.get((row["work"], None)))
         if target is not None:
