@@ -52,7 +52,7 @@ def _material(key: str) -> bpy.types.Material:
 
 
 def _prototype_mesh(name: str, proto: plants.Prototype, mats: list) -> bpy.types.Mesh:
-    """A flat-shaded triangle mesh with one material slot per entry of ``mats``."""
+    """A smooth-shaded triangle mesh with one material slot per entry of ``mats``."""
     me = bpy.data.meshes.get(name)
     if me is None:
         me = bpy.data.meshes.new(name)
@@ -68,13 +68,16 @@ def _prototype_mesh(name: str, proto: plants.Prototype, mats: list) -> bpy.types
 
 
 def _prototype(scene: bpy.types.Scene, index: int, materials: dict) -> bpy.types.Object:
-    """Prototype object ``index`` of :data:`PROTO_NAMES` (hidden: only instances render)."""
+    """Prototype object ``index`` of :data:`PROTO_NAMES` (hidden: only instances render).
+
+    ``materials`` maps the keys of :data:`MATERIALS` to the materials built for this build.
+    """
     n_full = len(core_scatter.KINDS) * core_scatter.VARIANTS
     standin = index >= n_full
     k = index - n_full if standin else index // core_scatter.VARIANTS
     kind = core_scatter.KINDS[k]
     proto = plants.prototype(kind, 0 if standin else index % core_scatter.VARIANTS, standin)
-    mats = [_material("rock")] if kind == "rock" else [_material("bark"), _material("foliage")]
+    mats = [materials["rock"]] if kind == "rock" else [materials["bark"], materials["foliage"]]
     name = f"{PREFIX}Scatter {PROTO_NAMES[index]}"
     me = _prototype_mesh(name, proto, mats)
     ob = collections.ensure_object(scene, PART, PROTO_ROLES[PROTO_NAMES[index]], name, me)
