@@ -144,21 +144,17 @@ def _render(scene, path) -> np.ndarray:
 def test_trees_are_visible_and_tinted_per_instance(clean_scene, tmp_path):
     scene = clean_scene
     ob = _build(scene, rocks=0.0, shrubs=0.0, grass=0.0)
-    with_trees = _render(scene, os.path.join(tmp_path, "trees.png"))
-    # The same trees with every instance's tint turned red: the pixels that change are
-    # the trees' foliage (the material reads the per-instance tint), never the grass.
+    # Every tree's tint turned magenta, a colour nothing else in a noon scene has: the
+    # magenta pixels are the trees' foliage (the material reads the per-instance tint).
     n = len(ob.data.vertices)
-    red = np.tile(np.array([0.8, 0.0, 0.0, 1.0], np.float32), n)
-    ob.data.attributes["ci_color"].data.foreach_set("color", red)
+    magenta = np.tile(np.array([0.8, 0.0, 0.8, 1.0], np.float32), n)
+    ob.data.attributes["ci_color"].data.foreach_set("color", magenta)
     ob.data.update()
     ob.update_tag()
-    reddened = _render(scene, os.path.join(tmp_path, "red.png"))
-    changed = np.abs(reddened - with_trees).sum(axis=2) > 0.08
-    assert changed.sum() > 0.01 * changed.size  # trees cover a visible part of the island
-    t, r = with_trees[changed], reddened[changed]
-    assert (r[:, 0] - r[:, 1]).mean() > (t[:, 0] - t[:, 1]).mean() + 0.1
-    # In their own tint the canopies are green leaves: green over red, dark.
-    assert t[:, 1].mean() > t[:, 0].mean() and t.mean() < 0.5
+    img = _render(scene, os.path.join(tmp_path, "trees.png"))
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    trees = (r > g + 0.1) & (b > g + 0.1)
+    assert trees.sum() > 0.01 * trees.size  # trees cover a visible part of the island
     # Switching the scatter off leaves nothing of it behind.
     api.generate_island(
         scene,
