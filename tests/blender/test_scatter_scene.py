@@ -104,6 +104,21 @@ def test_evaluated_instances_by_kind_and_stand_ins_far_away(island):
     assert pos[:, 2].min() > 0.5
 
 
+def test_evaluated_instances_follow_the_masks(island):
+    scene, ob = island
+    names, pos, _ = _instances(ob)
+    kinds = np.array([_kind_of(n)[0] for n in names])
+    maps = scatter_scene.maps_from_terrain(scene)
+    xy = pos[:, :2].astype(float)
+    coast = core_scatter.sample_grid(maps, maps.coast_distance, xy)
+    ground = core_scatter.sample_grid(maps, maps.heights, xy)
+    beach = ob["ci_beach_width"]  # what the build used
+    assert coast[kinds == "palm"].max() < 2.5 * beach < np.median(coast)
+    assert ground[kinds == "conifer"].mean() > ground[kinds == "broadleaf"].mean() + 10.0
+    clearance = ob["ci_clearance"]
+    assert ground.min() > clearance and pos[:, 2].min() > clearance  # nothing in the sea
+
+
 def test_moving_the_camera_close_swaps_stand_ins_for_full_plants(island):
     scene, ob = island
     pts = _points(ob)
