@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python scripts/bench.py [--json] [--quick]
+    .venv/bin/python scripts/bench.py [--json] [--quick] [--only scatter]
 
 Absolute times on shared machines vary by ±20 %: compare the ratios.
 """
