@@ -555,7 +555,8 @@ def test_phong_and_gouraud_highlights_differ(clean_scene, tmp_path):
 
 
 def test_shading_switch_is_live_from_the_settings(clean_scene, tmp_path):
-    island(clean_scene, sky={"time_of_day": 12.0, "animate": False})
+    # The switch shades the terrain: no trees standing on it.
+    island(clean_scene, sky={"time_of_day": 12.0, "animate": False}, scatter={"enabled": False})
     terrain = collections.find_object(clean_scene, "terrain")
     mesh, material = terrain.data, terrain.data.materials[0]
     lit = clean_scene.chance_island.lighting
