@@ -21,6 +21,8 @@ from .drivers import set_driver
 
 WORLD_SPEC = "CI Sky"
 WORLD_NAME = f"{PREFIX}Sky"
+WORLD_MAP_RESOLUTION = 256
+"""Cycles' world importance-map size (see :func:`build_sky`)."""
 OVERCAST_PATH = 'node_tree.nodes["overcast"].outputs[0].default_value'
 """On our world: the overcast amount the weather sets (the sun's driver reads it)."""
 
@@ -44,6 +46,13 @@ def build_sky(scene: bpy.types.Scene, params: SkyParams) -> bpy.types.World:
     world = bpy.data.worlds.get(WORLD_NAME) or bpy.data.worlds.new(WORLD_NAME)
     nodes.build_world(WORLD_SPEC, world)
     scene.world = world
+    cycles_world = getattr(world, "cycles", None)  # absent when Cycles is not loaded
+    if cycles_world is not None:
+        # Cycles rebuilds the world's importance map for every frame it renders: at the
+        # automatic 1024 x 512 our procedural sky costs about 2 s a frame on the CPU, at
+        # WORLD_MAP_RESOLUTION 0.1 s. The sky is smooth; the sun and moon are lamps.
+        cycles_world.sampling_method = "MANUAL"
+        cycles_world.sample_map_resolution = WORLD_MAP_RESOLUTION
     for role, name, angle in (("sun", "Sun", 0.6), ("moon", "Moon", 0.5)):
         light = bpy.data.lights.get(f"{PREFIX}{name}")
         if light is None or light.type != "SUN":
