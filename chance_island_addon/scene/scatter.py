@@ -10,6 +10,8 @@ near the camera, the kind's low-poly stand-in beyond ``standin_distance`` plant 
 
 from __future__ import annotations
 
+import zlib
+
 import bpy
 import numpy as np
 
@@ -138,7 +140,39 @@ def candidates(
     if maps is None:
         maps = maps_from_terrain(scene)
     beach = float(ob.get("ci_beach_width", maps.params.beach_width))
-    return core_scatter.scatter_points(maps, settings(ob), int(ob["ci_seed"]), beach)
+    params, seed = settings(ob), int(ob["ci_seed"])
+    # Culling asks again right after the build (and on every re-cull): the points depend
+    # only on these settings and the terrain's maps, so reuse them while both are unchanged.
+    key = (params, seed, beach, maps.params.size, maps.params.extent, _maps_digest(maps))
+    cached = _CANDIDATES.get(ob.as_pointer())
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    pts = core_scatter.scatter_points(maps, params, seed, beach)
+    _CANDIDATES.clear()  # one island at a time: keep no stale point sets alive
+    _CANDIDATES[ob.as_pointer()] = (key, pts)
+    return pts
+
+
+_CANDIDATES: dict[int, tuple[tuple, core_scatter.ScatterPoints]] = {}
+"""Scatter object pointer → (inputs key, the points :func:`candidates` made from them)."""
+
+
+def _maps_digest(maps: TerrainMaps) -> tuple[int, ...]:
+    """CRC-32 of every map the scatter reads (float32 bytes; None for a missing map)."""
+    out = []
+    for values in (
+        maps.heights,
+        maps.slope,
+        maps.land,
+        maps.coast_distance,
+        maps.flow,
+        maps.sediment,
+    ):
+        if values is None:
+            out.append(-1)
+        else:
+            out.append(zlib.crc32(np.ascontiguousarray(values, dtype=np.float32).data))
+    return tuple(out)
 
 
 def maps_from_terrain(scene: bpy.types.Scene) -> TerrainMaps:

@@ -172,9 +172,9 @@ def rss_bytes() -> int:
 
 
 def test_regenerating_fifty_times_keeps_memory_and_data_flat(clean_scene):
-    # Culling costs most of a small generation and is not what this test is about.
-    props = bpy.ops.chance_island.generate.get_rna_type().properties
-    fast = {"camera_culling": False} if "camera_culling" in props else {}
+    # Culling and erosion (numpy on fixed grids) cost most of a small generation and are
+    # not what this test is about: Blender data that leaks or piles up.
+    fast = {"camera_culling": False, "erosion_iterations": 0}
     for seed in range(5):  # warm up caches and allocator pools
         bpy.ops.chance_island.generate(size=96, seed=seed, **fast)
     counts = transaction.scene_fingerprint(clean_scene)["counts"]

@@ -112,7 +112,8 @@ def test_regenerating_twenty_times_leaks_nothing_and_spares_user_data(clean_scen
     bpy.ops.chance_island.generate(size=32, seed=0)
     before = data_counts()
     for seed in range(1, 21):
-        bpy.ops.chance_island.generate(size=32 + 8 * (seed % 3), seed=seed)
+        # Erosion is numpy on fixed grids: not what leaks would come from.
+        bpy.ops.chance_island.generate(size=32 + 8 * (seed % 3), seed=seed, erosion_iterations=0)
     assert data_counts() == before
     assert bpy.data.objects.get("UserObject") is user
     assert tuple(user.location) == (1.0, 2.0, 3.0)
