@@ -12,6 +12,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from pixels import image_pixels  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCRIPT = os.path.join(ROOT, "scripts", "render.py")
 
@@ -27,16 +29,7 @@ def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
 
 
 def load_pixels(path: str, non_color: bool = False) -> np.ndarray:
-    img = bpy.data.images.load(path, check_existing=False)
-    try:
-        if non_color:
-            img.colorspace_settings.name = "Non-Color"
-        w, h = img.size
-        px = np.empty(w * h * 4, dtype=np.float32)
-        img.pixels.foreach_get(px)
-        return px.reshape(h, w, 4)
-    finally:
-        bpy.data.images.remove(img)
+    return image_pixels(path, non_color)
 
 
 def test_cli_renders_island_visible_against_sea(tmp_path):

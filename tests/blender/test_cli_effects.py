@@ -11,6 +11,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from pixels import image_pixels  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCRIPT = os.path.join(ROOT, "scripts", "render.py")
 BASE = ("--size", "40", "--seed", "2", "--engine", "cycles", "--samples", "1")
@@ -23,12 +25,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
 
 
 def pixels(path) -> np.ndarray:
-    img = bpy.data.images.load(str(path), check_existing=False)
-    px = np.empty(len(img.pixels), dtype=np.float32)
-    img.pixels.foreach_get(px)
-    w, h = img.size
-    bpy.data.images.remove(img)
-    return px.reshape(h, w, 4)
+    return image_pixels(path)
 
 
 def test_effects_flag_greyscale_and_none(tmp_path):

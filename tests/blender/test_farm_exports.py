@@ -14,6 +14,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from pixels import image_pixels  # noqa: E402
+
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import export, presets  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
@@ -34,15 +36,7 @@ def run_cli(*args, cwd=ROOT):
 
 def blender_pixels(path: str) -> np.ndarray:
     """Pixels as Blender reads the file (rows bottom-up), Non-Color, float."""
-    img = bpy.data.images.load(path, check_existing=False)
-    try:
-        img.colorspace_settings.name = "Non-Color"
-        w, h = img.size
-        px = np.empty(w * h * 4, dtype=np.float32)
-        img.pixels.foreach_get(px)
-        return px.reshape(h, w, 4)
-    finally:
-        bpy.data.images.remove(img)
+    return image_pixels(path, non_color=True)
 
 
 def test_panel_exports_every_format_and_they_read_back(clean_scene, tmp_path):

@@ -12,6 +12,7 @@ bpy = pytest.importorskip("bpy")
 
 from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
 from mathutils import Vector  # noqa: E402
+from pixels import image_pixels  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import staging  # noqa: E402
@@ -131,12 +132,7 @@ def _render(scene, path, samples=1):
     scene.render.image_settings.file_format = "OPEN_EXR" if str(path).endswith("exr") else "PNG"
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True)
-    img = bpy.data.images.load(str(path))
-    w, h = img.size
-    px = np.empty(w * h * 4, np.float32)
-    img.pixels.foreach_get(px)
-    bpy.data.images.remove(img)
-    return px.reshape(h, w, 4)
+    return image_pixels(path)
 
 
 def _sky_band(scene, path) -> np.ndarray:

@@ -12,6 +12,7 @@ bpy = pytest.importorskip("bpy")
 
 from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
 from mathutils import Euler, Matrix, Vector  # noqa: E402
+from pixels import image_pixels  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import gimbal, staging  # noqa: E402
@@ -372,12 +373,7 @@ def _render(scene, path, seed: int = 0, samples: int = 2) -> np.ndarray:
     scene.render.filepath = path
     scene.render.image_settings.file_format = "PNG"
     bpy.ops.render.render(write_still=True)
-    img = bpy.data.images.load(path)
-    px = np.empty(img.size[0] * img.size[1] * 4, np.float32)
-    img.pixels.foreach_get(px)
-    w, h = img.size
-    bpy.data.images.remove(img)
-    return px.reshape(h, w, 4)[..., :3]
+    return image_pixels(path)[..., :3]
 
 
 def test_render_with_culling_matches_render_without(clean_scene, tmp_path):

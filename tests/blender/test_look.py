@@ -15,6 +15,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from pixels import image_pixels  # noqa: E402
+
 from chance_island_addon import api, nodes  # noqa: E402
 from chance_island_addon.core import lighting as ref  # noqa: E402
 from chance_island_addon.core import sky as core_sky  # noqa: E402
@@ -46,12 +48,7 @@ def render(scene, path, engine="CYCLES", exr=False, samples=1):
     scene.render.image_settings.file_format = "OPEN_EXR" if exr else "PNG"
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True)
-    img = bpy.data.images.load(str(path))
-    w, h = img.size
-    px = np.empty(w * h * 4, np.float32)
-    img.pixels.foreach_get(px)
-    bpy.data.images.remove(img)
-    return px.reshape(h, w, 4)
+    return image_pixels(path)
 
 
 # ------------------------------------------------------------------------- sky

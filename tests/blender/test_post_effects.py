@@ -15,6 +15,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from pixels import image_pixels  # noqa: E402
+
 from chance_island_addon import api, compat  # noqa: E402
 from chance_island_addon.core import effects as fx  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
@@ -63,13 +65,9 @@ def render(scene, path) -> np.ndarray:
     """Render the scene's current frame to ``path`` and return its RGBA pixels (H, W, 4)."""
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True, scene=scene.name)
-    img = bpy.data.images.load(str(path))
-    buf = np.empty(len(img.pixels), dtype=np.float32)
-    img.pixels.foreach_get(buf)
-    w, h = img.size
-    bpy.data.images.remove(img)
+    px = image_pixels(path)
     os.remove(path)
-    return buf.reshape(h, w, 4).astype(float)
+    return px.astype(float)
 
 
 @pytest.fixture
@@ -297,11 +295,7 @@ def _rain_layer_image(scene, tmp_path):
     tree.links.new(rl.outputs["Image"], out.inputs["Image"])
     result = render(scene, tmp_path / "on.exr")
     path = next(str(tmp_path / p) for p in os.listdir(tmp_path) if p.startswith("rainlayer"))
-    img = bpy.data.images.load(path)
-    buf = np.empty(len(img.pixels), dtype=np.float32)
-    img.pixels.foreach_get(buf)
-    bpy.data.images.remove(img)
-    return result, buf.reshape(result.shape)[..., :3].mean(axis=-1)
+    return result, image_pixels(path).reshape(result.shape)[..., :3].mean(axis=-1)
 
 
 RAIN = {

@@ -9,6 +9,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from pixels import image_pixels  # noqa: E402
+
 from chance_island_addon.core import presets  # noqa: E402
 from chance_island_addon.ui import presets as ui_presets  # noqa: E402
 
@@ -81,11 +83,7 @@ def render(scene, path):
     scene.cycles.device = "CPU"
     scene.render.filepath = path
     bpy.ops.render.render(write_still=True)
-    img = bpy.data.images.load(path, check_existing=False)
-    px = np.empty(img.size[0] * img.size[1] * 4, dtype=np.float32)
-    img.pixels.foreach_get(px)
-    bpy.data.images.remove(img)
-    return px
+    return image_pixels(path).ravel()
 
 
 def test_unregister_with_island_leaves_scene_renderable(clean_scene, addon, tmp_path):

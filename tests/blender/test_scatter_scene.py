@@ -10,6 +10,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from pixels import image_pixels  # noqa: E402
+
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import scatter as core_scatter  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
@@ -148,12 +150,7 @@ def _render(scene, path) -> np.ndarray:
     scene.render.filepath = path
     scene.render.image_settings.file_format = "PNG"
     bpy.ops.render.render(write_still=True)
-    img = bpy.data.images.load(path)
-    px = np.empty(img.size[0] * img.size[1] * 4, np.float32)
-    img.pixels.foreach_get(px)
-    w, h = img.size
-    bpy.data.images.remove(img)
-    return px.reshape(h, w, 4)[..., :3]
+    return image_pixels(path)[..., :3]
 
 
 def test_trees_are_visible_and_tinted_per_instance(clean_scene, tmp_path):

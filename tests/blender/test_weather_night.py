@@ -15,6 +15,7 @@ bpy = pytest.importorskip("bpy")
 
 from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
 from mathutils import Vector  # noqa: E402
+from pixels import image_pixels  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import rain as core_rain  # noqa: E402
@@ -61,12 +62,7 @@ def _render(scene, path, render_scene=None) -> np.ndarray:
     target.render.image_settings.file_format = "PNG"
     target.render.filepath = str(path)
     bpy.ops.render.render(write_still=True, scene=target.name)
-    img = bpy.data.images.load(str(path))
-    w, h = img.size
-    px = np.empty(w * h * 4, np.float32)
-    img.pixels.foreach_get(px)
-    bpy.data.images.remove(img)
-    return px.reshape(h, w, 4)[::-1, :, :3]
+    return image_pixels(path)[::-1, :, :3]
 
 
 def _land_pixels(scene) -> np.ndarray:
