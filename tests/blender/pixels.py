@@ -1,4 +1,4 @@
-"""Reading rendered images back as pixels, for the tests that look at renders."""
+"""Rendering with Cycles and reading the images back as pixels, for the tests that look."""
 
 from __future__ import annotations
 
@@ -28,3 +28,31 @@ def image_pixels(path: str | os.PathLike, non_color: bool = False) -> np.ndarray
         return px.reshape(h, w, 4)
     finally:
         bpy.data.images.remove(img)
+
+
+def render_cycles(
+    scene: bpy.types.Scene, path: str | os.PathLike, samples: int = 1, seed: int | None = None
+) -> np.ndarray:
+    """Render ``scene`` with Cycles on the CPU, undenoised, and return :func:`image_pixels`.
+
+    Parameters
+    ----------
+    scene:
+        The scene (its resolution and camera as they are).
+    path:
+        Where the image goes: ``.exr`` writes OpenEXR, anything else PNG.
+    samples:
+        Samples per pixel.
+    seed:
+        Cycles' sampling seed; None keeps the scene's.
+    """
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = samples
+    scene.cycles.use_denoising = False
+    scene.cycles.device = "CPU"
+    if seed is not None:
+        scene.cycles.seed = seed
+    scene.render.image_settings.file_format = "OPEN_EXR" if str(path).endswith("exr") else "PNG"
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    return image_pixels(path)

@@ -12,7 +12,7 @@ bpy = pytest.importorskip("bpy")
 
 from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
 from mathutils import Vector  # noqa: E402
-from pixels import image_pixels  # noqa: E402
+from pixels import render_cycles  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import staging  # noqa: E402
@@ -125,14 +125,7 @@ def test_low_camera_sees_sea_up_to_the_horizon_in_a_render(clean_scene, tmp_path
 
 
 def _render(scene, path, samples=1):
-    scene.render.engine = "CYCLES"
-    scene.cycles.samples = samples
-    scene.cycles.use_denoising = False
-    scene.cycles.device = "CPU"
-    scene.render.image_settings.file_format = "OPEN_EXR" if str(path).endswith("exr") else "PNG"
-    scene.render.filepath = str(path)
-    bpy.ops.render.render(write_still=True)
-    return image_pixels(path)
+    return render_cycles(scene, path, samples)
 
 
 def _sky_band(scene, path) -> np.ndarray:

@@ -12,7 +12,7 @@ bpy = pytest.importorskip("bpy")
 
 from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
 from mathutils import Euler, Matrix, Vector  # noqa: E402
-from pixels import image_pixels  # noqa: E402
+from pixels import render_cycles  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import gimbal, staging  # noqa: E402
@@ -365,15 +365,7 @@ def test_still_camera_culls_with_one_frustum_and_no_frame_walk(clean_scene):
 
 
 def _render(scene, path, seed: int = 0, samples: int = 2) -> np.ndarray:
-    scene.render.engine = "CYCLES"
-    scene.cycles.samples = samples
-    scene.cycles.use_denoising = False
-    scene.cycles.device = "CPU"
-    scene.cycles.seed = seed
-    scene.render.filepath = path
-    scene.render.image_settings.file_format = "PNG"
-    bpy.ops.render.render(write_still=True)
-    return image_pixels(path)[..., :3]
+    return render_cycles(scene, path, samples, seed)[..., :3]
 
 
 def test_render_with_culling_matches_render_without(clean_scene, tmp_path):

@@ -10,7 +10,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from pixels import image_pixels  # noqa: E402
+from pixels import render_cycles  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import scatter as core_scatter  # noqa: E402
@@ -141,16 +141,8 @@ def test_moving_the_camera_close_swaps_stand_ins_for_full_plants(island):
 
 
 def _render(scene, path) -> np.ndarray:
-    scene.render.engine = "CYCLES"
-    scene.cycles.samples = 4
-    scene.cycles.use_denoising = False
-    scene.cycles.device = "CPU"
-    scene.cycles.seed = 0
     scene.render.resolution_x, scene.render.resolution_y = 160, 90
-    scene.render.filepath = path
-    scene.render.image_settings.file_format = "PNG"
-    bpy.ops.render.render(write_still=True)
-    return image_pixels(path)[..., :3]
+    return render_cycles(scene, path, samples=4, seed=0)[..., :3]
 
 
 def test_trees_are_visible_and_tinted_per_instance(clean_scene, tmp_path):
