@@ -264,15 +264,26 @@ def test_waves_move_and_match_reference(clean_scene):
     assert np.abs(co3[:, 2]).max() < 1e-6
 
 
-def test_water_ripples_scroll_and_depth_colours(clean_scene, tmp_path):
-    island(
-        clean_scene,
+def _sea_from_above(scene, size, **water):
+    """The test island at 11 h with still waves, only the sea rendered, seen from above.
+
+    Returns the map's extent and its heightmap (``[iy, ix]``, for :func:`_cells`).
+    """
+    from chance_island_addon.core.terrain import generate_terrain
+
+    params = island(
+        scene,
         sky={"time_of_day": 11.0, "animate": False},
-        water={"resolution": 64, "wave_height": 0.0},
+        water={"resolution": 64, "wave_height": 0.0, **water},
     )
-    extent = _top_down(clean_scene, 64)
-    for ob in clean_scene.objects:
+    extent = _top_down(scene, size)
+    for ob in scene.objects:
         ob.hide_render = ob.get("ci_role") not in ("sea", "sun", "camera")
+    return extent, generate_terrain(params.terrain).heights
+
+
+def test_water_ripples_scroll_and_depth_colours(clean_scene, tmp_path):
+    extent, h = _sea_from_above(clean_scene, 64)
     a = render(clean_scene, tmp_path / "w1.exr", exr=True)[..., :3]
     clean_scene.frame_set(40)
     b = render(clean_scene, tmp_path / "w2.exr", exr=True)[..., :3]
@@ -280,10 +291,6 @@ def test_water_ripples_scroll_and_depth_colours(clean_scene, tmp_path):
     # brightness (relative: the sky's strength sets how bright the reflection is).
     assert np.abs(a - b).mean() > 0.02 * a.mean(), (np.abs(a - b).mean(), a.mean())
     # Depth colour: water over the shelf next to the coast is greener than the open sea.
-    from chance_island_addon.core.terrain import generate_terrain
-
-    maps = generate_terrain(IslandParams.from_values({"terrain": {"size": 64, "seed": 3}}).terrain)
-    h = maps.heights
     rows, cols = _cells(h, 64, (h < -0.3) & (h > -2.0))
     deep_r, deep_c = _cells(h, 64, h < -30.0)  # beyond the shelf (open sea: -40 m)
     assert rows.size and deep_r.size
@@ -299,19 +306,8 @@ def test_water_ripples_scroll_and_depth_colours(clean_scene, tmp_path):
 
 
 def test_shore_foam_whitens_the_waterline_and_drifts(clean_scene, tmp_path):
-    island(
-        clean_scene,
-        sky={"time_of_day": 11.0, "animate": False},
-        # Fast ripples: the lace drifts several of its cells in 40 frames.
-        water={"resolution": 64, "wave_height": 0.0, "normal_strength": 0.0, "ripple_speed": 8.0},
-    )
-    _top_down(clean_scene, 64)
-    for ob in clean_scene.objects:
-        ob.hide_render = ob.get("ci_role") not in ("sea", "sun", "camera")
-    from chance_island_addon.core.terrain import generate_terrain
-
-    h = generate_terrain(IslandParams.from_values({"terrain": {"size": 64, "seed": 3}}).terrain)
-    heights = h.heights
+    # Fast ripples: the lace drifts several of its cells in 40 frames.
+    _, heights = _sea_from_above(clean_scene, 64, normal_strength=0.0, ripple_speed=8.0)
     band = _cells(heights, 64, (heights < -0.05) & (heights > -0.6))
     deep = _cells(heights, 64, heights < -30.0)
     assert band[0].size > 10 and deep[0].size
@@ -346,19 +342,7 @@ def test_sea_depth_colour_shows_no_texel_lattice(clean_scene, tmp_path):
     Linear sampling has a kink at every texel centre: its second difference spikes
     there, which EEVEE shows as a grid of lines on the shallow sea.
     """
-    island(
-        clean_scene,
-        sky={"time_of_day": 11.0, "animate": False},
-        water={"resolution": 64, "wave_height": 0.0, "normal_strength": 0.0, "foam": 0.0},
-    )
-    extent = _top_down(clean_scene, 128)
-    for ob in clean_scene.objects:
-        ob.hide_render = ob.get("ci_role") not in ("sea", "sun", "camera")
-    from chance_island_addon.core.terrain import generate_terrain
-
-    heights = generate_terrain(
-        IslandParams.from_values({"terrain": {"size": 64, "seed": 3}}).terrain
-    ).heights
+    extent, heights = _sea_from_above(clean_scene, 128, normal_strength=0.0, foam=0.0)
     n = heights.shape[0]  # the depth image has one texel per cell here
     texel = extent / n
     # Eight texels across, centred on a texel corner of the shallow shelf.
