@@ -64,6 +64,7 @@ def generate_island(
     scene: bpy.types.Scene,
     params: IslandParams,
     progress: ProgressFn | None = None,
+    maps: TerrainMaps | None = None,
 ) -> GenerationReport:
     """Build (or rebuild) the island of ``scene`` from ``params``.
 
@@ -80,6 +81,9 @@ def generate_island(
         Validated settings of every part.
     progress:
         Optional ``progress(fraction, stage)`` callback.
+    maps:
+        The heightmap of ``params.terrain``, when it was computed elsewhere (the command
+        line computes it in a worker process while Blender starts); None computes it.
 
     Returns
     -------
@@ -88,11 +92,12 @@ def generate_island(
     Raises
     ------
     ValueError, MemoryError
-        Bad parameters or a size too large for this machine (nothing changed).
+        Bad parameters, ``maps`` of other terrain settings, or a size too large for this
+        machine (nothing changed).
     GenerationError
         A build step failed (the previous island was restored).
     """
-    build = IslandBuild(scene, params, progress=progress)
+    build = IslandBuild(scene, params, progress=progress, maps=maps)
     for _ in build.stages():
         pass
     assert build.report is not None
@@ -129,6 +134,8 @@ class IslandBuild:
         Compute the heightmap in a worker thread.
     poll:
         With ``threaded``, seconds each resume waits for the worker before yielding.
+    maps:
+        A heightmap of ``params.terrain`` computed elsewhere, used instead of computing it.
     """
 
     HEIGHTMAP_SHARE = 0.8
@@ -141,8 +148,10 @@ class IslandBuild:
         progress: ProgressFn | None = None,
         threaded: bool = False,
         poll: float = 0.05,
+        maps: TerrainMaps | None = None,
     ) -> None:
         self.scene = scene
+        self._given_maps = maps
         self.params = params
         self.progress = progress
         self.threaded = threaded
@@ -165,6 +174,11 @@ class IslandBuild:
 
     def _heightmap(self) -> Iterator[tuple[float, str]]:
         share = self.HEIGHTMAP_SHARE
+        if self._given_maps is not None:
+            if self._given_maps.params != self.params.terrain:
+                raise ValueError("the given heightmap was made with other terrain settings")
+            self._maps = self._given_maps
+            return
         if not self.threaded:
             self._maps = generate_terrain(
                 self.params.terrain, progress=lambda f, s: self._report(share * f, s)
@@ -226,7 +240,7 @@ class IslandBuild:
             culling.store_settings(
                 scene, params.camera.culling, params.camera.cull_margin * params.terrain.extent
             )
-            cull.append(cull_for_frames(scene))
+            cull.append(culling.cull_for_frames(scene, maps=maps))
 
         steps.append(("culling", cull_step))
         steps.append(("packing images", _finish_scene))

@@ -26,6 +26,7 @@ from typing import Any
 
 import bpy
 
+from . import node_cache
 from .core import node_spec as ns
 from .core.node_spec import NodeSpecError
 
@@ -390,6 +391,9 @@ class _Builder:
 
     def __init__(self, directory: str | None):
         self.directory = directory or spec_dir()
+        # Only trees of the shipped specs are cached (node_cache): other folders are
+        # tests and work in progress.
+        self.cached = os.path.normpath(self.directory) == spec_dir()
         self._specs: dict[str, dict] | None = None
         self.stack: list[str] = []
 
@@ -412,24 +416,33 @@ class _Builder:
             raise NodeSpecError(f"group cycle: {' -> '.join([*self.stack, name])}", source=src)
         self.stack.append(name)
         try:
-            # Dependencies first: even when this group is current, a group it uses may
-            # have changed on disk and must be rebuilt (in place, so we keep pointing at it).
-            for dep in ns.dependencies(spec):
-                if dep in self.specs():
-                    self.group(self.specs()[dep])
             tree = bpy.data.node_groups.get(name)
+            if tree is None and not force and self.cached:
+                tree = node_cache.load_group(spec)
+            # Dependencies next: even when this group is current, a group it uses may
+            # have changed on disk and must be rebuilt (in place, so we keep pointing at it).
+            self.dependencies(spec)
             if not force and is_current(tree, spec):
                 return tree
             if tree is not None and tree.bl_idname != spec["tree_type"]:
                 # Another kind of tree holds the name; it cannot be rebuilt in place.
                 tree.name = f"{name} (old {tree.bl_idname})"
                 tree = None
-            if tree is None:
+            created = tree is None
+            if created:
                 tree = bpy.data.node_groups.new(name, spec["tree_type"])
             self.fill(tree, spec)
+            if created and self.cached:
+                node_cache.store(tree, spec)
             return tree
         finally:
             self.stack.pop()
+
+    def dependencies(self, spec: dict) -> None:
+        """Build (or reuse) the groups that ``spec``'s group nodes use."""
+        for dep in ns.dependencies(spec):
+            if dep in self.specs():
+                self.group(self.specs()[dep])
 
     def resolve_id(self, collection: str, name: str):
         if collection == "node_groups" and name in self.specs():
@@ -447,9 +460,7 @@ class _Builder:
                 source=src,
             )
         # Build dependencies before clearing: a failure there leaves the tree untouched.
-        for dep in ns.dependencies(norm):
-            if dep in self.specs():
-                self.group(self.specs()[dep])
+        self.dependencies(norm)
         if norm.get("target", "group") == "group":
             _sync_interface(tree, norm.get("interface", []), src)
         tree.nodes.clear()
@@ -820,7 +831,15 @@ def _build_owner(kind: str, spec_or_name, owner, directory, force):
     if owner.node_tree is None:  # only for data made with use_nodes off in old files
         owner.use_nodes = True
     if force or not is_current(owner.node_tree, spec):
-        _Builder(directory).fill(owner.node_tree, spec)
+        builder = _Builder(directory)
+        unused = owner.users == 0
+        if not force and builder.cached:
+            owner = node_cache.load_owner(kind, spec, owner) or owner
+            builder.dependencies(spec)  # groups that came along may be older than their specs
+        if force or not is_current(owner.node_tree, spec):
+            builder.fill(owner.node_tree, spec)
+            if unused and builder.cached:
+                node_cache.store(owner, spec)
     return owner
 
 
@@ -847,6 +866,8 @@ def build_material(
     Returns
     -------
     bpy.types.Material
+        Use this, not ``material``: an unused ``material`` may be replaced by the same
+        tree appended from the node cache (same name, see :mod:`.node_cache`).
     """
     return _build_owner("material", spec_or_name, material, directory, force)
 
@@ -874,6 +895,8 @@ def build_world(
     Returns
     -------
     bpy.types.World
+        Use this, not ``world``: an unused ``world`` may be replaced by the same tree
+        appended from the node cache (same name, see :mod:`.node_cache`).
     """
     return _build_owner("world", spec_or_name, world, directory, force)
 

@@ -439,7 +439,80 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
     return out
 
 
+def _heightmap_worker(terrain, conn) -> None:
+    """Worker process: compute the heightmap of ``terrain`` and send it back on ``conn``."""
+    try:
+        from chance_island_addon.core.terrain import generate_terrain
+
+        t0 = time.perf_counter()
+        maps = generate_terrain(terrain)
+        conn.send(("maps", maps, time.perf_counter() - t0))
+    except BaseException as err:  # handed to the parent, raised there
+        conn.send(("error", err, 0.0))
+    finally:
+        conn.close()
+
+
+def start_heightmap_worker(terrain):
+    """Start computing the heightmap in a worker process, to overlap Blender's start-up.
+
+    ``import bpy`` takes most of a second on one core; the heightmap (numpy, no bpy)
+    takes about half a second at 1024² and can use another core meanwhile. Inside the
+    ``blender`` binary (bpy is already up), with ``CHANCE_ISLAND_HEIGHTMAP_WORKER=0``, or
+    where no worker process can start, there is nothing to overlap: None, and the island
+    computes its heightmap itself as before.
+
+    Returns
+    -------
+    tuple of (multiprocessing.Process, Connection) or None
+    """
+    if "bpy" in sys.modules or os.environ.get("CHANCE_ISLAND_HEIGHTMAP_WORKER") == "0":
+        return None
+    import multiprocessing
+
+    # fork on Linux: the worker starts at once with numpy and the core already imported
+    # (it runs numpy only: no BLAS, no bpy, no threads of its own). spawn elsewhere.
+    method = "fork" if sys.platform.startswith("linux") else "spawn"
+    sys.stdout.flush()  # a forked worker must not print our buffered lines a second time
+    sys.stderr.flush()
+    try:
+        context = multiprocessing.get_context(method)
+        parent, child = context.Pipe(duplex=False)
+        process = context.Process(
+            target=_heightmap_worker, args=(terrain, child), name="ci-heightmap", daemon=True
+        )
+        process.start()
+        child.close()
+        return process, parent
+    except (OSError, RuntimeError, ValueError, AttributeError, TypeError) as err:
+        print(f"render.py: no heightmap worker ({err}); computing it in this process")
+        return None
+
+
+def finish_heightmap_worker(worker):
+    """The worker's ``(maps, seconds)``; None when it died (the island computes its own).
+
+    Errors of the heightmap itself (bad settings, too large for the memory) are raised
+    here as they would be in this process.
+    """
+    if worker is None:
+        return None
+    process, conn = worker
+    try:
+        kind, value, seconds = conn.recv()
+    except (EOFError, OSError) as err:
+        print(f"render.py: the heightmap worker failed ({err!r}); computing it in this process")
+        return None
+    finally:
+        conn.close()
+        process.join()
+    if kind == "error":
+        raise value
+    return value, seconds
+
+
 def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
+    worker = start_heightmap_worker(params.terrain)
     import bpy
 
     import chance_island_addon
@@ -458,15 +531,20 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
     history = tempfile.mkdtemp(prefix="ci_trail_")
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
-    report = api.generate_island(scene, params)
+    computed = finish_heightmap_worker(worker)
+    report = api.generate_island(scene, params, maps=computed[0] if computed else None)
     api.apply_look(scene)
     terrain = params.terrain
     print(
         f"render.py: seed {terrain.seed}, size {terrain.size}x{terrain.size}, "
         f"land {report.land_fraction:.1%}"
     )
+    if computed:
+        report.timings["heightmap"] = computed[1]
     for stage, seconds in report.timings.items():
-        print(f"render.py: {stage}: {seconds:.3f} s")
+        worker_made = computed and stage == "heightmap"
+        where = " (worker process, while Blender started)" if worker_made else ""
+        print(f"render.py: {stage}: {seconds:.3f} s{where}")
 
     exports = exports or {}
     # --- frustum culling for the frames actually rendered (hierarchy issue) ---------

@@ -289,7 +289,8 @@ def _mountain_centre(maps: TerrainMaps, bounds: IslandBounds) -> tuple[float, fl
     cell = maps.cell_size
     ix0 = (bounds.centre[0] + extent / 2) / cell
     iy0 = (bounds.centre[1] + extent / 2) / cell
-    yy, xx = np.mgrid[0:n, 0:n]
+    # Broadcast axes, not an index grid: the same values without two n×n int arrays.
+    yy, xx = np.arange(n)[:, None], np.arange(n)[None, :]
     # Mountainous land, weighted towards the middle: the best spot within ~ half the radius.
     dist = np.hypot(xx - ix0, yy - iy0) * cell
     score = np.where(maps.land > 0.5, maps.mountain + 0.5 * h / max(h.max(), 1e-6), -1.0)

@@ -256,6 +256,10 @@ def load_specs(directory: str) -> dict[str, dict[str, Any]]:
             )
         specs[spec["name"]] = spec
     _SPEC_CACHE[directory] = (signature, specs)
+    _SHARED_SPECS.clear()  # the specs were read again: forget the old dicts and hashes
+    _HASH_MEMO.clear()
+    for held in _SPEC_CACHE.values():
+        _SHARED_SPECS.update({id(spec): spec for spec in held[1].values()})
     return dict(specs)
 
 
@@ -723,8 +727,22 @@ def spec_hash(spec: Mapping[str, Any]) -> str:
     Formatting, key order inside objects, metadata keys and int/float spelling do not
     change it; any change of content does.
     """
+    # The specs load_specs keeps (and hands out, shared, until their files change) are
+    # hashed once: every build checks the stamps of every tree against them, and
+    # normalising a big spec takes milliseconds. Any other dict is hashed every time.
+    shared = _SHARED_SPECS.get(id(spec)) is spec
+    if shared and id(spec) in _HASH_MEMO:
+        return _HASH_MEMO[id(spec)]
     text = json.dumps(_hash_form(normalize_spec(spec)), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    if shared:
+        _HASH_MEMO[id(spec)] = digest
+    return digest
+
+
+_SHARED_SPECS: dict[int, Mapping[str, Any]] = {}
+"""id → spec, for the specs held by load_specs' cache (their ids stay valid while held)."""
+_HASH_MEMO: dict[int, str] = {}
 
 
 def _dump(value: Any, indent: int, width: int, used: int = 0) -> str:

@@ -29,6 +29,7 @@ import bpy
 import numpy as np
 
 from ..core.frustum import Frustum, aabbs_in_any, blender_fov_y, spheres_in_any
+from ..core.terrain import TerrainMaps
 from . import collections
 from . import scatter as scatter_scene
 
@@ -208,7 +209,11 @@ def _cull_still(
     return frustum, seen
 
 
-def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None) -> CullReport:
+def cull_for_frames(
+    scene: bpy.types.Scene,
+    frames: Iterable[int] | None = None,
+    maps: TerrainMaps | None = None,
+) -> CullReport:
     """Cull the island for the frames that will be rendered.
 
     Parameters
@@ -217,6 +222,9 @@ def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None)
         A scene with an island and a camera.
     frames:
         The frames to render; default the scene's frame range.
+    maps:
+        The terrain maps the island was just built from (the scatter's candidates are
+        then not read back from the terrain mesh); None reads them back.
 
     Returns
     -------
@@ -236,7 +244,7 @@ def cull_for_frames(scene: bpy.types.Scene, frames: Iterable[int] | None = None)
             del ob[CULLED_KEY]
 
     scatter_ob = collections.find_object(scene, scatter_scene.ROLE)
-    pts = scatter_scene.candidates(scene) if scatter_ob is not None else None
+    pts = scatter_scene.candidates(scene, maps) if scatter_ob is not None else None
     total = len(pts) if pts is not None else 0
 
     if not enabled or not frame_list:

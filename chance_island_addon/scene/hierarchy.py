@@ -41,7 +41,7 @@ def material(kind: str) -> bpy.types.Material:
     """Our material of ``kind`` (``"metal"`` or ``"glow"``), built from its spec."""
     name, spec = MATERIALS[kind]
     mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    nodes.build_material(spec, mat)
+    mat = nodes.build_material(spec, mat)
     return mat
 
 

@@ -11,6 +11,7 @@ import zlib
 import bpy
 import numpy as np
 
+from .. import node_cache
 from ..core import normalmap
 from ..core.terrain import TerrainMaps
 from .collections import PREFIX
@@ -54,10 +55,20 @@ def ensure_normal_maps() -> list[bpy.types.Image]:
         if img is not None and img.get(STAMP) == stamp and img.packed_file is not None:
             out.append(img)
             continue
+        if img is None:
+            # The same pixels on every island: appended from the node cache when there.
+            img = node_cache.load_image(stamp, name)
+            if img is not None and img.get(STAMP) == stamp and img.packed_file is not None:
+                out.append(img)
+                continue
         rgba = normalmap.normal_map_rgba(
             size, octaves, strength, np.random.default_rng(seed), base_frequency=freq
         )
-        out.append(_packed_image(name, rgba, stamp))
+        fresh = bpy.data.images.get(name) is None
+        img = _packed_image(name, rgba, stamp)
+        if fresh:
+            node_cache.store_image(img, stamp)
+        out.append(img)
     return out
 
 

@@ -48,7 +48,7 @@ def ensure_material(kind: str) -> bpy.types.Material:
     mat = bpy.data.materials.get(name)
     if mat is None:
         mat = bpy.data.materials.new(name)
-    nodes.build_material(spec_name, mat)
+    mat = nodes.build_material(spec_name, mat)
     for node_name, image_name in IMAGES[kind].items():
         node = mat.node_tree.nodes[node_name]
         if node.image is None or node.image.name != image_name:

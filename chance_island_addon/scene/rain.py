@@ -170,7 +170,7 @@ def _setup_layers(scene: bpy.types.Scene, rain: RainParams) -> None:
     layer = rain_layer(scene)
     layer.use = rain.enabled
     void = bpy.data.worlds.get(f"{PREFIX}Rain Void") or bpy.data.worlds.new(f"{PREFIX}Rain Void")
-    nodes.build_world(VOID_SPEC, void)
+    void = nodes.build_world(VOID_SPEC, void)
     layer.world_override = void
     root = collections.island_root(scene)
     # Everything but the rain occludes it: holdout (black, alpha 0), never excluded.

@@ -10,6 +10,7 @@ near the camera, the kind's low-poly stand-in beyond ``standin_distance`` plant 
 
 from __future__ import annotations
 
+import weakref
 import zlib
 
 import bpy
@@ -49,7 +50,7 @@ LEGACY_ROLES = ("scatter_rock", "scatter_bush")
 def _material(key: str) -> bpy.types.Material:
     name, spec = MATERIALS[key]
     mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    nodes.build_material(spec, mat)
+    mat = nodes.build_material(spec, mat)
     return mat
 
 
@@ -159,6 +160,8 @@ _CANDIDATES: dict[int, tuple[tuple, core_scatter.ScatterPoints]] = {}
 
 def _maps_digest(maps: TerrainMaps) -> tuple[int, ...]:
     """CRC-32 of every map the scatter reads (float32 bytes; None for a missing map)."""
+    if _DIGEST and _DIGEST[0]() is maps:  # the build's maps, asked again by its culling
+        return _DIGEST[1]
     out = []
     for values in (
         maps.heights,
@@ -172,7 +175,12 @@ def _maps_digest(maps: TerrainMaps) -> tuple[int, ...]:
             out.append(-1)
         else:
             out.append(zlib.crc32(np.ascontiguousarray(values, dtype=np.float32).data))
-    return tuple(out)
+    _DIGEST[:] = [weakref.ref(maps), tuple(out)]
+    return _DIGEST[1]
+
+
+_DIGEST: list = []
+"""A weak reference to the last maps digested, and their digest (one island at a time)."""
 
 
 def maps_from_terrain(scene: bpy.types.Scene) -> TerrainMaps:

@@ -44,7 +44,7 @@ def build_sky(scene: bpy.types.Scene, params: SkyParams) -> bpy.types.World:
     from .. import nodes
 
     world = bpy.data.worlds.get(WORLD_NAME) or bpy.data.worlds.new(WORLD_NAME)
-    nodes.build_world(WORLD_SPEC, world)
+    world = nodes.build_world(WORLD_SPEC, world)
     scene.world = world
     cycles_world = getattr(world, "cycles", None)  # absent when Cycles is not loaded
     if cycles_world is not None:

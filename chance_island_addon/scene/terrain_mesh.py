@@ -9,6 +9,8 @@ and per-point attributes of the existing mesh: topology and UVs stay as they are
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import bpy
 import numpy as np
 
@@ -40,39 +42,60 @@ def grid_topology(n: int) -> dict[str, np.ndarray]:
         ``corner_edge`` (int32, the edge from each corner to the next),
         ``edge_verts`` (int32, 2 per edge) and ``loop_start`` (int32, one per face).
     """
+    return {name: array.copy() for name, array in iter_grid_topology(n)}
+
+
+def iter_grid_topology(n: int, out: np.ndarray | None = None) -> Iterator[tuple[str, np.ndarray]]:
+    """The arrays of :func:`grid_topology` one at a time, all written into one buffer.
+
+    Parameters
+    ----------
+    n:
+        Vertices per side (``n >= 2``).
+    out:
+        int32 buffer of at least ``4 n (n-1)`` items (made when None). ``corner_vert``,
+        ``corner_edge`` and ``edge_verts`` are views of it, each overwriting the one
+        before: use (or copy) each before asking for the next.
+
+    Yields
+    ------
+    tuple of (str, numpy.ndarray)
+        ``("corner_vert", ...)``, ``("corner_edge", ...)``, ``("edge_verts", ...)``,
+        ``("loop_start", ...)``.
+    """
+    # One buffer reused for every array: on a cold 1024² build each new megabyte of
+    # memory costs more than the arithmetic written into it.
     m = n - 1
     n_faces = m * m
     n_h = n * m  # horizontal edges (r, c)-(r, c+1) come first, then vertical (r, c)-(r+1, c)
-    # Written into preallocated int32 buffers: this runs on every cold build (1M faces).
-    v0 = (np.arange(m, dtype=np.int32)[:, None] * n + np.arange(m, dtype=np.int32)).ravel()
-    corner_vert = np.empty((n_faces, 4), dtype=np.int32)
+    if out is None:
+        out = np.empty(4 * n * m, dtype=np.int32)
+    row = np.arange(m, dtype=np.int32)
+    v0 = (row[:, None] * n + row).ravel()  # first corner of each face
+
+    corner_vert = out[: 4 * n_faces].reshape(n_faces, 4)
     corner_vert[:, 0] = v0
     np.add(v0, 1, out=corner_vert[:, 1])
     np.add(v0, n + 1, out=corner_vert[:, 2])
     np.add(v0, n, out=corner_vert[:, 3])
+    yield "corner_vert", corner_vert.reshape(-1)
 
-    face = np.arange(n_faces, dtype=np.int32)
-    corner_edge = np.empty((n_faces, 4), dtype=np.int32)
-    corner_edge[:, 0] = face  # bottom edge: horizontal edge index r*(n-1)+c == face index
+    corner_edge = out[: 4 * n_faces].reshape(n_faces, 4)
+    corner_edge[:, 0] = np.arange(n_faces, dtype=np.int32)  # bottom: horizontal edge == face
     np.add(v0, n_h + 1, out=corner_edge[:, 1])  # right: vertical edge at (r, c+1)
-    np.add(face, m, out=corner_edge[:, 2])  # top: horizontal edge of row r+1
+    np.add(corner_edge[:, 0], m, out=corner_edge[:, 2])  # top: horizontal edge of row r+1
     np.add(v0, n_h, out=corner_edge[:, 3])  # left: vertical edge at (r, c)
+    yield "corner_edge", corner_edge.reshape(-1)
 
-    edge_verts = np.empty((n_h * 2, 2), dtype=np.int32)
-    h_start = (np.arange(n, dtype=np.int32)[:, None] * n + np.arange(m, dtype=np.int32)).ravel()
-    edge_verts[:n_h, 0] = h_start
-    np.add(h_start, 1, out=edge_verts[:n_h, 1])
-    v_start = np.arange(m * n, dtype=np.int32)
-    edge_verts[n_h:, 0] = v_start
-    np.add(v_start, n, out=edge_verts[n_h:, 1])
+    edge_verts = out[: 4 * n_h].reshape(2 * n_h, 2)
+    horizontal = edge_verts[:n_h].reshape(n, m, 2)  # contiguous: a view, never a copy
+    np.add(np.arange(n, dtype=np.int32)[:, None] * n, row, out=horizontal[:, :, 0])
+    np.add(edge_verts[:n_h, 0], 1, out=edge_verts[:n_h, 1])
+    edge_verts[n_h:, 0] = np.arange(m * n, dtype=np.int32)
+    np.add(edge_verts[n_h:, 0], n, out=edge_verts[n_h:, 1])
+    yield "edge_verts", edge_verts.reshape(-1)
 
-    loop_start = np.arange(0, n_faces * 4, 4, dtype=np.int32)
-    return {
-        "corner_vert": corner_vert.reshape(-1),
-        "corner_edge": corner_edge.reshape(-1),
-        "edge_verts": edge_verts.reshape(-1),
-        "loop_start": loop_start,
-    }
+    yield "loop_start", np.arange(0, n_faces * 4, 4, dtype=np.int32)
 
 
 def grid_positions(heights: np.ndarray, extent: float) -> np.ndarray:
@@ -94,39 +117,58 @@ def grid_positions(heights: np.ndarray, extent: float) -> np.ndarray:
     return co.reshape(-1)
 
 
-def grid_uvs(n: int) -> np.ndarray:
+def grid_uvs(n: int, out: np.ndarray | None = None) -> np.ndarray:
     """Per-corner UVs (float32, flat) mapping the grid onto the unit square.
 
     Corners follow :func:`grid_topology`: face ``(r, c)`` has corners ``(c, r)``,
-    ``(c+1, r)``, ``(c+1, r+1)``, ``(c, r+1)`` in grid steps. Written with eight
-    broadcast slices instead of gathering per-vertex UVs by ``corner_vert``: the gather
-    over 4M corners was the slowest step of a cold 1024² build.
+    ``(c+1, r)``, ``(c+1, r+1)``, ``(c, r+1)`` in grid steps. Written a row of faces at
+    a time from one template row (only its v changes), so the 8 (n-1)² floats are
+    written once and in order: gathering per-vertex UVs by ``corner_vert`` (4M corners)
+    and then eight strided passes over the whole array were each the slowest step of a
+    cold 1024² build in turn.
+
+    Parameters
+    ----------
+    n:
+        Vertices per side.
+    out:
+        Optional float32 buffer of at least ``8 (n-1)²`` items to write into.
     """
     m = n - 1
     axis = np.linspace(0.0, 1.0, n, dtype=np.float32)
-    uv = np.empty((m, m, 4, 2), dtype=np.float32)
-    for corner, (dc, dr) in enumerate(((0, 0), (1, 0), (1, 1), (0, 1))):
-        uv[:, :, corner, 0] = axis[dc : dc + m][None, :]
-        uv[:, :, corner, 1] = axis[dr : dr + m][:, None]
+    if out is None:
+        out = np.empty(8 * m * m, dtype=np.float32)
+    uv = out[: 8 * m * m].reshape(m, m, 4, 2)
+    row = np.empty((m, 4, 2), dtype=np.float32)
+    for corner, dc in enumerate((0, 1, 1, 0)):
+        row[:, corner, 0] = axis[dc : dc + m]
+    for r in range(m):
+        row[:, :2, 1] = axis[r]  # corners 0 and 1 lie on grid row r, 2 and 3 on r + 1
+        row[:, 2:, 1] = axis[r + 1]
+        uv[r] = row
     return uv.reshape(-1)
 
 
 def build_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
     """Create a new ``n × n`` smooth-shaded grid mesh with a ``UVMap``, all heights zero."""
-    topo = grid_topology(n)
-    n_verts, n_faces = n * n, (n - 1) * (n - 1)
+    m = n - 1
+    n_verts, n_faces = n * n, m * m
     me = bpy.data.meshes.new(name)
     me.vertices.add(n_verts)
-    me.edges.add(len(topo["edge_verts"]) // 2)
+    me.edges.add(2 * n * m)
     me.loops.add(n_faces * 4)
     me.polygons.add(n_faces)
     attrs = me.attributes
-    attrs[".corner_vert"].data.foreach_set("value", topo["corner_vert"])
-    attrs[".corner_edge"].data.foreach_set("value", topo["corner_edge"])
-    attrs[".edge_verts"].data.foreach_set("value", topo["edge_verts"])
-    me.polygons.foreach_set("loop_start", topo["loop_start"])
+    # One scratch buffer for all of it: the UVs need 8 floats a face, the most of any
+    # array, and each index array is handed to Blender before the next overwrites it.
+    scratch = np.empty(max(8 * n_faces, 4 * n * m), dtype=np.float32)
+    for key, values in iter_grid_topology(n, out=scratch.view(np.int32)):
+        if key == "loop_start":
+            me.polygons.foreach_set("loop_start", values)
+        else:
+            attrs[f".{key}"].data.foreach_set("value", values)
     uv = attrs.new("UVMap", "FLOAT2", "CORNER")
-    uv.data.foreach_set("vector", grid_uvs(n))
+    uv.data.foreach_set("vector", grid_uvs(n, out=scratch))
     # A mesh built with polygons.add() has no sharp_face attribute: it is smooth already.
     me[GRID_KEY] = n
     me.update()

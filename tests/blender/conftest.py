@@ -13,6 +13,14 @@ if ROOT not in sys.path:
 
 bpy = pytest.importorskip("bpy")
 
+# The node cache (chance_island_addon.node_cache) of this test session lives in a fresh
+# folder, never in the user's: a stale or foreign cache cannot change what tests see, and
+# command-line tests started from here (subprocesses) share it.
+if "CHANCE_ISLAND_NODE_CACHE" not in os.environ:
+    import tempfile
+
+    os.environ["CHANCE_ISLAND_NODE_CACHE"] = tempfile.mkdtemp(prefix="ci_node_cache_")
+
 
 @pytest.fixture(scope="session")
 def addon():

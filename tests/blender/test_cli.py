@@ -18,13 +18,16 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 SCRIPT = os.path.join(ROOT, "scripts", "render.py")
 
 
-def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+def run_cli(
+    *args: str, timeout: float = 300, env: dict | None = None
+) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, SCRIPT, *args],
         capture_output=True,
         text=True,
         timeout=timeout,
         cwd=ROOT,
+        env=None if env is None else {**os.environ, **env},
     )
 
 
@@ -132,6 +135,39 @@ def test_cli_exports_16_bit_heightmap_that_reads_back(tmp_path):
     metres = low + stored / 65535.0 * (high - low)
     step = (high - low) / 65535.0
     np.testing.assert_allclose(metres, heights, atol=step * 1.01)
+
+
+def _terrain_positions(blend) -> np.ndarray:
+    with bpy.data.libraries.load(str(blend)) as (src, dst):
+        dst.meshes = [name for name in src.meshes if name == "CI Terrain"]
+    me = dst.meshes[0]
+    co = np.empty(len(me.vertices) * 3, dtype=np.float32)
+    me.attributes["position"].data.foreach_get("vector", co)
+    bpy.data.meshes.remove(me)
+    return co.reshape(-1, 3)
+
+
+def test_cli_heightmap_worker_gives_the_same_island(tmp_path):
+    """The heightmap computed in a worker process while Blender starts is the island's own."""
+    args = ("--size", "48", "--seed", "4", "--no-render")
+    worker = run_cli(*args, "--save-blend", str(tmp_path / "w.blend"))
+    local = run_cli(
+        *args,
+        "--save-blend",
+        str(tmp_path / "l.blend"),
+        env={"CHANCE_ISLAND_HEIGHTMAP_WORKER": "0"},
+    )
+    assert worker.returncode == 0, worker.stderr
+    assert local.returncode == 0, local.stderr
+    assert re.search(r"heightmap: [\d.]+ s \(worker process", worker.stdout), worker.stdout
+    assert "worker process" not in local.stdout
+
+    from chance_island_addon.core.terrain import TerrainParams, generate_terrain
+
+    expected = generate_terrain(TerrainParams(size=48, seed=4)).heights.reshape(-1)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    for blend in ("w.blend", "l.blend"):
+        np.testing.assert_array_equal(_terrain_positions(tmp_path / blend)[:, 2], expected)
 
 
 def test_cli_takes_arguments_after_double_dash_as_blender_passes_them(tmp_path):

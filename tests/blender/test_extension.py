@@ -64,6 +64,10 @@ def test_built_zip_installs_and_its_operator_works(tmp_path):
         assert bpy.ops.chance_island.generate(size=24, seed=3) == {{"FINISHED"}}
         ob = next(o for o in bpy.context.scene.objects if o.get("ci_role") == "terrain")
         print("VERTS", len(ob.data.vertices))
+        # Installed, its node cache defaults to the extension's own user folder.
+        cache = sys.modules["bl_ext.ci_test.chance_island_addon.chance_island_addon.node_cache"]
+        own = bpy.utils.extension_path_user("bl_ext.ci_test.chance_island_addon")
+        print("CACHE", cache._default_root().startswith(own), cache._default_root())
         """
     )
     proc = subprocess.run(
@@ -75,3 +79,4 @@ def test_built_zip_installs_and_its_operator_works(tmp_path):
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert "VERTS 576" in proc.stdout
+    assert "CACHE True" in proc.stdout, proc.stdout[-2000:]

@@ -1,0 +1,317 @@
+"""A per-machine cache of the node trees built from the specs, appended instead of rebuilt.
+
+(And of the add-on's fixed packed images, the tileable normal maps, the same way.)
+
+Building a tree from its spec through the Python API is slow: Blender updates the whole
+tree for every link and value set from Python, so the nineteen trees of a fresh island
+took about 0.7 s of a 1024² generation. Appending the same tree from a small .blend takes
+a few milliseconds. So the first time a spec is built on a machine, the fresh tree is
+written to ``<cache>/<key>/<spec file name>-<spec hash>.blend``, and later builds in other
+files append it from there.
+
+What makes a cached tree the right one:
+
+- the file name carries the spec's content hash, and the appended tree carries the same
+  stamps as a built one (:func:`.nodes.is_current` checks them again after appending);
+- ``<key>`` names the Blender build and hashes the builder's own source (``nodes.py``,
+  ``core/node_spec.py``): another Blender or another interpretation of the specs gets
+  another folder (older folders of the same Blender are removed);
+- only trees that nothing uses yet go in or come out: a group that is not in the file,
+  a material or world with no users. A tree that exists, or is used, is rebuilt in place
+  as before, so modifiers, drivers and links to it survive;
+- groups the cached tree uses come along; where the file already has a group of that
+  spec, users are moved to the file's own and the copy is removed.
+
+``CHANCE_ISLAND_NODE_CACHE`` sets the folder; ``off`` (or ``0``) turns the cache off.
+The default folder is the extension's user folder when installed as an extension, else
+``$XDG_CACHE_HOME/chance_island`` (``~/.cache/chance_island``). A cache that cannot be
+read or written is skipped with a warning: the tree is built instead.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import shutil
+from collections import Counter
+from collections.abc import Mapping
+from typing import Any
+
+import bpy
+
+from .core import node_spec as ns
+
+ENV = "CHANCE_ISLAND_NODE_CACHE"
+STATS: Counter = Counter()
+"""``hits`` (appended), ``stores`` (written) and ``errors`` since the add-on loaded."""
+
+_log = logging.getLogger(__name__)
+_HERE = os.path.dirname(os.path.abspath(__file__))
+_BUILDER_SOURCES = (
+    "nodes.py",
+    os.path.join("core", "node_spec.py"),
+    "node_cache.py",
+    os.path.join("core", "normalmap.py"),
+    os.path.join("scene", "images.py"),
+)
+_KEY: str | None = None
+
+
+def _default_root() -> str:
+    package = __package__ or ""
+    if package.startswith("bl_ext."):
+        # bl_ext.<repository>.<extension>: the extension's module, whatever sits below it.
+        extension = ".".join(package.split(".")[:3])
+        try:
+            return bpy.utils.extension_path_user(extension, path="node_cache", create=False)
+        except (ValueError, RuntimeError):
+            pass
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "chance_island", "node_cache")
+
+
+def cache_root() -> str | None:
+    """The cache folder, or None when ``CHANCE_ISLAND_NODE_CACHE`` turns the cache off.
+
+    Returns
+    -------
+    str or None
+        The folder that holds one sub-folder per Blender build and builder version.
+    """
+    value = os.environ.get(ENV, "").strip()
+    if value.lower() in ("off", "0", "false", "no"):
+        return None
+    return os.path.abspath(value) if value else _default_root()
+
+
+def cache_key() -> str:
+    """Sub-folder name: the Blender version and build, and a hash of the builder's source.
+
+    Returns
+    -------
+    str
+        e.g. ``"5.2.4-1a2b3c4d5e6f-0123456789ab"``.
+    """
+    global _KEY
+    if _KEY is None:
+        digest = hashlib.sha256()
+        for rel in _BUILDER_SOURCES:
+            with open(os.path.join(_HERE, rel), "rb") as fh:
+                digest.update(fh.read())
+        version = ".".join(str(v) for v in bpy.app.version)
+        build = bpy.app.build_hash.decode() if isinstance(bpy.app.build_hash, bytes) else ""
+        _KEY = f"{version}-{build[:12] or 'local'}-{digest.hexdigest()[:12]}"
+    return _KEY
+
+
+def entry_path(spec: Mapping[str, Any]) -> str | None:
+    """Where the cached tree of ``spec`` lives (existing or not); None when off.
+
+    Parameters
+    ----------
+    spec:
+        A validated spec.
+    """
+    root = cache_root()
+    if root is None:
+        return None
+    stem = ns.spec_filename(spec["name"])[: -len(".json")]
+    return os.path.join(root, cache_key(), f"{stem}-{ns.spec_hash(spec)}.blend")
+
+
+def image_entry_path(stamp: str) -> str | None:
+    """Where the cached image made from ``stamp`` (its parameters) lives; None when off.
+
+    Parameters
+    ----------
+    stamp:
+        The text that fixes the image's pixels (see :mod:`.scene.images`).
+    """
+    root = cache_root()
+    if root is None:
+        return None
+    digest = hashlib.sha256(stamp.encode()).hexdigest()[:16]
+    return os.path.join(root, cache_key(), f"image-{digest}.blend")
+
+
+def load_image(stamp: str, name: str) -> bpy.types.Image | None:
+    """Append the cached packed image of ``stamp`` as ``name`` (which must be free).
+
+    Parameters
+    ----------
+    stamp:
+        The text that fixes the image's pixels.
+    name:
+        Its name in this file; nothing may hold it yet.
+
+    Returns
+    -------
+    bpy.types.Image or None
+        The appended image; None when not cached (or off).
+    """
+    path = image_entry_path(stamp)
+    if path is None or not os.path.isfile(path) or name in bpy.data.images:
+        return None
+    try:
+        image = _append(path, "images", None)
+    except (OSError, RuntimeError) as exc:
+        _warn("read", path, exc)
+        return None
+    image.name = name
+    STATS["hits"] += 1
+    return image
+
+
+def store_image(image: bpy.types.Image, stamp: str) -> None:
+    """Write a packed image just made from ``stamp`` to the cache (see :func:`store`)."""
+    _write(image, image_entry_path(stamp))
+
+
+def _append(path: str, collection: str, name: str | None):
+    """Append one ID of ``collection`` (by name; None: the file's only one) from ``path``."""
+    before = {g.as_pointer() for g in bpy.data.node_groups}
+    with bpy.data.libraries.load(path, link=False) as (src, dst):
+        names = list(getattr(src, collection))
+        wanted = [name] if name is not None else names[:1]
+        if not wanted or wanted[0] not in names:
+            raise OSError(f"{path} holds no {collection} {wanted[0] if wanted else ''!r}")
+        setattr(dst, collection, wanted)
+    _forget_library(path)
+    loaded = getattr(dst, collection)[0]
+    if loaded is None:
+        raise OSError(f"{path}: Blender could not append {wanted[0]!r}")
+    _merge_groups(before, keep=loaded if collection == "node_groups" else None)
+    return loaded
+
+
+def _forget_library(path: str) -> None:
+    """Remove the library entry an append leaves behind (nothing is linked from it)."""
+    for lib in list(bpy.data.libraries):
+        if os.path.normpath(bpy.path.abspath(lib.filepath)) == os.path.normpath(path):
+            bpy.data.libraries.remove(lib)
+
+
+def _merge_groups(before: set[int], keep) -> None:
+    """Point users of appended copies of groups the file already had at the file's own."""
+    for group in [g for g in bpy.data.node_groups if g.as_pointer() not in before]:
+        if keep is not None and group == keep:
+            continue
+        spec_name = group.get("ci_spec_name")
+        own = bpy.data.node_groups.get(spec_name) if spec_name else None
+        if own is not None and own != group and own.as_pointer() in before:
+            group.user_remap(own)
+            bpy.data.node_groups.remove(group)
+
+
+def _warn(action: str, path: str, exc: Exception) -> None:
+    STATS["errors"] += 1
+    _log.warning("node cache: could not %s %s (%s); building instead", action, path, exc)
+
+
+def load_group(spec: Mapping[str, Any]) -> bpy.types.NodeTree | None:
+    """Append the cached group of ``spec`` into a file that has no group of its name.
+
+    Parameters
+    ----------
+    spec:
+        A validated group spec.
+
+    Returns
+    -------
+    bpy.types.NodeTree or None
+        The appended group, named like the spec; None when not cached (or off).
+    """
+    path = entry_path(spec)
+    if path is None or not os.path.isfile(path) or spec["name"] in bpy.data.node_groups:
+        return None
+    try:
+        group = _append(path, "node_groups", spec["name"])
+    except (OSError, RuntimeError) as exc:
+        _warn("read", path, exc)
+        return None
+    if group.name != spec["name"]:  # cannot happen for a missing name; never keep a twin
+        bpy.data.node_groups.remove(group)
+        return None
+    STATS["hits"] += 1
+    return group
+
+
+def load_owner(kind: str, spec: Mapping[str, Any], owner):
+    """Replace an unused material or world by the cached one of ``spec``.
+
+    Parameters
+    ----------
+    kind:
+        ``"material"`` or ``"world"``.
+    spec:
+        A validated spec of that target.
+    owner:
+        The material or world to fill; it must have no users (a fresh one). It is
+        removed, and the appended one takes its name and custom properties.
+
+    Returns
+    -------
+    bpy.types.Material or bpy.types.World or None
+        The appended owner; None when not cached (or off), and ``owner`` is untouched.
+    """
+    path = entry_path(spec)
+    if path is None or owner.users != 0 or owner.library is not None or not os.path.isfile(path):
+        return None
+    collection = "materials" if kind == "material" else "worlds"
+    try:
+        loaded = _append(path, collection, None)
+    except (OSError, RuntimeError) as exc:
+        _warn("read", path, exc)
+        return None
+    name = owner.name
+    props = {k: owner[k] for k in owner.keys()}
+    owner.user_remap(loaded)
+    getattr(bpy.data, collection).remove(owner)
+    loaded.name = name
+    for k, v in props.items():
+        loaded[k] = v
+    STATS["hits"] += 1
+    return loaded
+
+
+def store(datablock, spec: Mapping[str, Any]) -> None:
+    """Write a tree just built from ``spec`` (a group, or its material or world) to the cache.
+
+    Parameters
+    ----------
+    datablock:
+        A node group created by this build, or a material or world that had no users
+        when its tree was filled (the caller decides: nothing else may be stored).
+    spec:
+        The spec it was built from.
+    """
+    _write(datablock, entry_path(spec))
+
+
+def _write(datablock, path: str | None) -> None:
+    if path is None or os.path.isfile(path):
+        return
+    folder = os.path.dirname(path)
+    tmp = f"{path}.{os.getpid()}.tmp"
+    try:
+        if not os.path.isdir(folder):
+            os.makedirs(folder, exist_ok=True)
+            _prune_siblings(folder)
+        bpy.data.libraries.write(tmp, {datablock}, compress=False)
+        os.replace(tmp, path)  # atomic: a reader never sees half a file
+    except (OSError, RuntimeError) as exc:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        _warn("write", path, exc)
+        return
+    STATS["stores"] += 1
+
+
+def _prune_siblings(folder: str) -> None:
+    """Remove cache folders of the same Blender build made by other builder versions."""
+    parent, own = os.path.split(folder)
+    prefix = own.rsplit("-", 1)[0] + "-"
+    for other in os.listdir(parent):
+        if other != own and other.startswith(prefix):
+            shutil.rmtree(os.path.join(parent, other), ignore_errors=True)
