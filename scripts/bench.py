@@ -320,14 +320,32 @@ bpy.ops.wm.save_as_mainfile(filepath={path!r}, check_existing=False)
 """
 
 
-def _process_seconds(args: list[str]) -> float:
+def _process_seconds(args: list[str], env: dict | None = None) -> float:
     t0 = time.perf_counter()
-    subprocess.run(args, check=True, capture_output=True, cwd=ROOT)
+    subprocess.run(args, check=True, capture_output=True, cwd=ROOT, env=env)
     return time.perf_counter() - t0
+
+
+def _process_env(tmp: str) -> dict:
+    """The environment of the process rows: a user's, with a node cache of this run.
+
+    Python writes its bytecode (a user's installed add-on has it compiled), here under
+    ``tmp`` so nothing lands in the checkout; the node cache starts empty in ``tmp``.
+    """
+    env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env["PYTHONPYCACHEPREFIX"] = os.path.join(tmp, "pycache")
+    env["CHANCE_ISLAND_NODE_CACHE"] = os.path.join(tmp, "node_cache")
+    return env
 
 
 def bench_frame(quick: bool) -> list[dict]:
     """Rows of issue 11, each with its reference measured in the same run."""
+    return [*bench_island_process(quick), *_bench_still_culling_and_engine(quick)]
+
+
+def bench_island_process(quick: bool) -> list[dict]:
+    """The whole island process (generate, mesh, save) against a process making Blender's grid."""
     import tempfile
 
     rows = []
@@ -344,12 +362,18 @@ def bench_frame(quick: bool) -> list[dict]:
             "--save-blend",
             f"{tmp}/i.blend",
         ]
-        # Interleaved, best of three each: the least disturbed run of both.
+        env = _process_env(tmp)
+        # The very first island on a machine builds the node cache (and the bytecode).
+        first_s = _process_seconds(isl, env)
+        # Interleaved, best of five each: the least disturbed run of both (first-touch
+        # page faults on a shared machine swing a run by a second).
         times = {"grid": [], "island": []}
-        for _ in range(2 if quick else 3):
-            times["grid"].append(_process_seconds(grid))
-            times["island"].append(_process_seconds(isl))
+        for _ in range(2 if quick else 5):
+            times["grid"].append(_process_seconds(grid, env))
+            times["island"].append(_process_seconds(isl, env))
     island_s, grid_s = min(times["island"]), min(times["grid"])
+    median = sorted(times["island"])[len(times["island"]) // 2]
+    median_grid = sorted(times["grid"])[len(times["grid"]) // 2]
     rows.append(
         {
             "work": "island process (build+save)",
@@ -359,10 +383,10 @@ def bench_frame(quick: bool) -> list[dict]:
             "reference_seconds": grid_s,
             "ratio": island_s / grid_s,
             "note": f"{island_s / grid_s:.2f}x a process making Blender's grid and saving it "
-            f"({grid_s:.2f} s); target <= 0.6x, at most 1.0x",
+            f"({grid_s:.2f} s), medians {median / median_grid:.2f}x; first island on the "
+            f"machine (empty node cache) {first_s:.2f} s; target <= 0.6x, at most 1.0x",
         }
     )
-    rows.extend(_bench_still_culling_and_engine(quick))
     return rows
 
 

@@ -188,8 +188,15 @@ def set_shading_model(scene: bpy.types.Scene, model: str) -> None:
     scene[SHADING_PROP] = float(SHADING_INDEX[model])
     # PBR is the beauty render with EEVEE's shadows; the seed's models have none.
     scene.eevee.use_shadows = model == "PBR"
+    # Only Phong and Gouraud read what the lighting modifier computes. Under PBR it is
+    # switched off: at 1024² it costs about 0.2 s every time the terrain is evaluated, and
+    # it is evaluated on every frame where the sun, the lights or the camera move.
+    per_vertex = model != "PBR"
     for ob in scene.objects:
         if ob.get(collections.ROLE_KEY) in SHADED:
+            mod = ob.modifiers.get(MODIFIER)
+            if mod is not None and (mod.show_viewport, mod.show_render) != (per_vertex,) * 2:
+                mod.show_viewport = mod.show_render = per_vertex
             ob.update_tag()
     scene.update_tag()
 

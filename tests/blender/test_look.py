@@ -551,6 +551,24 @@ def test_shading_switch_is_live_from_the_settings(clean_scene, tmp_path):
     assert np.abs(renders["PBR"] - renders["PHONG"]).mean() > 0.01
 
 
+def test_per_vertex_lighting_is_evaluated_only_for_the_models_that_read_it(clean_scene):
+    island(clean_scene, sky={"animate": False}, scatter={"enabled": False})
+    terrain = collections.find_object(clean_scene, "terrain")
+    lit = clean_scene.chance_island.lighting
+    seen = {}
+    for model in ("GOURAUD", "PBR", "PHONG"):
+        lit.shading_model = model
+        mod = terrain.modifiers[lighting.MODIFIER]
+        clean_scene.view_layers[0].update()
+        evaluated = terrain.evaluated_get(clean_scene.view_layers[0].depsgraph).data
+        seen[model] = ("ci_g_lit" in evaluated.attributes, mod.show_viewport, mod.show_render)
+    assert seen == {
+        "GOURAUD": (True, True, True),
+        "PHONG": (True, True, True),
+        "PBR": (False, False, False),  # off: PBR reads none of it
+    }
+
+
 def test_cli_look_flags():
     import importlib.util
 
