@@ -30,6 +30,7 @@ read or written is skipped with a warning: the tree is built instead.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import logging
 import os
@@ -286,12 +287,21 @@ def store(datablock, spec: Mapping[str, Any]) -> None:
     spec:
         The spec it was built from.
     """
-    _write(datablock, entry_path(spec))
+    path = entry_path(spec)
+    if _write(datablock, path):
+        # Older versions of this spec (other content hashes) will not be asked for again.
+        folder, name = os.path.split(path)
+        stem = name.rsplit("-", 1)[0]
+        for other in os.listdir(folder):
+            if other != name and other.endswith(".blend") and other.rsplit("-", 1)[0] == stem:
+                with contextlib.suppress(OSError):
+                    os.remove(os.path.join(folder, other))
 
 
-def _write(datablock, path: str | None) -> None:
+def _write(datablock, path: str | None) -> bool:
+    """Write ``datablock`` (and what it uses) to ``path`` unless it exists; True if written."""
     if path is None or os.path.isfile(path):
-        return
+        return False
     folder = os.path.dirname(path)
     tmp = f"{path}.{os.getpid()}.tmp"
     try:
@@ -304,8 +314,9 @@ def _write(datablock, path: str | None) -> None:
         if os.path.exists(tmp):
             os.remove(tmp)
         _warn("write", path, exc)
-        return
+        return False
     STATS["stores"] += 1
+    return True
 
 
 def _prune_siblings(folder: str) -> None:

@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python scripts/bench.py [--json] [--quick] [--only scatter]
+    .venv/bin/python scripts/bench.py [--json] [--quick] [--only scatter|process]
 
 Absolute times on shared machines vary by ±20 %: compare the ratios.
 """
@@ -476,8 +476,9 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
     parser.add_argument(
         "--only",
-        choices=("scatter",),
-        help="only these rows: scatter = scene build, scatter build, culled/unculled render",
+        choices=("scatter", "process"),
+        help="only these rows: scatter = scene build, scatter build, culled/unculled render; "
+        "process = the whole 1024² island process against the grid process",
     )
     args = parser.parse_args(argv)
     hm_sizes = [256, 512] if args.quick else [256, 512, 1024, 2048, 4096]
@@ -485,6 +486,8 @@ def main(argv: list[str]) -> int:
 
     if args.only == "scatter":
         rows = [bench_scene(), bench_scatter(), *bench_culling(args.quick)]
+    elif args.only == "process":
+        rows = bench_island_process(args.quick)
     else:
         rows = bench_heightmap(hm_sizes)
         peak_size = 512 if args.quick else 4096

@@ -196,3 +196,15 @@ def test_cached_normal_maps_are_the_computed_ones(cache):
     assert node_cache.STATS["hits"] == hits + len(first)
     assert {img.name: list(img.pixels) for img in again} == first
     assert all(img.packed_file is not None for img in again)
+
+
+def test_an_edited_spec_replaces_its_old_entry(cache):
+    spec = dict(nodes.get_spec("CI Normal Map"))
+    nodes.build_group(spec)
+    old = node_cache.entry_path(spec)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    edited = dict(spec, version=spec["version"] + 1)
+    nodes.build_group(edited)
+    new = node_cache.entry_path(edited)
+    assert new != old and os.path.isfile(new)
+    assert not os.path.exists(old)  # never asked for again: removed
