@@ -435,7 +435,7 @@ def _bench_still_culling_and_engine(quick: bool) -> list[dict]:
         else:  # Blender's own Cycles settings, on the CPU, without the denoiser
             scene.render.engine = "CYCLES"
             cyc = scene.cycles
-            for name in ("max_bounces", "diffuse_bounces", "glossy_bounces"):
+            for name in ("max_bounces", "diffuse_bounces", "glossy_bounces", "use_light_tree"):
                 setattr(cyc, name, type(cyc).bl_rna.properties[name].default)
             cyc.transmission_bounces = type(cyc).bl_rna.properties["transmission_bounces"].default
             cyc.caustics_reflective = cyc.caustics_refractive = True
