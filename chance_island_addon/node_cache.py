@@ -14,18 +14,20 @@ What makes a cached tree the right one:
 - the file name carries the spec's content hash, and the appended tree carries the same
   stamps as a built one (:func:`.nodes.is_current` checks them again after appending);
 - ``<key>`` names the Blender build and hashes the builder's own source (``nodes.py``,
-  ``core/node_spec.py``): another Blender or another interpretation of the specs gets
-  another folder (older folders of the same Blender are removed);
+  ``core/node_spec.py``, this module, and the normal-map code): another Blender or another
+  interpretation of the specs gets another folder (older folders of the same Blender are
+  removed), and an edited spec's new entry replaces its old one;
 - only trees that nothing uses yet go in or come out: a group that is not in the file,
-  a material or world with no users. A tree that exists, or is used, is rebuilt in place
-  as before, so modifiers, drivers and links to it survive;
+  a material or world with no users. A tree that exists, or is used, is handled as
+  before (reused while current, else rebuilt in place), so modifiers, drivers and links
+  to it survive;
 - groups the cached tree uses come along; where the file already has a group of that
   spec, users are moved to the file's own and the copy is removed.
 
 ``CHANCE_ISLAND_NODE_CACHE`` sets the folder; ``off`` (or ``0``) turns the cache off.
 The default folder is the extension's user folder when installed as an extension, else
-``$XDG_CACHE_HOME/chance_island`` (``~/.cache/chance_island``). A cache that cannot be
-read or written is skipped with a warning: the tree is built instead.
+``$XDG_CACHE_HOME/chance_island/node_cache`` (``~/.cache/chance_island/node_cache``). A
+cache that cannot be read or written is skipped with a warning: the tree is built instead.
 """
 
 from __future__ import annotations
@@ -238,7 +240,7 @@ def load_group(spec: Mapping[str, Any]) -> bpy.types.NodeTree | None:
     return group
 
 
-def load_owner(kind: str, spec: Mapping[str, Any], owner):
+def load_owner(kind: str, spec: Mapping[str, Any], owner: bpy.types.ID) -> bpy.types.ID | None:
     """Replace an unused material or world by the cached one of ``spec``.
 
     Parameters
@@ -276,7 +278,7 @@ def load_owner(kind: str, spec: Mapping[str, Any], owner):
     return loaded
 
 
-def store(datablock, spec: Mapping[str, Any]) -> None:
+def store(datablock: bpy.types.ID, spec: Mapping[str, Any]) -> None:
     """Write a tree just built from ``spec`` (a group, or its material or world) to the cache.
 
     Parameters
