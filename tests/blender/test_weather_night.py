@@ -149,13 +149,18 @@ def test_night_is_dark_blue_and_lamps_light_locally(island):
     scene, tmp = island
     sky = scene.chance_island.sky
     land = _land_pixels(scene)
+    # 16 samples, not the module's 4: the land's mean at 4 samples depends on how the
+    # lamps are sampled (with the light tree off, dusk land read 0.059 at 4 samples and
+    # 0.070 at 64), and this compares two means.
+    scene.cycles.samples = 16
     sky.time_of_day = 18.4  # golden hour: the sun about to set
-    dusk = _render(scene, tmp / "dusk.png")
-    sky.time_of_day = 23.5
     try:
+        dusk = _render(scene, tmp / "dusk.png")
+        sky.time_of_day = 23.5
         night = _render(scene, tmp / "night.png")
     finally:
         sky.time_of_day = 18.4
+        scene.cycles.samples = 4
     lum = lambda img: img @ LUMA  # noqa: E731
     assert lum(night).mean() < 0.6 * lum(dusk).mean(), (lum(night).mean(), lum(dusk).mean())
     # The island is moonlit, not lit like dusk by the hierarchy's lamps.
