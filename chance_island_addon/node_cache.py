@@ -135,7 +135,8 @@ def image_entry_path(stamp: str) -> str | None:
     if root is None:
         return None
     digest = hashlib.sha256(stamp.encode()).hexdigest()[:16]
-    return os.path.join(root, cache_key(), f"image-{digest}.blend")
+    # "_image": spec file names never start with "_", so store() never prunes these.
+    return os.path.join(root, cache_key(), f"_image-{digest}.blend")
 
 
 def load_image(stamp: str, name: str) -> bpy.types.Image | None:

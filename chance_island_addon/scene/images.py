@@ -28,10 +28,15 @@ NORMAL_MAPS = {
 }
 
 
+def _is_current(img: bpy.types.Image | None, stamp: str) -> bool:
+    """Whether ``img`` is packed and was made from ``stamp``."""
+    return img is not None and img.get(STAMP) == stamp and img.packed_file is not None
+
+
 def _packed_image(name: str, pixels: np.ndarray, stamp: str) -> bpy.types.Image:
     h, w = pixels.shape[:2]
     img = bpy.data.images.get(name)
-    if img is not None and img.get(STAMP) == stamp and img.packed_file is not None:
+    if _is_current(img, stamp):
         return img
     if img is not None and tuple(img.size) != (w, h):
         bpy.data.images.remove(img)
@@ -52,23 +57,22 @@ def ensure_normal_maps() -> list[bpy.types.Image]:
     for name, (size, octaves, strength, freq, seed) in NORMAL_MAPS.items():
         stamp = f"normal {size} {octaves} {strength} {freq} {seed}"
         img = bpy.data.images.get(name)
-        if img is not None and img.get(STAMP) == stamp and img.packed_file is not None:
+        if _is_current(img, stamp):
             out.append(img)
             continue
         if img is None:
             # The same pixels on every island: appended from the node cache when there.
             img = node_cache.load_image(stamp, name)
-            if img is not None and img.get(STAMP) == stamp and img.packed_file is not None:
+            if _is_current(img, stamp):
                 out.append(img)
                 continue
         rgba = normalmap.normal_map_rgba(
             size, octaves, strength, np.random.default_rng(seed), base_frequency=freq
         )
-        fresh = bpy.data.images.get(name) is None
-        img = _packed_image(name, rgba, stamp)
-        if fresh:
-            node_cache.store_image(img, stamp)
-        out.append(img)
+        packed = _packed_image(name, rgba, stamp)
+        if img is None:  # made here, not repacked in place: the cache may keep it
+            node_cache.store_image(packed, stamp)
+        out.append(packed)
     return out
 
 
