@@ -15,13 +15,13 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from .. import nodes
 from ..core import gimbal, staging
 from ..core.island import IslandParams
 from ..core.scatter import icosphere
 from ..core.terrain import TerrainMaps
 from . import animation, collections, culling, sky
 from .collections import PREFIX
+from .materials import named_material
 
 PART = "Hierarchy"
 OWNER_KEY = "ci_owner"
@@ -39,10 +39,7 @@ ORBIT_LIFT = 0.18
 
 def material(kind: str) -> bpy.types.Material:
     """Our material of ``kind`` (``"metal"`` or ``"glow"``), built from its spec."""
-    name, spec = MATERIALS[kind]
-    mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    mat = nodes.build_material(spec, mat)
-    return mat
+    return named_material(*MATERIALS[kind])
 
 
 def mesh_from_arrays(

@@ -23,6 +23,24 @@ IMAGES = {
 }
 
 
+def named_material(name: str, spec_name: str) -> bpy.types.Material:
+    """The material ``name`` (made when missing) with its tree built from ``spec_name``.
+
+    A current tree is reused; an unused new material may come from the node cache.
+
+    Parameters
+    ----------
+    name:
+        The material's name in the file.
+    spec_name:
+        Its spec (a ``"target": "material"`` spec of ``node_groups/``).
+    """
+    from .. import nodes
+
+    mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
+    return nodes.build_material(spec_name, mat)
+
+
 def ensure_material(kind: str) -> bpy.types.Material:
     """Return our material of ``kind``, (re)building its node tree from its spec.
 
@@ -34,7 +52,6 @@ def ensure_material(kind: str) -> bpy.types.Material:
     kind:
         A key of :data:`MATERIALS`.
     """
-    from .. import nodes
     from . import images
 
     images.ensure_normal_maps()
@@ -44,11 +61,7 @@ def ensure_material(kind: str) -> bpy.types.Material:
 
         img = bpy.data.images.new(f"{PREFIX}Sea Depth", 4, 4, alpha=False)
         img.pixels.foreach_set(np.ones(64, np.float32))
-    name, spec_name = MATERIALS[kind]
-    mat = bpy.data.materials.get(name)
-    if mat is None:
-        mat = bpy.data.materials.new(name)
-    mat = nodes.build_material(spec_name, mat)
+    mat = named_material(*MATERIALS[kind])
     for node_name, image_name in IMAGES[kind].items():
         node = mat.node_tree.nodes[node_name]
         if node.image is None or node.image.name != image_name:

@@ -23,6 +23,7 @@ from ..core.island import IslandParams
 from ..core.terrain import TerrainMaps, TerrainParams
 from . import collections
 from .collections import PREFIX
+from .materials import named_material
 
 PART = "Scatter"
 ROLE = "scatter"
@@ -45,13 +46,6 @@ FLOAT_KEYS = (
 SETTINGS_KEYS = (*FLOAT_KEYS, "seed")
 LEGACY_ROLES = ("scatter_rock", "scatter_bush")
 """Prototype roles of earlier versions (one rock, one bush), removed on rebuild."""
-
-
-def _material(key: str) -> bpy.types.Material:
-    name, spec = MATERIALS[key]
-    mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    mat = nodes.build_material(spec, mat)
-    return mat
 
 
 def _prototype_mesh(name: str, proto: plants.Prototype, mats: list) -> bpy.types.Mesh:
@@ -115,7 +109,7 @@ def build_scatter(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
     mod = ob.modifiers.get("CI Scatter") or ob.modifiers.new("CI Scatter", "NODES")
     mod.node_group = group
     items = group.interface.items_tree
-    materials = {key: _material(key) for key in MATERIALS}
+    materials = {key: named_material(*MATERIALS[key]) for key in MATERIALS}
     for i, name in enumerate(PROTO_NAMES):
         compat.set_modifier_input(mod, items[name].identifier, _prototype(scene, i, materials))
     write_points(ob, candidates(scene, maps))
