@@ -396,7 +396,7 @@ def _bench_still_culling_and_engine(quick: bool) -> list[dict]:
     import chance_island_addon
     from chance_island_addon import api
     from chance_island_addon.core.island import IslandParams
-    from chance_island_addon.scene.render_engine import apply_render
+    from chance_island_addon.scene.render_engine import CYCLES_SCENE_SETTINGS, apply_render
 
     if not hasattr(bpy.types.Scene, "chance_island"):
         chance_island_addon.register()
@@ -435,10 +435,8 @@ def _bench_still_culling_and_engine(quick: bool) -> list[dict]:
         else:  # Blender's own Cycles settings, on the CPU, without the denoiser
             scene.render.engine = "CYCLES"
             cyc = scene.cycles
-            for name in ("max_bounces", "diffuse_bounces", "glossy_bounces", "use_light_tree"):
+            for name in CYCLES_SCENE_SETTINGS:
                 setattr(cyc, name, type(cyc).bl_rna.properties[name].default)
-            cyc.transmission_bounces = type(cyc).bl_rna.properties["transmission_bounces"].default
-            cyc.caustics_reflective = cyc.caustics_refractive = True
             cyc.device = "CPU"
             cyc.use_denoising = False
         scene.eevee.taa_render_samples = samples

@@ -15,6 +15,24 @@ from ..core.engine import EngineChoice, RenderParams
 
 _DEVICE: list[tuple[str | None, str, bool]] = []
 
+CYCLES_SCENE_SETTINGS = {
+    # An open-air scene: sky, sun and a sea. Light that bounces more than four times or
+    # through caustics adds nothing visible here and costs CPU time per sample.
+    "max_bounces": 4,
+    "diffuse_bounces": 2,
+    "glossy_bounces": 2,
+    "transmission_bounces": 4,
+    "caustics_reflective": False,
+    "caustics_refractive": False,
+    # A handful of lamps and small glowing meshes: Cycles' light tree costs more to
+    # traverse than it saves here. Off, the default 960x540 render took 15 s instead of
+    # 19 s at golden hour and at night, with a mean pixel difference of 0.002.
+    "use_light_tree": False,
+}
+"""The ``scene.cycles`` settings Cycles renders the island with, beyond device and
+denoiser, where they differ from Blender's defaults (benchmarks and tests reset exactly
+these to compare with Blender's own Cycles)."""
+
 
 def gpu_probe() -> tuple[str | None, str, bool]:
     """``(device type, renderer, OS software guess)``, probed once per process."""
@@ -55,16 +73,7 @@ def apply_render(scene: bpy.types.Scene, params: RenderParams) -> EngineChoice:
         for name, value in (("denoising_prefilter", "FAST"), ("denoising_quality", "BALANCED")):
             if hasattr(cyc, name):
                 setattr(cyc, name, value)
-        # An open-air scene: sky, sun and a sea. Light that bounces more than four times
-        # or through caustics adds nothing visible here and costs CPU time per sample.
-        cyc.max_bounces = 4
-        cyc.diffuse_bounces = 2
-        cyc.glossy_bounces = 2
-        cyc.transmission_bounces = 4
-        cyc.caustics_reflective = cyc.caustics_refractive = False
-        # A handful of lamps and small glowing meshes: Cycles' light tree costs more to
-        # traverse than it saves here. Off, the default 960x540 render took 15 s instead
-        # of 19 s at golden hour and at night, with a mean pixel difference of 0.002.
-        cyc.use_light_tree = False
+        for name, value in CYCLES_SCENE_SETTINGS.items():
+            setattr(cyc, name, value)
     scene["ci_engine_reason"] = choice.label
     return choice

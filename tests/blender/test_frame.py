@@ -220,7 +220,7 @@ def test_gpu_probe_agrees_with_the_system_guess():
 def test_cycles_of_the_default_engine_keeps_the_picture(clean_scene, tmp_path):
     """The CPU settings of --engine auto/cycles (no light tree, few bounces) change the
     picture by no more than sampling noise does, against Blender's own Cycles settings."""
-    from chance_island_addon.scene.render_engine import apply_render
+    from chance_island_addon.scene.render_engine import CYCLES_SCENE_SETTINGS, apply_render
 
     island(clean_scene, sky={"time_of_day": 19.5})
     clean_scene.render.resolution_x, clean_scene.render.resolution_y = 160, 90
@@ -234,9 +234,8 @@ def test_cycles_of_the_default_engine_keeps_the_picture(clean_scene, tmp_path):
         return render_cycles(clean_scene, tmp_path / f"{name}.png", samples=16, seed=seed)[..., :3]
 
     ours, ours_again = shot("ours", 1), shot("ours_again", 2)
-    for name in ("use_light_tree", "max_bounces", "diffuse_bounces", "glossy_bounces"):
+    for name in CYCLES_SCENE_SETTINGS:
         setattr(cyc, name, type(cyc).bl_rna.properties[name].default)
-    cyc.caustics_reflective = cyc.caustics_refractive = True
     blender = shot("blender", 1)
     noise = np.abs(ours - ours_again).mean()  # another seed, the same settings
     assert np.abs(ours - blender).mean() < 1.5 * noise + 0.002, (
