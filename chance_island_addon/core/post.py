@@ -34,6 +34,8 @@ __all__ = [
     "enabled_effects",
     "trail_mix_factors",
     "inset_layout",
+    "effect_inputs",
+    "PASS_EFFECTS",
 ]
 
 MOTION_BLUR_MODES = (
@@ -53,6 +55,24 @@ MINIMAP_CORNERS = (
     ("BOTTOM_RIGHT", "Bottom Right", "Inset in the bottom right corner"),
 )
 
+BLOOM_STYLES = (
+    ("soft", "Soft", "Colour above the cutoff, four blur radii summed (a mip chain)"),
+    ("seed", "Seed", "The seed's grey bright pass (i, i, i) where i > cutoff, one blur"),
+)
+
+EDGE_STYLES = (
+    ("lines", "Lines", "Colour edges with gain plus depth, normal and object edges"),
+    ("seed", "Seed", "The seed's colour edges alone, unscaled"),
+)
+
+EDGE_TINTS = (
+    ("WHITE", "White", "White edges"),
+    ("BLUE", "Blue", "Blue edges, as in the seed's figure 10"),
+)
+
+EDGE_TINT_COLOURS = {"WHITE": (1.0, 1.0, 1.0, 1.0), "BLUE": (0.25, 0.55, 1.0, 1.0)}
+"""Linear RGBA of each :data:`EDGE_TINTS` choice."""
+
 GREY_CHOICES = (
     ("BT601", "BT.601", "ITU-R BT.601 weights 0.299, 0.587, 0.114"),
     ("BT709", "BT.709", "ITU-R BT.709 weights 0.2126, 0.7152, 0.0722"),
@@ -68,41 +88,56 @@ class EffectsParams:
         4.0, "Blur Range", "Blur radius in pixels", minimum=0.0, maximum=256.0, live=True
     )
     bloom: bool = param(False, "Bloom", "Glow around bright parts of the image", live=True)
+    bloom_style: str = param(
+        "soft",
+        "Bloom Style",
+        "Soft: the colour above the cutoff, blurred at four radii; Seed: the seed's grey "
+        "bright pass (i, i, i) and one blur",
+        choices=BLOOM_STYLES,
+        live=True,
+    )
     bloom_cutoff: float = param(
-        1.0,
+        2.0,
         "Bloom Cutoff",
-        "Pixels whose brightest channel max(r, g, b) is above this glow",
+        "Pixels whose brightest channel max(r, g, b) (linear light) is above this glow; the "
+        "default is above the sky and lit ground, below the lamps, glowing spheres and sun",
         minimum=0.0,
         maximum=1000.0,
         live=True,
     )
     bloom_radius: float = param(
-        8.0,
+        0.08,
         "Bloom Radius",
-        "Blur radius of the glow in pixels",
+        "Radius of the widest glow, as a fraction of the image height",
         minimum=0.0,
-        maximum=256.0,
+        maximum=1.0,
         live=True,
     )
     bloom_strength: float = param(
-        1.0, "Bloom Strength", "How much glow is added", minimum=0.0, maximum=100.0, live=True
+        3.0, "Bloom Strength", "How much glow is added", minimum=0.0, maximum=100.0, live=True
     )
     cel: bool = param(
         False,
         "Cel Shading",
-        "Black outlines where edges are found, the image elsewhere",
+        "Black outlines where edges are found, toon bands in the lit colour",
         live=True,
     )
     cel_bands: int = param(
-        0,
+        4,
         "Toon Bands",
-        "Quantise the colours into this many bands for toon lighting (0: off)",
+        "Bands of the lit colour's brightness (0: the colours as rendered)",
         minimum=0,
         maximum=32,
         live=True,
     )
-    edges: bool = param(
-        False, "Edge Detection", "Show only the edges (intensity differences)", live=True
+    edges: bool = param(False, "Edge Detection", "Show only the edges: a line drawing", live=True)
+    edge_style: str = param(
+        "lines",
+        "Edge Style",
+        "Lines: the seed's colour edges scaled by the gain plus the depth, normal and object "
+        "edges of the render passes; Seed: the seed's colour edges alone",
+        choices=EDGE_STYLES,
+        live=True,
     )
     edge_range: int = param(
         1,
@@ -118,6 +153,45 @@ class EffectsParams:
         "Smallest intensity difference that counts as an edge (edges and cel shading)",
         minimum=0.0,
         maximum=10.0,
+        live=True,
+    )
+    edge_gain: float = param(
+        4.0,
+        "Edge Gain",
+        "Scale of the colour edges, so the strongest are bright (Lines style)",
+        minimum=0.0,
+        maximum=100.0,
+        live=True,
+    )
+    edge_depth_weight: float = param(
+        1.0,
+        "Depth Edges",
+        "Weight of the silhouettes and creases found in the depth pass (Lines style)",
+        minimum=0.0,
+        maximum=1.0,
+        live=True,
+    )
+    edge_normal_weight: float = param(
+        0.6,
+        "Normal Edges",
+        "Weight of the ridges and corners found in the normal pass (Lines style)",
+        minimum=0.0,
+        maximum=1.0,
+        live=True,
+    )
+    edge_object_weight: float = param(
+        1.0,
+        "Object Edges",
+        "Weight of the outlines between objects (object index pass: coast, trees, sky)",
+        minimum=0.0,
+        maximum=1.0,
+        live=True,
+    )
+    edge_tint: str = param(
+        "WHITE",
+        "Edge Tint",
+        "Colour of the edges of the edge effect (the seed's figure draws them blue)",
+        choices=EDGE_TINTS,
         live=True,
     )
     greyscale: bool = param(False, "Greyscale", "Luma greyscale", live=True)
@@ -229,6 +303,56 @@ def parse_effects_list(text: str) -> dict[str, bool]:
             raise ValueError(f"--effects: unknown effect {name!r} (allowed: {allowed}, none)")
         chosen.add(name)
     return {name: name in chosen for name in EFFECT_TOGGLES}
+
+
+PASS_EFFECTS = ("cel", "edges")
+"""Effects that read the depth, normal and object index passes of the render."""
+
+
+def effect_inputs(effects: EffectsParams, grey_weights: tuple[float, float, float]) -> dict:
+    """The input values of each effect's compositor group, from the settings.
+
+    Parameters
+    ----------
+    effects:
+        The settings.
+    grey_weights:
+        The luma weights of ``effects.grey_weights`` (red, green, blue).
+
+    Returns
+    -------
+    dict
+        Effect name -> {group input name: value}.
+    """
+    seed_edges = effects.edge_style == "seed"
+    edges = {
+        "Range": float(effects.edge_range),
+        "Threshold": effects.edge_threshold,
+        # The seed's operator alone is the Lines style with gain 1 and no pass edges.
+        "Gain": 1.0 if seed_edges else effects.edge_gain,
+        "Depth Weight": 0.0 if seed_edges else effects.edge_depth_weight,
+        "Normal Weight": 0.0 if seed_edges else effects.edge_normal_weight,
+        "Object Weight": 0.0 if seed_edges else effects.edge_object_weight,
+    }
+    grey = dict(zip(("Red Weight", "Green Weight", "Blue Weight"), grey_weights, strict=True))
+    return {
+        "blur": {"Range": effects.blur_range},
+        "bloom": {
+            "Cutoff": effects.bloom_cutoff,
+            "Radius": effects.bloom_radius,
+            "Strength": effects.bloom_strength,
+            "Seed Literal": 1.0 if effects.bloom_style == "seed" else 0.0,
+        },
+        "cel": {
+            **edges,
+            "Toon": 1.0 if effects.cel_bands >= 1 else 0.0,
+            "Toon Steps": float(max(effects.cel_bands, 1)),
+            "Seed Literal": 1.0 if seed_edges else 0.0,
+        },
+        "edges": {**edges, "Tint": EDGE_TINT_COLOURS[effects.edge_tint]},
+        "greyscale": grey,
+        "sepia": dict(grey),
+    }
 
 
 def enabled_effects(effects: EffectsParams) -> list[str]:

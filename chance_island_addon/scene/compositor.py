@@ -44,7 +44,7 @@ from ..core.rain import weather_of
 from . import minimap as minimap_scene
 from . import rain as rain_scene
 from . import sky as sky_scene
-from .collections import PREFIX
+from .collections import PREFIX, island_root
 
 TREE_KEY = "ci_compositor"
 USER_TREE_KEY = "ci_user_tree"
@@ -220,30 +220,16 @@ def build_compositor(scene: bpy.types.Scene, seed: int | None = None) -> bpy.typ
     if effects.motion_blur == "trail":
         image = _build_trail(scene, tree, image, effects.trail_length, step())
 
-    weights = GREY_WEIGHTS[effects.grey_weights]
-    params = {
-        "blur": {"Range": effects.blur_range},
-        "bloom": {
-            "Cutoff": effects.bloom_cutoff,
-            "Radius": effects.bloom_radius,
-            "Strength": effects.bloom_strength,
-        },
-        "cel": {
-            "Range": float(effects.edge_range),
-            "Threshold": effects.edge_threshold,
-            "Toon": 1.0 if effects.cel_bands >= 2 else 0.0,
-            "Toon Steps": float(max(effects.cel_bands, 2)),
-        },
-        "edges": {"Range": float(effects.edge_range), "Threshold": effects.edge_threshold},
-        "greyscale": dict(
-            zip(("Red Weight", "Green Weight", "Blue Weight"), weights, strict=True)
-        ),
-        "sepia": dict(zip(("Red Weight", "Green Weight", "Blue Weight"), weights, strict=True)),
-    }
-    for name in post.enabled_effects(effects):
+    params = post.effect_inputs(effects, GREY_WEIGHTS[effects.grey_weights])
+    on = post.enabled_effects(effects)
+    passes = _use_passes(scene, main, any(name in post.PASS_EFFECTS for name in on))
+    for name in on:
         node = _group_node(tree, SPECS[name], step())
         for key, value in params[name].items():
             node.inputs[key].default_value = value
+        if name in post.PASS_EFFECTS:
+            for key, socket in passes.items():
+                links.new(socket, node.inputs[key])
         links.new(image, node.inputs["Image"])
         image = node.outputs["Image"]
 
@@ -265,6 +251,54 @@ def build_compositor(scene: bpy.types.Scene, seed: int | None = None) -> bpy.typ
     out.location = step()
     links.new(image, out.inputs[0])
     return tree
+
+
+PASSES_KEY = "ci_edge_passes"
+"""Scene property: the view-layer passes the edge effects turned on (turned off again)."""
+PASS_FLAGS = {
+    "Depth": "use_pass_z",
+    "Normal": "use_pass_normal",
+    "Object": "use_pass_object_index",
+}
+"""Edge group input -> the view layer's pass flag that gives it."""
+LAND_PARTS = ("Terrain", "Scatter")
+"""Parts that share one object index: the plants are outlined by depth and normal
+edges, not each by a hard object line (at a distance that would ink the island black)."""
+PASS_OUTPUTS = {"Depth": "Depth", "Normal": "Normal", "Object": "Object Index"}
+"""Edge group input -> the Render Layers output it reads."""
+
+
+def _use_passes(scene: bpy.types.Scene, main, needed: bool) -> dict:
+    """Turn the depth, normal and object index passes on (or back off); their sockets.
+
+    The edge effects read them. Each object of the island gets the object index of its
+    part (Terrain, Water, Scatter ...), so object edges outline the parts against each
+    other and the sky, not the sea's near and far pieces or the trees among themselves.
+    """
+    layer = scene.view_layers[main.layer]
+    mine = set(scene.get(PASSES_KEY, []))
+    if not needed:
+        for flag in mine:
+            setattr(layer, flag, False)
+        if PASSES_KEY in scene:
+            del scene[PASSES_KEY]
+        return {}
+    for flag in PASS_FLAGS.values():
+        if not getattr(layer, flag):
+            setattr(layer, flag, True)
+            mine.add(flag)
+    scene[PASSES_KEY] = sorted(mine)
+    root = island_root(scene, create=False)
+    if root is not None:
+        parts = sorted(str(c.get("ci_part", c.name)) for c in root.children)
+        others = [p for p in parts if p not in LAND_PARTS]
+        for coll in root.children:
+            part = str(coll.get("ci_part", coll.name))
+            index = 1 if part in LAND_PARTS else 2 + others.index(part)
+            for ob in coll.all_objects:
+                if ob.pass_index != index:
+                    ob.pass_index = index
+    return {key: main.outputs[out] for key, out in PASS_OUTPUTS.items()}
 
 
 def _history_image(scene: bpy.types.Scene) -> bpy.types.Image:

@@ -21,7 +21,7 @@ from chance_island_addon import api, compat  # noqa: E402
 from chance_island_addon.core import effects as fx  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.post import EFFECT_TOGGLES, inset_layout  # noqa: E402
-from chance_island_addon.scene import compositor  # noqa: E402
+from chance_island_addon.scene import collections, compositor  # noqa: E402
 from chance_island_addon.ui import props  # noqa: E402
 
 BACKGROUND = (0.2, 0.3, 0.5)
@@ -136,7 +136,9 @@ def test_bloom_brightens_next_to_hot_spot_and_leaves_dark_areas(flat_scene, tmp_
     scene = flat_scene
     set_effects(scene)
     base = render(scene, tmp_path / "off.exr")
-    set_effects(scene, bloom=True, bloom_cutoff=1.0, bloom_radius=6.0, bloom_strength=1.0)
+    # The seed's bloom: grey bright pass, one blur of 6 px (of the 48 px height).
+    seed = {"bloom_style": "seed", "bloom_cutoff": 1.0, "bloom_radius": 6.0 / 48}
+    set_effects(scene, bloom=True, bloom_strength=1.0, **seed)
     out = render(scene, tmp_path / "on.exr")
     hot = base[..., :3].max(axis=-1) > 1.0
     ys, xs = np.nonzero(hot)
@@ -148,9 +150,24 @@ def test_bloom_brightens_next_to_hot_spot_and_leaves_dark_areas(flat_scene, tmp_
     gain = (out - base)[..., :3].mean(axis=-1)
     assert ring.any() and gain[ring].min() > 0.05
     assert np.abs(out - base)[far][:, :3].max() < 1e-4
-    # Same glow as the reference kernel within the differences of the blur kernels.
+    # The reference kernel's glow, within the differences of the blur kernels.
     ref = fx.bloom(base, cutoff=1.0, radius=6)
-    assert abs(gain[ring].mean() - (ref - base)[ring][:, :3].mean()) < 0.5 * gain[ring].mean()
+    assert abs(gain[ring].mean() - (ref - base)[ring][:, :3].mean()) < 0.25 * gain[ring].mean()
+
+
+@pytest.mark.parametrize("style", ["soft", "seed"])
+def test_bloom_strength_scales_the_glow_over_its_whole_range(flat_scene, tmp_path, style):
+    scene = flat_scene
+    set_effects(scene)
+    base = render(scene, tmp_path / "off.exr")
+    glow = {}
+    for strength in (0.5, 1.0, 1.9, 8.0):
+        set_effects(scene, bloom=True, bloom_style=style, bloom_strength=strength)
+        glow[strength] = (render(scene, tmp_path / f"{strength}.exr") - base)[..., :3]
+    assert glow[1.0].max() > 0.05
+    lit = glow[1.0] > 1e-3
+    for strength in (0.5, 1.9, 8.0):
+        np.testing.assert_allclose(glow[strength][lit], strength * glow[1.0][lit], rtol=1e-3)
 
 
 def test_blur_lowers_local_variance_and_keeps_mean(flat_scene, tmp_path):
@@ -178,10 +195,11 @@ def test_edges_black_on_flat_regions_bright_on_edges(flat_scene, tmp_path):
     scene = flat_scene
     set_effects(scene)
     base = render(scene, tmp_path / "off.exr")
-    set_effects(scene, edges=True, edge_range=1, edge_threshold=0.05)
+    set_effects(scene, edges=True, edge_style="seed", edge_range=1, edge_threshold=0.05)
     out = render(scene, tmp_path / "on.exr")
     ref = fx.edge_detect(base, 1, 0.05)
-    np.testing.assert_allclose(out[..., :3], ref[..., :3], atol=1e-4)
+    # The seed's operator, clamped to 1 (the hot spot's edges reach 19 in linear light).
+    np.testing.assert_allclose(out[..., :3], np.minimum(ref[..., :3], 1.0), atol=1e-4)
     # The red square spans columns 12..28 (x -2.5..-0.5) and rows 16..32.
     assert out[24, 20, :3].max() == 0.0  # inside the square
     assert out[5, 5, :3].max() == 0.0  # background
@@ -192,7 +210,7 @@ def test_cel_draws_black_outlines_over_the_image(flat_scene, tmp_path):
     scene = flat_scene
     set_effects(scene)
     base = render(scene, tmp_path / "off.exr")
-    set_effects(scene, cel=True, edge_range=1, edge_threshold=0.05)
+    set_effects(scene, cel=True, cel_bands=0, edge_style="seed", edge_range=1, edge_threshold=0.05)
     out = render(scene, tmp_path / "on.exr")
     ref = fx.cel_shade(base, fx.edge_detect(base, 1, 0.05))
     np.testing.assert_allclose(out[..., :3], ref[..., :3], atol=1e-4)
@@ -206,8 +224,10 @@ def test_cel_toon_bands_quantise_colours(flat_scene, tmp_path):
     set_effects(scene, cel=True, cel_bands=3)
     out = render(scene, tmp_path / "on.exr")
     interior = out[4:12, 4:12, :3]  # background, no edges
-    # Blender's Posterize: floor(v * steps) / steps.
-    np.testing.assert_allclose(interior - np.floor(np.array(BACKGROUND) * 3) / 3, 0.0, atol=1e-4)
+    # The brightest channel goes to the nearest level (k / 3)^2.2 in gamma 2.2, hue kept.
+    v = max(BACKGROUND)
+    level = (round(v ** (1 / 2.2) * 3) / 3) ** 2.2
+    np.testing.assert_allclose(interior - np.array(BACKGROUND) * level / v, 0.0, atol=1e-4)
 
 
 def _moving_square(scene):
@@ -434,3 +454,139 @@ def test_effects_settings_regenerate_cleanly(clean_scene):
     api.remove_island(scene)
     assert len(bpy.data.scenes) == 1 and len(scene.view_layers) == 1
     assert not [g for g in bpy.data.node_groups if g.name.startswith("CI ")]
+
+
+# ------------------------------------------- the look of bloom, edges and cel (480x270)
+
+LOOK_W, LOOK_H = 480, 270
+
+
+def _grow(mask: np.ndarray, r: int) -> np.ndarray:
+    """``mask`` dilated by ``r`` pixels (a square)."""
+    out = mask.copy()
+    p = np.pad(mask, r)
+    h, w = mask.shape
+    for dy in range(-r, r + 1):
+        for dx in range(-r, r + 1):
+            out |= p[r + dy : r + dy + h, r + dx : r + dx + w]
+    return out
+
+
+@pytest.fixture(scope="module")
+def look(addon, tmp_path_factory):
+    """The default island at 480x270 rendered plain, with bloom, edges and cel.
+
+    Returns a dict of the linear renders (H, W, 4) and the object index of each pixel
+    (land = the terrain and its plants share one index; see scene/compositor.py).
+    """
+    tmp = tmp_path_factory.mktemp("look")
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.resolution_percentage = 100
+    scene.render.dither_intensity = 0.0
+    compat.set_anisotropic_filtering(scene, "FILTER_0")
+    params = IslandParams.from_values({})
+    props.write_params(scene, params)
+    api.generate_island(scene, params)
+    # The island's own render settings (Cycles on the CPU, denoised, as the command line
+    # renders), at 4 samples.
+    from chance_island_addon.scene.render_engine import apply_render
+
+    apply_render(scene, params.render)
+    scene.cycles.samples = 4
+    scene.cycles.seed = 1
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.render.resolution_x, scene.render.resolution_y = LOOK_W, LOOK_H
+    out = {}
+    set_effects(scene, edges=True)
+    tree = compat.scene_compositor_tree(scene)
+    writer = tree.nodes.new("CompositorNodeOutputFile")
+    writer.directory = str(tmp) + os.sep
+    writer.file_name = "index"
+    writer.format.media_type = "IMAGE"
+    writer.format.file_format = "OPEN_EXR"
+    writer.format.color_depth = "32"
+    writer.file_output_items.new("FLOAT", "Index")
+    tree.links.new(tree.nodes["Scene"].outputs["Object Index"], writer.inputs["Index"])
+    out["edges"] = render(scene, tmp / "edges.exr")
+    path = next(str(tmp / p) for p in os.listdir(tmp) if p.startswith("index"))
+    out["index"] = np.round(image_pixels(path, non_color=True)[..., 0]).astype(int)
+    for name in ("cel", "bloom"):
+        set_effects(scene, **{name: True})
+        out[name] = render(scene, tmp / f"{name}.exr")
+    set_effects(scene)
+    out["plain"] = render(scene, tmp / "plain.exr")
+    roles = {"land": "terrain", "sea": "sea"}
+    for key, role in roles.items():
+        out[key] = collections.find_object(scene, role).pass_index
+    out["hierarchy"] = bpy.data.objects["CI Ring 1 Sphere 1"].pass_index
+    out["effects"] = compositor.read_part(scene, "effects")
+    return out
+
+
+def _silhouette(look) -> np.ndarray:
+    """Land pixels next to a pixel of anything else (the island against sea and sky)."""
+    land = look["index"] == look["land"]
+    return land & _grow(~land, 1)
+
+
+def _open(look, key, margin=3) -> np.ndarray:
+    """Pixels of part ``key`` at least ``margin`` pixels from any other part."""
+    part = look["index"] == look[key]
+    return part & ~_grow(~part, margin)
+
+
+def test_bloom_glows_smoothly_around_its_sources(look):
+    plain, bloom = look["plain"][..., :3], look["bloom"][..., :3]
+    added = (bloom - plain).max(axis=-1)
+    assert added.min() > -1e-4 and added.max() > 0.1  # it adds light, and some
+    cutoff = look["effects"].bloom_cutoff
+    sources = _grow(plain.max(axis=-1) > cutoff, 2)
+    step_x = np.abs(np.diff(added, axis=1))[~(sources[:, 1:] | sources[:, :-1])]
+    step_y = np.abs(np.diff(added, axis=0))[~(sources[1:] | sources[:-1])]
+    # No hard-edged shapes: the glow falls off smoothly away from what glows.
+    assert np.percentile(np.concatenate([step_x, step_y]), 99.9) <= 0.06
+    # A glow, not a wash over the frame.
+    assert (added > 0.1).mean() <= 0.03
+    spheres = look["index"] == look["hierarchy"]
+    around = _grow(spheres, 6) & ~spheres
+    sky = (look["index"] == 0) & ~_grow(spheres, 40)
+    assert added[around].mean() > 5 * added[sky].mean() + 0.01
+
+
+def test_edges_outline_the_island_and_not_the_sea(look):
+    edge = look["edges"][..., :3].max(axis=-1) > 0.1
+    sil = _silhouette(look)
+    assert sil.sum() > 300
+    assert _grow(edge, 2)[sil].mean() >= 0.7
+    sea = _open(look, "sea")
+    assert sea.sum() > 10000 and edge[sea].mean() <= 0.03
+
+
+def test_cel_outlines_the_island_in_toon_bands_and_keeps_sky_and_sea(look):
+    plain, cel = look["plain"][..., :3], look["cel"][..., :3]
+    black = cel.max(axis=-1) < 0.02
+    sil = _silhouette(look)
+    assert _grow(black, 2)[sil].mean() >= 0.7
+    # Toon bands: the land's brightest channel sits on the levels (k / N)^2.2.
+    n = look["effects"].cel_bands
+    levels = (np.arange(1, n + 1) / n) ** 2.2
+    from chance_island_addon import nodes
+
+    spec = nodes.get_spec("CI Cel Shade")["interface"]
+    ink_from = next(item["default"] for item in spec if item["name"] == "Ink Threshold")
+    # Pixels the outlines leave alone (the edge effect's value is the cel's ink source).
+    uninked = look["edges"][..., :3].max(axis=-1) < ink_from
+    land = _open(look, "land", 1) & uninked & (plain.max(axis=-1) <= 1.0)
+    v = cel[land].max(axis=-1)
+    on_level = np.abs(v[:, None] - levels[None]).min(axis=1) < 2e-3
+    assert land.sum() > 1000 and on_level.mean() > 0.8
+    used = {int(k) for k in np.abs(v[on_level, None] - levels[None]).argmin(axis=1)}
+    assert 2 <= len(used) <= n
+    # Sky and sea away from outlines: no speckle of ink.
+    for key in ("sea",):
+        part = _open(look, key)
+        assert (black & part & (plain.max(axis=-1) > 0.02)).sum() <= 0.01 * part.sum()
+    sky = (look["index"] == 0) & ~_grow(look["index"] != 0, 3)
+    assert (black & sky & (plain.max(axis=-1) > 0.02)).sum() <= 0.01 * sky.sum()
