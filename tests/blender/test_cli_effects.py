@@ -74,11 +74,28 @@ def test_trail_still_prerolls_and_range_renders_in_order(tmp_path):
         "--minimap",
         "--render-output",
         str(tmp_path / "still.png"),
+        "--save-blend",
+        str(tmp_path / "still.blend"),
     )
     assert still.returncode == 0, still.stderr
     # trail_length 4: frames 2, 3, 4 go to the history first, only frame 5 is written.
     assert [f"trail history frame {f}" in still.stdout for f in (2, 3, 4)] == [True] * 3
-    assert os.listdir(tmp_path) == ["still.png"]
+    assert sorted(os.listdir(tmp_path)) == ["still.blend", "still.png"]
+    # --rain and --minimap reached the rendered scene: the chain holds the rain layer and
+    # the minimap inset besides the trail, and the rain view layer renders.
+    from chance_island_addon import compat
+    from chance_island_addon.scene import rain as rain_scene
+
+    bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "still.blend"))
+    scene = bpy.context.scene
+    nodes = compat.scene_compositor_tree(scene).nodes
+    assert {"Rain Layer", "Minimap Scene", "Trail", "Rain Combine", "Minimap Inset"} <= set(
+        nodes.keys()
+    )
+    assert scene.view_layers[rain_scene.LAYER_NAME].use
+    assert nodes["Minimap Scene"].scene is not None
+    bpy.ops.wm.read_homefile(use_empty=True)
+    os.remove(tmp_path / "still.blend")
     rng = run_cli(
         "--resolution",
         "32x24",

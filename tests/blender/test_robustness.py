@@ -171,9 +171,17 @@ def test_operator_property_bad_value(clean_scene, monkeypatch, name, value):
     try:
         result = bpy.ops.chance_island.generate(**{name: value})
     except (TypeError, ValueError) as err:
-        # Refused by Blender's property system (its own message; for enums it does not
-        # name the property, which is Blender's wording, not ours).
-        assert name in str(err) or "Converting py args to operator properties" in str(err)
+        # Refused by Blender's property system, in its own words: it names the operator's
+        # property, except for enums, where it lists that property's own choices (or says a
+        # non-string is no enum), which identifies the field as well.
+        from chance_island_addon.ui.operators import CHANCE_ISLAND_OT_generate
+
+        prop = CHANCE_ISLAND_OT_generate.__annotations__[name]
+        if prop.function.__name__ == "EnumProperty":
+            items = tuple(item[0] for item in prop.keywords["items"])
+            assert str(items) in str(err) or "expected a string enum" in str(err), str(err)
+        else:
+            assert f"CHANCE_ISLAND_OT_generate.{name} " in str(err), str(err)
         result = None
     except RuntimeError as err:
         # Refused by our validation: an error report naming the parameter.
