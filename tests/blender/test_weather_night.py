@@ -154,11 +154,22 @@ def test_night_is_dark_blue_and_lamps_light_locally(island):
     # 0.070 at 64), and this compares two means.
     scene.cycles.samples = 16
     sky.time_of_day = 18.4  # golden hour: the sun about to set
+    lamps = [
+        ob
+        for ob in scene.objects
+        if ob.type == "LIGHT" and ob.get(collections.ROLE_KEY) not in ("sun", "moon")
+    ]
+    assert lamps
     try:
         dusk = _render(scene, tmp / "dusk.png")
         sky.time_of_day = 23.5
         night = _render(scene, tmp / "night.png")
+        for ob in lamps:
+            ob.hide_render = True
+        unlit = _render(scene, tmp / "unlit.png")
     finally:
+        for ob in lamps:
+            ob.hide_render = False
         sky.time_of_day = 18.4
         scene.cycles.samples = 4
     lum = lambda img: img @ LUMA  # noqa: E731
@@ -169,6 +180,12 @@ def test_night_is_dark_blue_and_lamps_light_locally(island):
     assert np.median(lum(night_land)) < 0.06, np.median(lum(night_land))
     # Most of the picture is dark blue: blue above red in most pixels.
     assert (night[..., 2] > night[..., 0]).mean() > 0.7
+    # The lamps light the ground near them: the land is brighter with them than without
+    # (the lamps hidden), and what they add stays local (a small part of the frame).
+    added = lum(night) - lum(unlit)
+    assert lum(night_land).mean() > 1.2 * lum(unlit[land]).mean()
+    assert (added[land] > 0.02).mean() > 0.05
+    assert (added > 0.02).mean() < 0.1
 
 
 def test_moon_is_a_bright_small_disc(island):
@@ -215,12 +232,37 @@ def test_minimap_is_legible_at_every_hour(island):
         mini.render.resolution_x = mini.render.resolution_y = 48
         mini.world.cycles.sampling_method = "NONE"
         means = {}
+        land, sea = _map_land_and_sea(scene, 48)
+        assert land.sum() > 20 and sea.sum() > 20
         for name, hour in (("golden", 18.4), ("noon", 12.0), ("night", 23.5)):
             sky.time_of_day = hour
-            means[name] = float((_render(scene, tmp / f"map_{name}.png", mini) @ LUMA).mean())
+            lum = _render(scene, tmp / f"map_{name}.png", mini) @ LUMA
+            means[name] = float(lum.mean())
+            # Legible: land and sea differ on the map at every hour.
+            contrast = abs(float(np.median(lum[land]) - np.median(lum[sea])))
+            assert contrast > 0.08, (name, contrast)
     finally:
         sky.time_of_day = 18.4
         scene.chance_island.minimap.enabled = False
     assert means["noon"] > 0.15, means
     for name in ("golden", "night"):
         assert 0.8 < means[name] / means["noon"] < 1.25, means
+
+
+def _map_land_and_sea(scene, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Masks (top row first) of the minimap's pixels over land (> 2 m) and open sea (< -1 m).
+
+    The map's camera looks straight down on the island's extent, north up.
+    """
+    terrain = collections.find_object(scene, "terrain")
+    me = terrain.data
+    co = np.empty(len(me.vertices) * 3, np.float32)
+    me.attributes["position"].data.foreach_get("vector", co)
+    co = co.reshape(-1, 3) @ np.array(terrain.matrix_world)[:3, :3].T
+    co += np.array(terrain.matrix_world.translation)
+    extent = scene.chance_island.terrain.extent
+    col = np.clip(((co[:, 0] / extent + 0.5) * size).astype(int), 0, size - 1)
+    row = np.clip(((0.5 - co[:, 1] / extent) * size).astype(int), 0, size - 1)
+    top = np.full((size, size), -np.inf)
+    np.maximum.at(top, (row, col), co[:, 2])
+    return top > 2.0, (top < -1.0) & np.isfinite(top)
