@@ -128,3 +128,24 @@ def test_normal_map_rgba_deterministic():
     b = nm.normal_map_rgba(64, 4, 1.0, np.random.default_rng(11))
     np.testing.assert_array_equal(a, b)
     assert a.shape == (64, 64, 4) and a.dtype == np.float32
+
+
+@pytest.mark.parametrize(("size", "strength"), [(64, 1.0), (64, 2.5), (128, 1.0)])
+def test_normal_map_rgba_is_the_height_to_normal_maths(size, strength):
+    """The pixels are the normals of the same noise at ``strength * size / 64``."""
+    rgba = nm.normal_map_rgba(size, 4, strength, np.random.default_rng(11))
+    h = nm.tileable_noise(size, 4, np.random.default_rng(11)).astype(np.float64)
+    # Central differences with wrap-around, written out (x along columns, y along rows).
+    p = np.pad(h, 1, mode="wrap")
+    dhdx = (p[1:-1, 2:] - p[1:-1, :-2]) / 2.0
+    dhdy = (p[2:, 1:-1] - p[:-2, 1:-1]) / 2.0
+    s = strength * size / 64.0
+    n = np.stack([-s * dhdx, -s * dhdy, np.ones_like(h)], axis=-1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    np.testing.assert_allclose(rgba[..., :3], n * 0.5 + 0.5, atol=1e-6)
+    np.testing.assert_array_equal(rgba[..., 3], 1.0)
+    # Not a flat map: the normals tilt, by the amount the strength asks for.
+    decoded = nm.decode_normal(rgba)
+    slope = np.hypot(decoded[..., 0], decoded[..., 1]) / decoded[..., 2]
+    np.testing.assert_allclose(slope, s * np.hypot(dhdx, dhdy), rtol=1e-4, atol=1e-5)
+    assert slope.max() > 0.02 * strength
