@@ -52,11 +52,22 @@ def test_operator_builds_terrain_with_attributes(clean_scene):
     params = IslandParams.from_values({"terrain": {"size": 48, "seed": 5}})
     from chance_island_addon.core.terrain import generate_terrain
 
-    expected = generate_terrain(params.terrain).heights.reshape(-1)
+    maps = generate_terrain(params.terrain)
+    expected = maps.heights.reshape(-1)
     np.testing.assert_array_equal(z[2::3], expected)
-    height = np.empty(len(me.vertices), dtype=np.float32)
-    me.attributes["height"].data.foreach_get("value", height)
-    np.testing.assert_array_equal(height, expected)
+    # Every attribute is its map, vertex for vertex (row-major like the heights).
+    for name, field in (
+        ("height", "heights"),
+        ("slope", "slope"),
+        ("land", "land"),
+        ("mountain", "mountain"),
+        ("coast_distance", "coast_distance"),
+    ):
+        values = np.empty(len(me.vertices), dtype=np.float32)
+        me.attributes[name].data.foreach_get("value", values)
+        want = np.asarray(getattr(maps, field), dtype=np.float32).reshape(-1)
+        assert np.ptp(want) > 0, field  # a map that varies, so a mix-up shows
+        np.testing.assert_array_equal(values, want, err_msg=name)
     assert clean_scene.camera is not None
 
 
