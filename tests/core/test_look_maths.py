@@ -183,19 +183,55 @@ def test_driver_expressions_fit_blenders_buffer():
         assert len(expr) <= sky.MAX_EXPRESSION, (key, len(expr))
 
 
+def _map_range(node: dict, x: float) -> float:
+    """Blender's Map Range (float) as the spec sets it: its interpolation type and range."""
+    inputs = node.get("inputs", {})
+    lo, hi = inputs.get("From Min", 0.0), inputs.get("From Max", 1.0)
+    to_lo, to_hi = inputs.get("To Min", 0.0), inputs.get("To Max", 1.0)
+    kind = node.get("props", {}).get("interpolation_type", "LINEAR")
+    t = min(max((x - lo) / (hi - lo), 0.0), 1.0)  # clamped (Blender's default)
+    shaped = {
+        "LINEAR": t,
+        "SMOOTHSTEP": t * t * (3 - 2 * t),
+        "SMOOTHERSTEP": t * t * t * (t * (t * 6 - 15) + 10),
+    }[kind]
+    return to_lo + shaped * (to_hi - to_lo)
+
+
+MATH = {
+    "ADD": lambda a, b: a + b,
+    "SUBTRACT": lambda a, b: a - b,
+    "MULTIPLY": lambda a, b: a * b,
+    "MINIMUM": min,
+    "MAXIMUM": max,
+}
+
+
 def test_sky_spec_shapes_the_blue_hour_as_the_core_does():
+    """Evaluate the spec's twilight nodes (their types, operation, links) as Blender would."""
     spec = json.load(open(os.path.join(ROOT, "node_groups", "ci_sky.json")))
-    rise, fall = spec["nodes"]["twilight_rise"]["inputs"], spec["nodes"]["twilight_fall"]["inputs"]
-    assert rise["From Max"] == pytest.approx(sky.TWILIGHT[0])
-    assert (fall["From Min"], fall["From Max"]) == pytest.approx(sky.TWILIGHT[1:])
-    for below in np.radians([0.0, 0.5, 3.0, 10.0, 20.0]):
+    nodes = spec["nodes"]
+    feeds = {(b, sb): (a, sa) for a, sa, b, sb in spec["links"]}
 
-        def smooth(a, b, x):
-            t = min(max((x - a) / (b - a), 0.0), 1.0)
-            return t * t * (3 - 2 * t)
+    def value(key: str, below: float) -> float:
+        node = nodes[key]
+        if key == "depression":  # the sun's angle below the horizon
+            return below
+        if node["bl_idname"] == "ShaderNodeMapRange":
+            return _map_range(node, value(feeds[(key, "Value")][0], below))
+        assert node["bl_idname"] == "ShaderNodeMath", key
+        args = [
+            value(feeds[(key, sock)][0], below)
+            if (key, sock) in feeds
+            else node.get("inputs", {}).get(sock, 0.5)
+            for sock in ("Value", "Value_001")
+        ]
+        return MATH[node.get("props", {}).get("operation", "ADD")](*args)
 
-        nodes = smooth(0.0, sky.TWILIGHT[0], below) - smooth(*sky.TWILIGHT[1:], below)
-        assert nodes == pytest.approx(float(sky.twilight_factor(-below)), abs=1e-9)
+    for below in np.radians([-2.0, 0.0, 0.5, 3.0, 7.0, 10.0, 14.0, 20.0]):
+        expected = float(sky.twilight_factor(-below))
+        assert value("twilight", below) == pytest.approx(expected, abs=1e-6), below
+    assert value("twilight", np.radians(5.0)) == pytest.approx(1.0)
 
 
 def test_far_sea_ring_meets_the_grid_and_reaches_the_horizon():
