@@ -655,9 +655,12 @@ def test_spec_dir_in_extension_layout(tmp_path):
 # --- one spec format on every Blender version ------------------------------------------
 
 
+TREE_TYPES = ("ShaderNodeTree", "GeometryNodeTree", "CompositorNodeTree")
+# "*" holds in every tree type the node can go in: each is tried.
 REFERENCE_CASES = [
-    (tree_type, bl_idname, section, key, value)
+    (one_type, bl_idname, section, key, value)
     for (tree_type, bl_idname), sections in ns.REFERENCE_DEFAULTS.items()
+    for one_type in (TREE_TYPES if tree_type == "*" else (tree_type,))
     for section, values in sections.items()
     for key, value in values.items()
 ]
@@ -667,7 +670,6 @@ REFERENCE_CASES = [
 def test_reference_defaults_hold_on_this_version(empty, tree_type, bl_idname, section, key, value):
     """A node the spec leaves alone gets the spec format's (5.0's) default on this Blender,
     and the exporter leaves it out again."""
-    tree_type = "ShaderNodeTree" if tree_type == "*" else tree_type
     spec = {
         "format": 1,
         "name": "CI Reference Default",
@@ -717,6 +719,21 @@ def _recorded_defaults() -> dict:
         return json.load(fh)
 
 
+NEWER_DEFAULTS = {
+    ("GeometryNodeTree/GeometryNodeRealizeInstances", "props", "realize_to_point_domain"): False,
+    ("GeometryNodeTree/GeometryNodeRealizeInstances", "inputs", "Preserve Normals"): False,
+    ("ShaderNodeTree/ShaderNodeAttribute", "inputs", "LightIndex"): 0,
+    ("ShaderNodeTree/ShaderNodeBsdfPrincipled", "inputs", "Thin Wall"): False,
+    # No dispersion at scale 0, whatever the Abbe number.
+    ("ShaderNodeTree/ShaderNodeBsdfPrincipled", "inputs", "Transmission Dispersion Scale"): 0.0,
+    ("ShaderNodeTree/ShaderNodeBsdfPrincipled", "inputs", "Transmission Dispersion Abbe Number"): (
+        20.0
+    ),
+}
+"""Props and sockets newer than 5.0 in the shipped node types: the default that keeps 5.0's
+result (a spec leaves them alone)."""
+
+
 def test_new_nodes_match_the_spec_formats_defaults(empty):
     """Every node type the shipped specs use, made new on this Blender, has the defaults
     recorded on 5.0 (after the reference defaults): a default that moves in a later release
@@ -731,6 +748,21 @@ def test_new_nodes_match_the_spec_formats_defaults(empty):
         finally:
             bpy.data.node_groups.remove(tree)
         for section in ("props", "inputs"):
+            # A prop or socket on one side only is drift too: one that 5.0 had and this
+            # version lost, or a new one whose default the spec format never fixed.
+            for name in recorded[section].keys() ^ now[section].keys():
+                if section == "inputs" and name in recorded[section]:
+                    # From 5.2 on a node lists only the sockets of its current mode (5.0
+                    # listed every mode's, unavailable): one no spec uses changes nothing.
+                    if name not in _sockets_the_specs_use(tree_type, bl_idname):
+                        continue
+                if name in now[section] and (key, section, name) in NEWER_DEFAULTS:
+                    # Added after 5.0 with a default that renders as 5.0 did: it must stay so.
+                    if now[section][name] == NEWER_DEFAULTS[key, section, name]:
+                        continue
+                value = now[section].get(name)
+                where = "5.0 only" if name in recorded[section] else f"new here ({value!r})"
+                drift.append(f"{key} {section} {name}: {where}")
             for name in recorded[section].keys() & now[section].keys():
                 a, b = recorded[section][name], now[section][name]
                 same = a == b or (
@@ -739,6 +771,19 @@ def test_new_nodes_match_the_spec_formats_defaults(empty):
                 if not same:
                     drift.append(f"{key} {section} {name}: 5.0 {a!r}, here {b!r}")
     assert not drift, "add these to core.node_spec.REFERENCE_DEFAULTS:\n" + "\n".join(drift)
+
+
+def _sockets_the_specs_use(tree_type: str, bl_idname: str) -> set:
+    """Input keys the shipped specs set or link on nodes of this type."""
+    used = set()
+    for spec in (ns.load_spec(p) for p in SHIPPED):
+        if spec["tree_type"] != tree_type:
+            continue
+        keys = {k for k, n in spec["nodes"].items() if n["bl_idname"] == bl_idname}
+        for k in keys:
+            used |= set(spec["nodes"][k].get("inputs", {}))
+        used |= {link[3] for link in spec.get("links", []) if link[2] in keys}
+    return used
 
 
 def test_defaults_record_covers_every_shipped_node_type():
