@@ -1,4 +1,4 @@
-"""Write the generated post-effect specs (bloom, edge detection, cel shading) into node_groups/.
+"""Write the generated post-effect specs (bloom, edges, cel shading, sepia) into node_groups/.
 
 These compositor groups are long chains of Math, Translate and Mix nodes (eight shifted
 copies of an image per input of the edge detector), so they are described here in
@@ -362,9 +362,47 @@ def cel_shade() -> dict:
     return _spec("CI Cel Shade", description, interface, g, version=2)
 
 
+def sepia() -> dict:
+    """The ``CI Sepia`` spec: greyscale plus the seed's offset, added in ``Gamma``."""
+    g = _Post()
+    gi = "group_input"
+    g.node(gi, "NodeGroupInput", loc=(-1200, 0))
+    g.node("grey", "CompositorNodeGroup", {"node_tree": "CI Greyscale"})
+    for name in ("Image", "Red Weight", "Green Weight", "Blue Weight"):
+        g.link(gi, name, "grey", name)
+    g.node("separate", "CompositorNodeSeparateColor")
+    g.link("grey", "Image", "separate", "Image")
+    inverse = g.math("inverse_gamma", "DIVIDE", None, (gi, "Gamma"), inputs={"Value": 1.0})
+    g.node("combine", "CompositorNodeCombineColor")
+    for channel, offset in zip(("Red", "Green", "Blue"), (0.314, 0.169, -0.090), strict=True):
+        low = channel.lower()
+        v = g.math(f"{low}_positive", "MAXIMUM", ("separate", channel), inputs={"Value_001": 0.0})
+        v = g.math(f"{low}_encoded", "POWER", v, inverse)
+        v = g.math(low, "ADD", v, inputs={"Value_001": offset}, clamp=True)
+        v = g.math(f"{low}_linear", "POWER", v, (gi, "Gamma"))
+        g.link(*v, "combine", channel)
+    g.link("separate", "Alpha", "combine", "Alpha")
+    g.node("group_output", "NodeGroupOutput", loc=(1600, 0))
+    g.link("combine", "Image", "group_output", "Image")
+    interface = [
+        _socket("Image", "NodeSocketColor"),
+        _socket("Red Weight", default=0.299, lo=0.0, hi=1.0),
+        _socket("Green Weight", default=0.587, lo=0.0, hi=1.0),
+        _socket("Blue Weight", default=0.114, lo=0.0, hi=1.0),
+        _socket("Gamma", default=2.2, lo=0.1, hi=10.0),
+        _socket("Image", "NodeSocketColor", io="OUTPUT"),
+    ]
+    description = (
+        "Sepia (seed 4.10): greyscale plus (0.314, 0.169, -0.090), clamped to [0, 1], added "
+        "to grey^(1/Gamma) and raised back (Gamma 1: the seed's literal form in linear light)"
+    )
+    return _spec("CI Sepia", description, interface, g)
+
+
 def main() -> int:
-    """Write the three specs; returns 0."""
+    """Write the specs; returns 0."""
     for fname, build in (
+        ("ci_sepia.json", sepia),
         ("ci_bloom.json", bloom),
         ("ci_edge_detect.json", edge_detect),
         ("ci_cel_shade.json", cel_shade),

@@ -95,8 +95,15 @@ def greyscale(img: np.ndarray, weights: str | Sequence[float] = "BT601") -> np.n
     return _with_rgb(a, y[..., None])
 
 
-def sepia(img: np.ndarray, weights: str | Sequence[float] = "BT601") -> np.ndarray:
+def sepia(
+    img: np.ndarray, weights: str | Sequence[float] = "BT601", gamma: float = 1.0
+) -> np.ndarray:
     """Sepia: greyscale plus (0.314, 0.169, -0.090), clamped to [0, 1].
+
+    The seed adds its offset to display values; in linear light (``gamma`` 1, the
+    literal form) the same offset lifts every shadow to a milky brown. With ``gamma``
+    g the offset is added to ``grey ** (1 / g)`` and the sum raised back to ``g``:
+    ``rgb = clip(max(grey, 0) ** (1 / g) + offset, 0, 1) ** g``.
 
     Parameters
     ----------
@@ -104,14 +111,19 @@ def sepia(img: np.ndarray, weights: str | Sequence[float] = "BT601") -> np.ndarr
         ``(H, W, 3|4)``.
     weights:
         Greyscale weights, see :func:`greyscale`.
+    gamma:
+        The gamma the offset is added in (> 0); 1 is linear light.
 
     Returns
     -------
     numpy.ndarray
         Same shape; RGB in [0, 1], alpha unchanged.
     """
+    if not gamma > 0:
+        raise ValueError(f"gamma = {gamma!r}: must be > 0")
     g = greyscale(img, weights)
-    rgb = np.clip(g[..., :3] + np.asarray(SEPIA_OFFSET, dtype=g.dtype), 0.0, 1.0)
+    grey = np.maximum(g[..., :3], 0.0) ** (1.0 / gamma)
+    rgb = np.clip(grey + np.asarray(SEPIA_OFFSET, dtype=g.dtype), 0.0, 1.0) ** gamma
     return _with_rgb(g, rgb)
 
 

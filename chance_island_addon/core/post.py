@@ -196,6 +196,15 @@ class EffectsParams:
     )
     greyscale: bool = param(False, "Greyscale", "Luma greyscale", live=True)
     sepia: bool = param(False, "Sepia", "Greyscale plus a warm sepia tint", live=True)
+    sepia_gamma: float = param(
+        2.2,
+        "Sepia Gamma",
+        "Gamma in which the seed's sepia offset is added (1: linear light, the seed's literal "
+        "form, which lifts the shadows to a milky brown)",
+        minimum=0.1,
+        maximum=10.0,
+        live=True,
+    )
     grey_weights: str = param(
         "BT601",
         "Luma Weights",
@@ -351,7 +360,7 @@ def effect_inputs(effects: EffectsParams, grey_weights: tuple[float, float, floa
         },
         "edges": {**edges, "Tint": EDGE_TINT_COLOURS[effects.edge_tint]},
         "greyscale": grey,
-        "sepia": dict(grey),
+        "sepia": {**grey, "Gamma": effects.sepia_gamma},
     }
 
 

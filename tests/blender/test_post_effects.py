@@ -126,10 +126,13 @@ def test_sepia_is_greyscale_plus_offset_clamped(flat_scene, tmp_path):
     scene = flat_scene
     set_effects(scene)
     base = render(scene, tmp_path / "off.exr")
-    set_effects(scene, sepia=True)
-    out = render(scene, tmp_path / "on.exr")
-    np.testing.assert_allclose(out[..., :3], fx.sepia(base)[..., :3], atol=1e-4)
-    assert out[..., :3].max() <= 1.0 and out[..., 2].min() >= 0.0
+    for gamma in (2.2, 1.0):  # the default, and the seed's literal form in linear light
+        set_effects(scene, sepia=True, sepia_gamma=gamma)
+        out = render(scene, tmp_path / "on.exr")
+        np.testing.assert_allclose(out[..., :3], fx.sepia(base, gamma=gamma)[..., :3], atol=1e-4)
+        assert out[..., :3].max() <= 1.0 and out[..., 2].min() >= 0.0
+    # In gamma 2.2 the shadows stay dark: the seed's offset no longer lifts black to brown.
+    assert fx.sepia(np.zeros((1, 1, 3)), gamma=2.2)[0, 0, 0] < 0.1
 
 
 def test_bloom_brightens_next_to_hot_spot_and_leaves_dark_areas(flat_scene, tmp_path):

@@ -224,3 +224,16 @@ def test_rain_displace_moves_the_scene_up_and_darkens():
     # an RGB rain image uses its mean
     rgb_rain = np.repeat(rain[..., None], 3, 2)
     np.testing.assert_allclose(fx.rain_displace(scene, rgb_rain, darken=0.0), out)
+
+
+def test_sepia_offset_in_gamma_keeps_black_dark_and_white_warm():
+    img = np.array([[[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [0.18, 0.18, 0.18]]])
+    lin = fx.sepia(img, gamma=1.0)
+    np.testing.assert_allclose(lin[0, 0], [0.314, 0.169, 0.0], atol=1e-6)  # the seed's form
+    out = fx.sepia(img, gamma=2.2)
+    np.testing.assert_allclose(out[0, 0], [0.314**2.2, 0.169**2.2, 0.0], atol=1e-6)
+    np.testing.assert_allclose(out[0, 1], [1.0, 1.0, 0.91**2.2], atol=1e-6)
+    mid = 0.18 ** (1 / 2.2)
+    np.testing.assert_allclose(out[0, 2], (mid + np.array(fx.SEPIA_OFFSET)) ** 2.2, atol=1e-6)
+    with pytest.raises(ValueError, match="gamma"):
+        fx.sepia(img, gamma=0.0)
