@@ -105,9 +105,10 @@ class EffectsParams:
         maximum=1000.0,
         live=True,
     )
-    bloom_radius: float = param(
+    # Named size, not radius: the radius in pixels it replaces stays unread in older files.
+    bloom_size: float = param(
         0.08,
-        "Bloom Radius",
+        "Bloom Size",
         "Radius of the widest glow, as a fraction of the image height",
         minimum=0.0,
         maximum=1.0,
@@ -348,7 +349,7 @@ def effect_inputs(effects: EffectsParams, grey_weights: tuple[float, float, floa
         "blur": {"Range": effects.blur_range},
         "bloom": {
             "Cutoff": effects.bloom_cutoff,
-            "Radius": effects.bloom_radius,
+            "Radius": effects.bloom_size,
             "Strength": effects.bloom_strength,
             "Seed Literal": 1.0 if effects.bloom_style == "seed" else 0.0,
         },

@@ -140,7 +140,7 @@ def test_bloom_brightens_next_to_hot_spot_and_leaves_dark_areas(flat_scene, tmp_
     set_effects(scene)
     base = render(scene, tmp_path / "off.exr")
     # The seed's bloom: grey bright pass, one blur of 6 px (of the 48 px height).
-    seed = {"bloom_style": "seed", "bloom_cutoff": 1.0, "bloom_radius": 6.0 / 48}
+    seed = {"bloom_style": "seed", "bloom_cutoff": 1.0, "bloom_size": 6.0 / 48}
     set_effects(scene, bloom=True, bloom_strength=1.0, **seed)
     out = render(scene, tmp_path / "on.exr")
     hot = base[..., :3].max(axis=-1) > 1.0
