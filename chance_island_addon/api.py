@@ -30,6 +30,7 @@ from .scene import (
     hierarchy,
     lighting,
     render_engine,
+    rivers,
     scatter,
     selfcontained,
     sky,
@@ -283,7 +284,7 @@ class IslandBuild:
 
 
 def _build_terrain_step(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> float:
-    _, seconds = terrain.build_terrain(scene, maps)
+    _, seconds = terrain.build_terrain(scene, maps, rivers.terrain_attributes(maps, params))
     return seconds
 
 
@@ -305,6 +306,7 @@ BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
 BUILD_STEPS: list[tuple[str, BuildStep]] = [
     ("sky", lambda scene, params, maps: sky.build_sky(scene, params.sky)),
     ("water", lambda scene, params, maps: water.build_water(scene, params.water, maps)),
+    ("rivers and lakes", rivers.build_rivers),
     ("camera", camera.build_camera),
     ("hierarchy", hierarchy.build_hierarchy),
     ("scatter", scatter.build_scatter),

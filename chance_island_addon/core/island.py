@@ -12,9 +12,11 @@ from typing import Any
 
 from .engine import RenderParams
 from .gimbal import HierarchyParams
+from .landcover import CoverParams
 from .params import field_specs, from_mapping
 from .post import EffectsParams, MinimapParams
 from .rain import RainParams
+from .rivers import RiverParams
 from .scatter import ScatterParams
 from .shading import LightingParams
 from .sky import SkyParams
@@ -26,6 +28,8 @@ PARTS: dict[str, type] = {
     "terrain": TerrainParams,
     "camera": CameraParams,
     "water": WaterParams,
+    "rivers": RiverParams,
+    "cover": CoverParams,
     "sky": SkyParams,
     "lighting": LightingParams,
     "hierarchy": HierarchyParams,

@@ -297,34 +297,55 @@ def _groves(rng: np.random.Generator, extent: float, xy: np.ndarray, cell: float
 
 
 def _masks(kind: str, m: dict[str, np.ndarray], beach: float) -> np.ndarray:
-    """Acceptance 0..1 of ``kind``'s candidates from the sampled maps ``m``."""
+    """Acceptance 0..1 of ``kind``'s candidates from the sampled maps ``m``.
+
+    With land cover (``m["forest"]``, ``m["stone"]``: rock or scree, ``core/landcover.py``)
+    trees grow only in the forest, up to its treeline, and rocks lie on rock and scree;
+    without it the older height and slope bands stand in for them.
+    """
     rel, slope, coast, wet, grove = m["rel"], m["slope"], m["coast"], m["wet"], m["grove"]
+    forest, stone = m.get("forest"), m.get("stone")
     deg = np.degrees(np.arctan(slope))
     if kind == "rock":
+        shore = 0.35 * (coast < 1.5 * beach)
+        if stone is not None:
+            return np.clip(np.maximum(stone, shore), 0, 1) * 0.8
         steep = _band(deg, 22.0, 45.0)
         high = _band(rel, 0.55, 0.8)
-        shore = 0.35 * (coast < 1.5 * beach)
         return np.clip(np.maximum.reduce([steep, high, shore]), 0, 1) * 0.8
     if kind == "palm":
         band = 2.5 * beach
         return _band(coast, band, 0.4 * band) * (coast > 3.0) * _band(rel, 0.25, 0.12) * 0.9
     if kind == "broadleaf":
         lowland = _band(coast, 0.8 * beach, 2.0 * beach) * _band(rel, 0.35, 0.2)
+        if forest is not None:
+            lowland = lowland * forest
         return lowland * _band(grove, 0.35, 0.6) * (0.45 + 0.55 * wet)
     if kind == "conifer":
-        upland = _band(rel, 0.12, 0.3) * _band(rel, 0.8, 0.62)
+        if forest is not None:
+            upland = _band(rel, 0.12, 0.3) * forest
+        else:
+            upland = _band(rel, 0.12, 0.3) * _band(rel, 0.8, 0.62)
         return upland * _band(grove, 0.3, 0.55) * (0.5 + 0.5 * wet)
     if kind == "bush":
         ground = _band(coast, 0.5 * beach, 1.2 * beach) * _band(rel, 0.7, 0.5)
+        if stone is not None:
+            ground = ground * (1.0 - stone)
         return ground * (0.2 + 0.8 * wet)
     if kind == "grass":
         ground = _band(coast, 0.8 * beach, 1.5 * beach) * _band(rel, 0.6, 0.4)
+        if stone is not None:
+            ground = ground * (1.0 - stone)
         return ground * (0.25 + 0.75 * wet)
     raise ValueError(f"unknown scatter kind {kind!r}")
 
 
 def scatter_points(
-    maps: TerrainMaps, p: ScatterParams, seed: int, beach_width: float | None = None
+    maps: TerrainMaps,
+    p: ScatterParams,
+    seed: int,
+    beach_width: float | None = None,
+    cover: dict[str, np.ndarray] | None = None,
 ) -> ScatterPoints:
     """Place rocks, shrubs, grass tufts and trees on ``maps``.
 
@@ -351,6 +372,11 @@ def scatter_points(
         The island's seed (a separate stream is derived from it and ``p.seed``).
     beach_width:
         Width of the beach in metres (default the terrain's ``beach_width``).
+    cover:
+        Optional land cover and wet ground on the terrain's grid (``forest``, ``rock``,
+        ``scree``, ``wet``: ``core/landcover.py``, ``core/rivers.py``): trees only in the
+        forest, up to its treeline; rocks on rock and scree; nothing in a river or lake
+        (``wet`` 1) and plants greener along the banks.
 
     Returns
     -------
@@ -370,6 +396,12 @@ def scatter_points(
     counts = np.round(counts).astype(int)
     groves = rng.integers(0, 2**31, size=len(KINDS))
     wet_all = wetness(maps.flow, maps.sediment)
+    cover = cover or {}
+    if "wet" in cover:
+        wet_all = np.maximum(wet_all, cover["wet"])
+    stone_all = None
+    if "rock" in cover:
+        stone_all = np.maximum(cover["rock"], cover.get("scree", 0.0))
     out = []
     for k, kind in enumerate(KINDS):
         rule = RULES[kind]
@@ -380,6 +412,8 @@ def scatter_points(
         draw = sub.random(count)
         # Water never carries anything: drop it before the costlier masks.
         on_land = sample_grid(maps, maps.land, xy) > 0.99
+        if "wet" in cover:  # rivers and lakes carry nothing either
+            on_land &= sample_grid(maps, cover["wet"], xy) < 0.99
         xy, size, draw = xy[on_land], size[on_land], draw[on_land]
         count = len(xy)
         height = sample_grid(maps, maps.heights, xy)
@@ -397,6 +431,10 @@ def scatter_points(
             "wet": wet,
             "grove": _groves(np.random.default_rng(groves[k]), extent, xy, 60.0),
         }
+        if "forest" in cover:
+            m["forest"] = sample_grid(maps, cover["forest"], xy)
+        if stone_all is not None:
+            m["stone"] = sample_grid(maps, stone_all, xy)
         lo, hi = rule.size
         size = lo + (hi - lo) * size**1.5
         sink = size * (rule.sink + rule.foot * np.minimum(slope, 1.0))

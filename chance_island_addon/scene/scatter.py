@@ -138,11 +138,13 @@ def candidates(
     params, seed = settings(ob), int(ob["ci_seed"])
     # Culling asks again right after the build (and on every re-cull): the points depend
     # only on these settings and the terrain's maps, so reuse them while both are unchanged.
+    cover = cover_from_terrain(scene)
     key = (params, seed, beach, maps.params.size, maps.params.extent, _maps_digest(maps))
+    key += tuple(zlib.crc32(np.ascontiguousarray(v).data) for v in cover.values())
     cached = _CANDIDATES.get(ob.as_pointer())
     if cached is not None and cached[0] == key:
         return cached[1]
-    pts = core_scatter.scatter_points(maps, params, seed, beach)
+    pts = core_scatter.scatter_points(maps, params, seed, beach, cover=cover)
     _CANDIDATES.clear()  # one island at a time: keep no stale point sets alive
     _CANDIDATES[ob.as_pointer()] = (key, pts)
     return pts
@@ -175,6 +177,22 @@ def _maps_digest(maps: TerrainMaps) -> tuple[int, ...]:
 
 _DIGEST: list = []
 """A weak reference to the last maps digested, and their digest (one island at a time)."""
+
+
+def cover_from_terrain(scene: bpy.types.Scene) -> dict[str, np.ndarray]:
+    """Land cover and wet ground the terrain mesh carries (``scene/rivers.py``), by name."""
+    terrain = collections.find_object(scene, "terrain")
+    out: dict[str, np.ndarray] = {}
+    if terrain is None or terrain.data is None:
+        return out
+    me = terrain.data
+    n = int(round(len(me.vertices) ** 0.5))
+    for name in ("forest", "rock", "scree", "wet"):
+        if name in me.attributes:
+            buf = np.empty(n * n, dtype=np.float32)
+            me.attributes[name].data.foreach_get("value", buf)
+            out[name] = buf.reshape(n, n)
+    return out
 
 
 def maps_from_terrain(scene: bpy.types.Scene) -> TerrainMaps:

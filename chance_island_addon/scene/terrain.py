@@ -24,7 +24,9 @@ def point_data(maps: TerrainMaps) -> dict[str, np.ndarray]:
     return out
 
 
-def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.Object, float]:
+def build_terrain(
+    scene: bpy.types.Scene, maps: TerrainMaps, extra: dict[str, np.ndarray] | None = None
+) -> tuple[bpy.types.Object, float]:
     """Create or update the terrain object of ``scene`` from ``maps``.
 
     An existing terrain mesh of the same size is rewritten in place (positions and point
@@ -36,6 +38,8 @@ def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.
         Target scene.
     maps:
         Generated heightmap and derived maps.
+    extra:
+        Further point attributes by name (land cover and wet ground, ``scene/rivers.py``).
 
     Returns
     -------
@@ -48,7 +52,8 @@ def build_terrain(scene: bpy.types.Scene, maps: TerrainMaps) -> tuple[bpy.types.
     me = ob.data if ob is not None else None
     if not terrain_mesh.matches_grid(me, n):
         me = terrain_mesh.build_grid_mesh(f"{collections.PREFIX}Terrain", n)
-    terrain_mesh.write_heights(me, maps.heights, maps.params.extent, point_data(maps))
+    data = {**point_data(maps), **(extra or {})}
+    terrain_mesh.write_heights(me, maps.heights, maps.params.extent, data)
     seconds = time.perf_counter() - t0
     ob = collections.ensure_object(scene, "Terrain", ROLE, f"{collections.PREFIX}Terrain", me)
     mat = ensure_material("terrain")

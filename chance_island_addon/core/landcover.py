@@ -1,0 +1,177 @@
+"""Land cover by exposure: forest to a treeline, bare rock on faces and crests, scree below.
+
+Pure numpy, linear in the cells. One set of rules, shared by the terrain material (through
+the mesh attributes ``rock``, ``scree`` and ``forest``) and the scatter (trees only where
+``forest`` is), so the ground under the trees and the trees agree:
+
+- **rock** where the ground is too steep to hold soil (``rock_slope`` and steeper), on
+  crests (ground standing above its surroundings within :data:`CREST_RADIUS` metres, on the
+  upper half of the relief) and on cliffs;
+- **scree** on the slopes just below rock (within :data:`SCREE_REACH` metres of it, lower
+  than it, steeper than 15°);
+- **forest** below the treeline: ``treeline`` of the highest peak on gentle ground, lower
+  on steep, exposed ground (down by ``treeline_drop`` of the peak at 45°), never on rock,
+  never steeper than ``forest_slope``.
+
+Nothing here depends on the height alone over a whole mountain, so no cover makes
+horizontal bands across it: each boundary follows slope, crests and the terrain's own
+shape.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .params import param, validate_fields
+from .rivers import dilate
+
+__all__ = ["CoverParams", "LandCover", "land_cover", "box_mean", "CREST_RADIUS", "SCREE_REACH"]
+
+CREST_RADIUS = 24.0
+"""Metres over which a crest must stand above its surroundings."""
+
+SCREE_REACH = 30.0
+"""Metres below rock that scree reaches."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CoverParams:
+    """Where forest, rock and scree are."""
+
+    treeline: float = param(
+        0.7,
+        "Treeline",
+        "Highest forest on gentle ground, fraction of the highest peak",
+        minimum=0.0,
+        maximum=1.0,
+    )
+    treeline_drop: float = param(
+        0.25,
+        "Treeline Drop",
+        "How much lower the treeline is on steep, exposed slopes (fraction of the peak)",
+        minimum=0.0,
+        maximum=1.0,
+    )
+    forest_slope: float = param(
+        40.0,
+        "Forest Slope",
+        "Steepest ground a forest grows on, degrees",
+        minimum=0.0,
+        maximum=90.0,
+    )
+    rock_slope: float = param(
+        44.0,
+        "Rock Slope",
+        "Ground this steep and steeper is bare rock, degrees",
+        minimum=0.0,
+        maximum=90.0,
+    )
+
+    def __post_init__(self) -> None:
+        validate_fields(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class LandCover:
+    """Cover shares per cell, float32 0..1 on the terrain's ``[iy, ix]`` grid."""
+
+    rock: np.ndarray
+    scree: np.ndarray
+    forest: np.ndarray
+
+
+def _smooth(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    t = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def box_mean(a: np.ndarray, radius: int) -> np.ndarray:
+    """Mean over a square of side ``2 radius + 1`` (edges clamped), by running sums: O(n).
+
+    Parameters
+    ----------
+    a:
+        ``(ny, nx)`` array.
+    radius:
+        Half the side in cells (0 returns a float copy).
+
+    Returns
+    -------
+    numpy.ndarray
+        float64, same shape.
+    """
+    out = np.asarray(a, dtype=np.float64)
+    r = int(radius)
+    if r <= 0:
+        return out.copy()
+    for axis in (0, 1):
+        pad = [(0, 0), (0, 0)]
+        pad[axis] = (r + 1, r)
+        c = np.cumsum(np.pad(out, pad, mode="edge"), axis=axis)
+        n = out.shape[axis]
+        hi = np.take(c, np.arange(2 * r + 1, 2 * r + 1 + n), axis=axis)
+        lo = np.take(c, np.arange(0, n), axis=axis)
+        out = (hi - lo) / (2 * r + 1)
+    return out
+
+
+def land_cover(
+    heights: np.ndarray,
+    slope: np.ndarray,
+    cell_size: float,
+    p: CoverParams,
+    water: np.ndarray | None = None,
+) -> LandCover:
+    """Rock, scree and forest shares of every cell.
+
+    Parameters
+    ----------
+    heights:
+        float ``(n, n)`` metres, sea at ``<= 0``.
+    slope:
+        Rise over run, same shape.
+    cell_size:
+        Metres between cells.
+    p:
+        Cover settings.
+    water:
+        Optional bool mask of rivers and lakes (no forest, rock or scree there).
+
+    Returns
+    -------
+    LandCover
+    """
+    h = np.asarray(heights, dtype=np.float64)
+    land = h > 0.0
+    top = max(float(h.max()), 1e-6)
+    rel = h / top
+    deg = np.degrees(np.arctan(np.asarray(slope, dtype=np.float64)))
+    steep = _smooth(deg, p.rock_slope - 4.0, p.rock_slope + 4.0)
+    # Crest: higher than the mean of its surroundings by a share of the relief, up high.
+    radius = max(2, int(round(CREST_RADIUS / cell_size)))
+    tpi = (h - box_mean(h, radius)) / top
+    crest = _smooth(tpi, 0.03, 0.08) * _smooth(rel, 0.35, 0.55)
+    rock = np.maximum(steep, crest) * land
+    # Scree: the ground below rock, within reach, on a slope that holds loose stones.
+    reach = max(1, int(round(SCREE_REACH / cell_size)))
+    rocky = rock > 0.5
+    near = dilate(rocky, reach)
+    rock_height = box_mean(np.where(rocky, h, 0.0), reach) / np.maximum(
+        box_mean(rocky.astype(np.float64), reach), 1e-9
+    )
+    below = near & ~rocky & (h < rock_height)
+    scree = below * _smooth(deg, 15.0, 25.0) * (1.0 - rock) * land
+    treeline = p.treeline - p.treeline_drop * _smooth(deg, 15.0, 45.0)
+    forest = (
+        _smooth(treeline - rel, 0.0, 0.06)
+        * _smooth(p.forest_slope - deg, 0.0, 6.0)
+        * (1.0 - rock)
+        * (1.0 - scree)
+        * land
+    )
+    if water is not None:
+        dry = ~np.asarray(water, bool)
+        rock, scree, forest = rock * dry, scree * dry, forest * dry
+    return LandCover(rock.astype(np.float32), scree.astype(np.float32), forest.astype(np.float32))

@@ -1,0 +1,436 @@
+"""Rivers and lakes: which cells carry water, at what height, and how far the banks are wet.
+
+Pure numpy, linear in the cells. The terrain's ``flow`` map (log10 of the drainage area in
+m², :class:`~.terrain.TerrainMaps`) decides where the rivers are: a cell whose drainage
+area is at least ``catchment`` of the island's land area is on a river. Only channels that
+reach the sea (or a lake that does) are kept, so every river visibly runs to the coast.
+
+- **Width** grows with the square root of the drainage area (the hydraulic-geometry rule
+  of real rivers, width ∝ discharge^0.5): ``width`` metres at the threshold, at most
+  ``max_width``.
+- **Water surface**: ``depth`` metres above the channel's ground, falling to the sea level
+  at the mouth; the vertices around a channel take the lowest level of the channel next to
+  them, so the surface meets the banks where the ground rises above it.
+- **Lakes** are the depressions of the final heights that a priority fill would flood
+  (the spill level of each basin), kept when they are at least ``lake_min_area`` square
+  metres and ``lake_min_depth`` deep: a flat surface at the spill level. The fill runs on
+  a grid of at most :data:`LAKE_GRID` cells a side (a fixed cost: lakes are large
+  features), made with the minimum of each block, so a coarse pass is never higher than a
+  real one and a lake never spills over its real rim.
+- **Banks**: wetness 1 under the water falling to 0 at ``banks`` metres from it, for the
+  terrain material (darker, glossier ground) and the scatter.
+
+``scene/rivers.py`` turns :class:`RiverMaps` into a water mesh.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .params import param, validate_fields
+
+__all__ = [
+    "LAKE_GRID",
+    "RiverParams",
+    "RiverMaps",
+    "river_maps",
+    "fill_levels",
+    "labels",
+    "dilate",
+]
+
+LAKE_GRID = 256
+"""Largest side of the grid the lakes' spill levels are found on."""
+
+_NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+
+
+@dataclasses.dataclass(frozen=True)
+class RiverParams:
+    """Rivers and lakes: how many, how wide, how deep, how far the banks are wet."""
+
+    enabled: bool = param(True, "Rivers", "Water in the channels that drain to the sea")
+    catchment: float = param(
+        0.01,
+        "Catchment",
+        "Share of the island's land a channel must drain to carry a river (lower: more rivers)",
+        minimum=0.0005,
+        maximum=0.5,
+        soft_max=0.1,
+    )
+    width: float = param(
+        6.0,
+        "Width",
+        "Width of a river where it starts (it grows with the square root of the drained area)",
+        unit="LENGTH",
+        minimum=0.5,
+        maximum=500.0,
+    )
+    max_width: float = param(
+        24.0,
+        "Max Width",
+        "Widest a river gets near its mouth",
+        unit="LENGTH",
+        minimum=0.5,
+        maximum=2000.0,
+    )
+    depth: float = param(
+        0.6,
+        "Depth",
+        "Height of the river surface above the channel floor",
+        unit="LENGTH",
+        minimum=0.05,
+        maximum=20.0,
+    )
+    banks: float = param(
+        10.0,
+        "Wet Banks",
+        "Distance from the water over which the ground is wet (darker, glossier)",
+        unit="LENGTH",
+        minimum=0.0,
+        maximum=200.0,
+    )
+    lakes: bool = param(True, "Lakes", "A flat lake at the spill level of every kept basin")
+    lake_min_area: float = param(
+        600.0,
+        "Lake Min Area",
+        "Smallest basin kept as a lake, square metres",
+        minimum=0.0,
+        maximum=1e8,
+        soft_max=20000.0,
+    )
+    lake_min_depth: float = param(
+        0.5,
+        "Lake Min Depth",
+        "Shallowest basin kept as a lake (its spill level over its lowest point)",
+        unit="LENGTH",
+        minimum=0.0,
+        maximum=1000.0,
+    )
+
+    def __post_init__(self) -> None:
+        validate_fields(self)
+        if self.max_width < self.width:
+            raise ValueError(
+                f"RiverParams.max_width = {self.max_width!r}: allowed range is "
+                f"[width = {self.width:g}, 2000]"
+            )
+
+
+@dataclasses.dataclass(frozen=True)
+class RiverMaps:
+    """Where the water is, on the terrain's ``[iy, ix]`` grid.
+
+    Attributes
+    ----------
+    channel:
+        bool, cells on a river's course (drainage above the threshold, reaching the sea).
+    water:
+        bool, vertices of the water surface (rivers with their banks' first ring, lakes
+        with their shore ring).
+    level:
+        float32 metres, the water surface height at ``water`` vertices (NaN elsewhere).
+    lake:
+        bool, cells under a lake.
+    lake_id:
+        int32, ``0 .. lakes-1`` under a lake, -1 elsewhere.
+    lake_levels:
+        float32 ``(lakes,)`` spill level of each lake, metres.
+    wet:
+        float32 0..1, wet ground: 1 under and at the water, 0 beyond ``banks`` metres.
+    """
+
+    channel: np.ndarray
+    water: np.ndarray
+    level: np.ndarray
+    lake: np.ndarray
+    lake_id: np.ndarray
+    lake_levels: np.ndarray
+    wet: np.ndarray
+
+    @property
+    def lakes(self) -> int:
+        """How many lakes."""
+        return int(self.lake_levels.size)
+
+
+def _shift(a: np.ndarray, dy: int, dx: int, fill) -> np.ndarray:
+    """``out[y, x] = a[y + dy, x + dx]``, ``fill`` beyond the border."""
+    out = np.full_like(a, fill)
+    ny, nx = a.shape
+    ys = slice(max(dy, 0), ny + min(dy, 0))
+    xs = slice(max(dx, 0), nx + min(dx, 0))
+    yd = slice(max(-dy, 0), ny + min(-dy, 0))
+    xd = slice(max(-dx, 0), nx + min(-dx, 0))
+    out[yd, xd] = a[ys, xs]
+    return out
+
+
+def dilate(mask: np.ndarray, steps: int) -> np.ndarray:
+    """``mask`` grown by ``steps`` cells (8-neighbourhood, i.e. a square of side 2 steps + 1).
+
+    Parameters
+    ----------
+    mask:
+        bool ``(ny, nx)``.
+    steps:
+        Cells to grow by (0 returns a copy).
+
+    Returns
+    -------
+    numpy.ndarray
+        bool, same shape.
+    """
+    out = mask.copy()
+    for _ in range(int(steps)):
+        # A square is separable: one step along y, then one along x.
+        grown = out.copy()
+        grown[1:] |= out[:-1]
+        grown[:-1] |= out[1:]
+        out = grown.copy()
+        out[:, 1:] |= grown[:, :-1]
+        out[:, :-1] |= grown[:, 1:]
+    return out
+
+
+def labels(mask: np.ndarray) -> np.ndarray:
+    """Connected components of ``mask`` (8-neighbourhood) as labels, -1 outside.
+
+    Label propagation with pointer jumping over the mask's cells only: each round every
+    edge hooks the larger root under the smaller, then every label jumps to its root, so a
+    chain of any length joins in a few rounds. Labels are ``0 .. k-1`` in order of each
+    component's first cell (row-major).
+
+    Parameters
+    ----------
+    mask:
+        bool ``(ny, nx)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        int32 ``(ny, nx)``.
+    """
+    ny, nx = mask.shape
+    idx = np.flatnonzero(mask)
+    out = np.full(mask.size, -1, dtype=np.int32)
+    if idx.size == 0:
+        return out.reshape(mask.shape)
+    lookup = np.full(mask.size, -1, dtype=np.int64)
+    lookup[idx] = np.arange(idx.size)
+    iy, ix = np.divmod(idx, nx)
+    us, vs = [], []
+    for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):  # each undirected edge once
+        jy, jx = iy + dy, ix + dx
+        ok = (jy < ny) & (jx >= 0) & (jx < nx)
+        j = np.full(idx.size, -1, dtype=np.int64)
+        j[ok] = lookup[jy[ok] * nx + jx[ok]]
+        has = j >= 0
+        us.append(np.flatnonzero(has))
+        vs.append(j[has])
+    u = np.concatenate(us)
+    v = np.concatenate(vs)
+    lab = np.arange(idx.size, dtype=np.int64)
+    while True:
+        lu, lv = lab[u], lab[v]
+        differ = lu != lv
+        if not differ.any():
+            break
+        lu, lv = lu[differ], lv[differ]
+        lo, hi = np.minimum(lu, lv), np.maximum(lu, lv)
+        np.minimum.at(lab, hi, lo)  # hook each root under the smaller label
+        while True:
+            jumped = lab[lab]
+            if np.array_equal(jumped, lab):
+                break
+            lab = jumped
+    _, dense = np.unique(lab, return_inverse=True)
+    out[idx] = dense.reshape(-1).astype(np.int32)
+    return out.reshape(mask.shape)
+
+
+def fill_levels(heights: np.ndarray, outlet: np.ndarray, max_rounds: int | None = None):
+    """Spill levels: the lowest surface ≥ ``heights`` that drains to an ``outlet`` cell.
+
+    Planchon and Darboux's fill (2001) vectorised: start at +inf except on the outlets, and
+    lower every cell to the highest of its own height and its lowest neighbour's level until
+    nothing changes. A depression ends at the level of its lowest pass (flat), everything
+    else at its own height. Meant for the small grid of :data:`LAKE_GRID` cells.
+
+    Parameters
+    ----------
+    heights:
+        float ``(ny, nx)``.
+    outlet:
+        bool, cells where water leaves (the sea, the map border).
+    max_rounds:
+        Stop after this many rounds (default: the cell count, enough for any grid).
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 levels, ``>= heights``.
+    """
+    h = heights.astype(np.float64)
+    level = np.where(outlet, h, np.inf)
+    rounds = h.size if max_rounds is None else int(max_rounds)
+    for _ in range(rounds):
+        low = level.copy()
+        for dy, dx in _NEIGHBOURS:
+            np.minimum(low, _shift(level, dy, dx, np.inf), out=low)
+        new = np.maximum(h, low)
+        new[outlet] = h[outlet]
+        if np.array_equal(new, level):
+            break
+        level = new
+    return level
+
+
+def _block_min(a: np.ndarray, block: int) -> np.ndarray:
+    ny, nx = a.shape
+    py, px = -ny % block, -nx % block
+    padded = np.pad(a, ((0, py), (0, px)), mode="edge")
+    return padded.reshape(padded.shape[0] // block, block, padded.shape[1] // block, block).min(
+        axis=(1, 3)
+    )
+
+
+def _lakes(heights: np.ndarray, cell: float, p: RiverParams):
+    """Lake id per cell (-1 none) and the spill level of each lake."""
+    n = max(heights.shape)
+    block = max(1, math.ceil(n / LAKE_GRID))
+    coarse = _block_min(heights, block)
+    outlet = coarse <= 0.0
+    outlet[0, :] = outlet[-1, :] = outlet[:, 0] = outlet[:, -1] = True
+    level = fill_levels(coarse, outlet)
+    pool = (level - coarse > 1e-4) & ~outlet
+    ids = labels(pool)
+    count = int(ids.max()) + 1
+    empty = np.full(heights.shape, -1, np.int32), np.zeros(0, np.float32)
+    if count == 0:
+        return empty
+    # One level per basin: the fill makes it flat, up to float rounding.
+    flat = ids >= 0
+    spill = np.full(count, -np.inf)
+    np.maximum.at(spill, ids[flat], level[flat])
+    # Back on the full grid: a cell is under the lake of its block (or of a neighbouring
+    # block: a lake's edge runs through blocks) when it lies below that lake's level.
+    up = np.repeat(np.repeat(ids, block, 0), block, 1)[: heights.shape[0], : heights.shape[1]]
+    near = up.copy()
+    for dy, dx in _NEIGHBOURS:
+        other = _shift(up, dy * block, dx * block, -1)
+        np.maximum(near, np.where(near < 0, other, -1), out=near)
+    cand = near >= 0
+    lake_level = np.where(cand, spill[np.maximum(near, 0)], -np.inf)
+    under = cand & (heights < lake_level) & (heights > 0.0)
+    lake = np.where(under, near, -1)
+    cells = np.bincount(lake[under], minlength=count)
+    deepest = np.zeros(count)
+    np.maximum.at(deepest, lake[under], (lake_level - heights)[under])
+    keep = (cells * cell * cell >= max(p.lake_min_area, cell * cell)) & (
+        deepest >= p.lake_min_depth
+    )
+    remap = np.full(count, -1, np.int32)
+    remap[keep] = np.arange(int(keep.sum()), dtype=np.int32)
+    lake = np.where(under, remap[np.maximum(lake, 0)], -1).astype(np.int32)
+    return lake, spill[keep].astype(np.float32)
+
+
+def river_maps(
+    heights: np.ndarray, flow: np.ndarray | None, cell_size: float, p: RiverParams
+) -> RiverMaps:
+    """Rivers, lakes and wet banks of a terrain.
+
+    Parameters
+    ----------
+    heights:
+        float ``(n, n)`` metres, sea at ``<= 0``.
+    flow:
+        float ``(n, n)`` log10 of the drainage area in m² (None: no rivers, only lakes).
+    cell_size:
+        Metres between neighbouring cells.
+    p:
+        River settings (``enabled`` False gives empty maps).
+
+    Returns
+    -------
+    RiverMaps
+    """
+    h = np.asarray(heights, dtype=np.float32)
+    shape = h.shape
+    none = np.zeros(shape, bool)
+    lake_id = np.full(shape, -1, np.int32)
+    lake_levels = np.zeros(0, np.float32)
+    if not p.enabled:
+        return RiverMaps(
+            none, none.copy(), np.full(shape, np.nan, np.float32), none.copy(), lake_id,
+            lake_levels, np.zeros(shape, np.float32),
+        )  # fmt: skip
+    land = h > 0.0
+    sea = ~land
+    if p.lakes:
+        lake_id, lake_levels = _lakes(h, cell_size, p)
+    lake = lake_id >= 0
+
+    channel = none.copy()
+    reach = np.full(shape, -1.0, np.float32)
+    level = np.full(shape, np.inf, np.float32)
+    if flow is not None and land.any():
+        area = 10.0 ** np.asarray(flow, dtype=np.float64)
+        threshold = max(p.catchment * land.sum() * cell_size**2, 4 * cell_size**2)
+        channel = land & ~lake & (area >= threshold)
+        # Keep the channels that reach the sea or a lake (which reaches the sea itself).
+        # Joined across gaps of two cells (a drainage map resampled from a coarser grid
+        # breaks a diagonal course into dots).
+        ids = labels(dilate(channel, 2) & ~sea)
+        ends = dilate(sea | lake, 1) & (ids >= 0)
+        kept = np.zeros(int(ids.max()) + 1, bool)
+        kept[ids[ends]] = True
+        channel &= kept[np.maximum(ids, 0)] & (ids >= 0)
+        width = np.minimum(p.width * np.sqrt(area / threshold), p.max_width)
+        reach = np.where(channel, np.maximum(width / (2 * cell_size), 1.0), -1.0).astype(
+            np.float32
+        )
+        # Water stands ``depth`` over the channel floor, easing to the sea level at the mouth.
+        level = np.where(channel, h + p.depth * np.clip(h / p.depth, 0.0, 1.0), np.inf)
+        level = level.astype(np.float32)
+        steps = int(math.ceil(float(reach.max()))) if channel.any() else 0
+        for _ in range(steps):
+            grown_reach, grown_level = reach.copy(), level.copy()
+            for dy, dx in _NEIGHBOURS:
+                r = _shift(reach, dy, dx, -1.0) - 1.0
+                lv = _shift(level, dy, dx, np.inf)
+                np.maximum(grown_reach, r, out=grown_reach)
+                np.minimum(grown_level, np.where(r >= 0.0, lv, np.inf), out=grown_level)
+            reach, level = grown_reach, grown_level
+        # On the sea the river meets it at the sea level (and ends there).
+        river = (reach >= 0.0) & ~lake & ~(sea & ~dilate(channel, 1))
+        level = np.where(river & sea, 0.0, level).astype(np.float32)
+    else:
+        river = none.copy()
+
+    lake_ring = dilate(lake, 1) & ~lake
+    ring_id = np.full(shape, -1, np.int32)
+    for dy, dx in _NEIGHBOURS:
+        ring_id = np.maximum(ring_id, np.where(lake_ring, _shift(lake_id, dy, dx, -1), -1))
+    lake_cover = lake | (ring_id >= 0)
+    cover_id = np.where(lake, lake_id, ring_id)
+    water = river | lake_cover
+    out_level = np.full(shape, np.nan, np.float32)
+    out_level[river] = level[river]
+    if lake_levels.size:
+        out_level[lake_cover] = lake_levels[cover_id[lake_cover]]
+
+    wet = water.astype(np.float32)
+    if p.banks > 0.0 and water.any():
+        steps = min(int(math.ceil(p.banks / cell_size)), 64)
+        near = water.copy()
+        for k in range(1, steps + 1):
+            grown = dilate(near, 1)
+            ring = grown & ~near
+            wet[ring] = max(0.0, 1.0 - k * cell_size / p.banks)
+            near = grown
+    return RiverMaps(channel, water, out_level, lake, lake_id, lake_levels, wet)

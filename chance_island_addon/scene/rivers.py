@@ -1,0 +1,132 @@
+"""Rivers and lakes as one water mesh, and the land-cover maps the terrain mesh carries.
+
+The numpy work is in ``core/rivers.py`` (where the water is, at what level, wet banks) and
+``core/landcover.py`` (rock, scree, forest). Both are computed once per build
+(:func:`waters`) and shared: the terrain mesh stores ``rock``, ``scree``, ``forest`` and
+``wet`` as point attributes (the terrain material and the scatter read them), and this
+module writes the water surface: the faces of the terrain's grid whose four corners are
+under water, at the water level, with ``ci_depth`` (water over the ground) and ``ci_lake``
+point attributes for the ``CI River`` material.
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+
+from ..core.island import IslandParams
+from ..core.landcover import LandCover, land_cover
+from ..core.rivers import RiverMaps, dilate, river_maps
+from ..core.terrain import TerrainMaps
+from . import collections
+from .materials import named_material
+
+ROLE = "rivers"
+PART = "Rivers"
+MATERIAL = (f"{collections.PREFIX}River", "CI River")
+COVER_ATTRIBUTES = ("rock", "scree", "forest", "wet")
+"""Point attributes of the terrain mesh written from :func:`waters`."""
+
+_LAST: list = []
+"""``[maps, rivers params, cover params, (RiverMaps, LandCover)]`` of the latest build."""
+
+
+def waters(maps: TerrainMaps, params: IslandParams) -> tuple[RiverMaps, LandCover]:
+    """Rivers, lakes and land cover of ``maps`` (computed once per build, then reused).
+
+    Parameters
+    ----------
+    maps:
+        The island's terrain.
+    params:
+        The island's settings (``rivers`` and ``cover`` parts).
+
+    Returns
+    -------
+    (RiverMaps, LandCover)
+    """
+    if _LAST and _LAST[0] is maps and _LAST[1] == params.rivers and _LAST[2] == params.cover:
+        return _LAST[3]
+    rivers = river_maps(maps.heights, maps.flow, maps.cell_size, params.rivers)
+    water = rivers.channel | rivers.lake
+    cover = land_cover(maps.heights, maps.slope, maps.cell_size, params.cover, water=water)
+    _LAST[:] = [maps, params.rivers, params.cover, (rivers, cover)]
+    return rivers, cover
+
+
+def terrain_attributes(maps: TerrainMaps, params: IslandParams) -> dict[str, np.ndarray]:
+    """The land-cover and wet-ground point attributes of the terrain mesh, by name."""
+    rivers, cover = waters(maps, params)
+    return {"rock": cover.rock, "scree": cover.scree, "forest": cover.forest, "wet": rivers.wet}
+
+
+def water_faces(rivers: RiverMaps, heights: np.ndarray) -> np.ndarray:
+    """Grid faces of the water surface as ``(f, 4)`` vertex indices (row-major grid).
+
+    A face is kept when all four corners are water vertices and at least one corner's
+    ground lies below the water level (faces entirely under the banks never show).
+    """
+    n = heights.shape[0]
+    w = rivers.water
+    quad = w[:-1, :-1] & w[:-1, 1:] & w[1:, 1:] & w[1:, :-1]
+    level = np.where(w, rivers.level, -np.inf)
+    wet = level > heights
+    quad &= wet[:-1, :-1] | wet[:-1, 1:] | wet[1:, 1:] | wet[1:, :-1]
+    iy, ix = np.nonzero(quad)
+    v0 = iy * n + ix
+    return np.column_stack([v0, v0 + 1, v0 + n + 1, v0 + n]).astype(np.int64)
+
+
+def remove_rivers(scene: bpy.types.Scene) -> None:
+    """Delete the river object and its mesh (nothing else)."""
+    ob = collections.find_object(scene, ROLE)
+    if ob is not None:
+        me = ob.data
+        bpy.data.objects.remove(ob)
+        collections.free_if_unused(me)
+
+
+def build_rivers(
+    scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps
+) -> bpy.types.Object | None:
+    """Create or replace the rivers-and-lakes object (removed when off or dry).
+
+    Parameters
+    ----------
+    scene:
+        Target scene.
+    params:
+        The island's settings.
+    maps:
+        The island's terrain.
+
+    Returns
+    -------
+    bpy.types.Object or None
+    """
+    rivers, _ = waters(maps, params)
+    faces = water_faces(rivers, maps.heights) if params.rivers.enabled else np.zeros((0, 4))
+    if len(faces) == 0:
+        remove_rivers(scene)
+        return None
+    n = maps.heights.shape[0]
+    used, inverse = np.unique(faces.reshape(-1), return_inverse=True)
+    iy, ix = np.divmod(used, n)
+    axis = (np.arange(n) * maps.cell_size - maps.params.extent / 2).astype(np.float64)
+    level = rivers.level.reshape(-1)[used]
+    co = np.column_stack([axis[ix], axis[iy], level]).astype(np.float32)
+    old = collections.find_object(scene, ROLE)
+    if old is not None and old.data is not None:
+        # Out of the way of the new mesh's name; ensure_object frees it once swapped out.
+        old.data.name = f"{collections.PREFIX}Rivers (old)"
+    me = bpy.data.meshes.new(f"{collections.PREFIX}Rivers")
+    me.from_pydata(co, [], inverse.reshape(-1, 4).tolist())
+    depth = (level - maps.heights.reshape(-1)[used]).astype(np.float32)
+    lake = dilate(rivers.lake, 1).reshape(-1)[used]
+    for name, values in (("ci_depth", depth), ("ci_lake", lake.astype(np.float32))):
+        me.attributes.new(name, "FLOAT", "POINT").data.foreach_set("value", values)
+    me.shade_smooth()
+    me.materials.append(named_material(*MATERIAL))
+    ob = collections.ensure_object(scene, PART, ROLE, f"{collections.PREFIX}Rivers", me)
+    ob["ci_lakes"] = rivers.lakes
+    return ob
