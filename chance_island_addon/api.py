@@ -474,4 +474,11 @@ def export_splat(scene: bpy.types.Scene, path: str, size: int | None = None) -> 
         attr.data.foreach_get("value", coast)
         coast = coast.reshape(heights.shape)
         beach = float(ob["ci_beach_width"])
-    export_splat_file(path, heights, slope, size=size, coast_distance=coast, beach_width=beach)
+    rock = None
+    if "rock" in me.attributes:  # the land cover the material shows (core/landcover.py)
+        rock = np.empty(len(me.vertices), dtype=np.float32)
+        me.attributes["rock"].data.foreach_get("value", rock)
+        rock = rock.reshape(heights.shape)
+    export_splat_file(
+        path, heights, slope, size=size, coast_distance=coast, beach_width=beach, rock_cover=rock
+    )

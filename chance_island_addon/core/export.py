@@ -468,11 +468,13 @@ def export_splat_file(
     size: int | None = None,
     coast_distance: np.ndarray | None = None,
     beach_width: float | None = None,
+    rock_cover: np.ndarray | None = None,
 ) -> np.ndarray:
     """Write the RGBA splat map (sand, grass, rock, snow) of a heightmap as a PNG.
 
     ``coast_distance`` and ``beach_width`` (optional) limit sand to the beach, as the
-    terrain material does (see :func:`~.splat.splat_weights`).
+    terrain material does (see :func:`~.splat.splat_weights`); ``rock_cover`` (optional)
+    is the land cover's bare-rock share the material reads.
 
     Returns
     -------
@@ -483,7 +485,13 @@ def export_splat_file(
 
     if not path.lower().endswith(".png"):
         raise ValueError(f"{path!r}: the splat map is written as PNG, use a .png path")
-    weights = splat_weights(heights, slope, coast_distance=coast_distance, beach_width=beach_width)
+    weights = splat_weights(
+        heights,
+        slope,
+        coast_distance=coast_distance,
+        beach_width=beach_width,
+        rock_cover=rock_cover,
+    )
     if size is not None and size != heights.shape[0]:
         weights = resample(weights, int(size))
     write_file_atomically(path, splat_png(weights))

@@ -4,9 +4,10 @@ Pure numpy, linear in the cells. One set of rules, shared by the terrain materia
 the mesh attributes ``rock``, ``scree`` and ``forest``) and the scatter (trees only where
 ``forest`` is), so the ground under the trees and the trees agree:
 
-- **rock** where the ground is too steep to hold soil (``rock_slope`` and steeper), on
-  crests (ground standing above its surroundings within :data:`CREST_RADIUS` metres, on the
-  upper half of the relief) and on cliffs;
+- **rock** where the ground is too steep to hold soil (``rock_slope`` and steeper: faces
+  and cliffs) and on crests (ground standing above its surroundings within
+  :data:`CREST_RADIUS` metres, on the upper half of the relief), but not in the gullies,
+  which keep their soil;
 - **scree** on the slopes just below rock (within :data:`SCREE_REACH` metres of it, lower
   than it, steeper than 15°);
 - **forest** below the treeline: ``treeline`` of the highest peak on gentle ground, lower
@@ -123,6 +124,7 @@ def land_cover(
     cell_size: float,
     p: CoverParams,
     water: np.ndarray | None = None,
+    flow: np.ndarray | None = None,
 ) -> LandCover:
     """Rock, scree and forest shares of every cell.
 
@@ -138,6 +140,9 @@ def land_cover(
         Cover settings.
     water:
         Optional bool mask of rivers and lakes (no forest, rock or scree there).
+    flow:
+        Optional log10 drainage area in m²: gullies and valley floors (from 10^2.6 to
+        10^3.4 m² drained) keep their soil even when steep, so they stay green.
 
     Returns
     -------
@@ -154,6 +159,8 @@ def land_cover(
     tpi = (h - box_mean(h, radius)) / top
     crest = _smooth(tpi, 0.03, 0.08) * _smooth(rel, 0.35, 0.55)
     rock = np.maximum(steep, crest) * land
+    if flow is not None:
+        rock = rock * (1.0 - 0.85 * _smooth(np.asarray(flow, np.float64), 2.6, 3.4))
     # Scree: the ground below rock, within reach, on a slope that holds loose stones.
     reach = max(1, int(round(SCREE_REACH / cell_size)))
     rocky = rock > 0.5

@@ -387,7 +387,7 @@ def river_maps(
         # breaks a diagonal course into dots).
         ids = labels(dilate(channel, 2) & ~sea)
         ends = dilate(sea | lake, 1) & (ids >= 0)
-        kept = np.zeros(int(ids.max()) + 1, bool)
+        kept = np.zeros(int(ids.max()) + 2, bool)
         kept[ids[ends]] = True
         channel &= kept[np.maximum(ids, 0)] & (ids >= 0)
         width = np.minimum(p.width * np.sqrt(area / threshold), p.max_width)
@@ -397,6 +397,7 @@ def river_maps(
         # Water stands ``depth`` over the channel floor, easing to the sea level at the mouth.
         level = np.where(channel, h + p.depth * np.clip(h / p.depth, 0.0, 1.0), np.inf)
         level = level.astype(np.float32)
+        own = level.copy()
         steps = int(math.ceil(float(reach.max()))) if channel.any() else 0
         for _ in range(steps):
             grown_reach, grown_level = reach.copy(), level.copy()
@@ -406,6 +407,7 @@ def river_maps(
                 np.maximum(grown_reach, r, out=grown_reach)
                 np.minimum(grown_level, np.where(r >= 0.0, lv, np.inf), out=grown_level)
             reach, level = grown_reach, grown_level
+        level = np.where(channel, own, level)  # a channel keeps its own level
         # On the sea the river meets it at the sea level (and ends there).
         river = (reach >= 0.0) & ~lake & ~(sea & ~dilate(channel, 1))
         level = np.where(river & sea, 0.0, level).astype(np.float32)

@@ -323,7 +323,7 @@ def _masks(kind: str, m: dict[str, np.ndarray], beach: float) -> np.ndarray:
         return lowland * _band(grove, 0.35, 0.6) * (0.45 + 0.55 * wet)
     if kind == "conifer":
         if forest is not None:
-            upland = _band(rel, 0.12, 0.3) * forest
+            upland = _band(rel, 0.15, 0.35) * forest
         else:
             upland = _band(rel, 0.12, 0.3) * _band(rel, 0.8, 0.62)
         return upland * _band(grove, 0.3, 0.55) * (0.5 + 0.5 * wet)

@@ -41,6 +41,8 @@ class SplatThresholds:
     beach_high: float = 1.2
     rock_slope_low: float = 0.68
     rock_slope_high: float = 0.95
+    rock_cover_low: float = 0.35
+    rock_cover_high: float = 0.65
     snow_low: float = 0.72
     snow_high: float = 0.80
     snow_rock_cut: float = 0.6
@@ -62,6 +64,7 @@ def splat_weights(
     thresholds: SplatThresholds = DEFAULT_THRESHOLDS,
     coast_distance: np.ndarray | None = None,
     beach_width: float | None = None,
+    rock_cover: np.ndarray | None = None,
 ) -> np.ndarray:
     """Sand/grass/rock/snow weights of every cell, as the terrain material mixes them.
 
@@ -80,6 +83,10 @@ def splat_weights(
         Signed metres to the coast (same shape) and the terrain's beach width: beyond
         the beach there is no sand whatever the height. Without them only the height
         decides (older maps).
+    rock_cover:
+        The land cover's bare-rock share (``core/landcover.py``, the terrain's ``rock``
+        attribute): rock from ``rock_cover_low`` to ``rock_cover_high`` of it, as the
+        material has it. Without it the slope decides (older maps).
 
     Returns
     -------
@@ -94,7 +101,10 @@ def splat_weights(
     if coast_distance is not None and beach_width is not None:
         rel = coast_distance.astype(np.float32) / np.float32(max(beach_width, 1e-6))
         grass = np.maximum(grass, smoothstep(th.beach_low, th.beach_high, rel))
-    rock = smoothstep(th.rock_slope_low, th.rock_slope_high, slope.astype(np.float32))
+    if rock_cover is not None:
+        rock = smoothstep(th.rock_cover_low, th.rock_cover_high, rock_cover.astype(np.float32))
+    else:
+        rock = smoothstep(th.rock_slope_low, th.rock_slope_high, slope.astype(np.float32))
     snow = smoothstep(th.snow_low, th.snow_high, t) * (1.0 - th.snow_rock_cut * rock)
     out = np.empty((*heights.shape, 4), dtype=np.float32)
     out[..., 0] = (1.0 - grass) * (1.0 - rock) * (1.0 - snow)

@@ -49,7 +49,9 @@ def waters(maps: TerrainMaps, params: IslandParams) -> tuple[RiverMaps, LandCove
         return _LAST[3]
     rivers = river_maps(maps.heights, maps.flow, maps.cell_size, params.rivers)
     water = rivers.channel | rivers.lake
-    cover = land_cover(maps.heights, maps.slope, maps.cell_size, params.cover, water=water)
+    cover = land_cover(
+        maps.heights, maps.slope, maps.cell_size, params.cover, water=water, flow=maps.flow
+    )
     _LAST[:] = [maps, params.rivers, params.cover, (rivers, cover)]
     return rivers, cover
 
@@ -78,18 +80,29 @@ def water_faces(rivers: RiverMaps, heights: np.ndarray) -> np.ndarray:
 
 
 def remove_rivers(scene: bpy.types.Scene) -> None:
-    """Delete the river object and its mesh (nothing else)."""
+    """Delete the river object, its mesh, its material and its collection when unused."""
     ob = collections.find_object(scene, ROLE)
-    if ob is not None:
-        me = ob.data
-        bpy.data.objects.remove(ob)
-        collections.free_if_unused(me)
+    if ob is None:
+        return
+    me = ob.data
+    materials = list(me.materials) if me is not None else []
+    users = list(ob.users_collection)
+    bpy.data.objects.remove(ob)
+    collections.free_if_unused(me)
+    for mat in materials:
+        collections.free_if_unused(mat)
+    for coll in users:
+        if coll.get("ci_part") == PART and not coll.objects and not coll.children:
+            bpy.data.collections.remove(coll)
 
 
 def build_rivers(
     scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps
 ) -> bpy.types.Object | None:
-    """Create or replace the rivers-and-lakes object (removed when off or dry).
+    """Create or replace the rivers-and-lakes object (removed when off).
+
+    An island without a river or lake still gets the object, with an empty mesh, so the
+    island's data is the same from seed to seed.
 
     Parameters
     ----------
@@ -105,10 +118,10 @@ def build_rivers(
     bpy.types.Object or None
     """
     rivers, _ = waters(maps, params)
-    faces = water_faces(rivers, maps.heights) if params.rivers.enabled else np.zeros((0, 4))
-    if len(faces) == 0:
+    if not params.rivers.enabled:
         remove_rivers(scene)
         return None
+    faces = water_faces(rivers, maps.heights)
     n = maps.heights.shape[0]
     used, inverse = np.unique(faces.reshape(-1), return_inverse=True)
     iy, ix = np.divmod(used, n)
@@ -121,6 +134,7 @@ def build_rivers(
         old.data.name = f"{collections.PREFIX}Rivers (old)"
     me = bpy.data.meshes.new(f"{collections.PREFIX}Rivers")
     me.from_pydata(co, [], inverse.reshape(-1, 4).tolist())
+    me.validate()
     depth = (level - maps.heights.reshape(-1)[used]).astype(np.float32)
     lake = dilate(rivers.lake, 1).reshape(-1)[used]
     for name, values in (("ci_depth", depth), ("ci_lake", lake.astype(np.float32))):

@@ -21,7 +21,7 @@ from chance_island_addon.core import export, presets  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.splat import splat_weights  # noqa: E402
 from chance_island_addon.core.terrain import TerrainParams, generate_terrain  # noqa: E402
-from chance_island_addon.scene import selfcontained  # noqa: E402
+from chance_island_addon.scene import collections, selfcontained  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCRIPT = os.path.join(ROOT, "scripts", "render.py")
@@ -75,8 +75,16 @@ def test_panel_exports_every_format_and_they_read_back(clean_scene, tmp_path):
     # terrain object carries (what the panel's export reads back).
     maps = generate_terrain(TerrainParams(size=48))
     np.testing.assert_array_equal(maps.heights, heights)
+    # Rock from the land cover the terrain carries, as the material has it.
+    me = collections.find_object(clean_scene, "terrain").data
+    rock = np.empty(len(me.vertices), dtype=np.float32)
+    me.attributes["rock"].data.foreach_get("value", rock)
     weights = splat_weights(
-        heights, slope, coast_distance=maps.coast_distance, beach_width=maps.params.beach_width
+        heights,
+        slope,
+        coast_distance=maps.coast_distance,
+        beach_width=maps.params.beach_width,
+        rock_cover=rock.reshape(heights.shape),
     )
     expected = export.resample(weights, 65)
     np.testing.assert_allclose(px, expected, atol=1 / 255 + 1e-6)

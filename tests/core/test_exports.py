@@ -142,7 +142,7 @@ def test_splat_thresholds_are_the_terrain_materials():
     th = SplatThresholds()
     assert bounds("grass_f") == (th.grass_low_m, th.grass_high_m)
     assert bounds("beach_f") == (th.beach_low, th.beach_high)
-    assert bounds("rock_f") == (th.rock_slope_low, th.rock_slope_high)
+    assert bounds("rock_f") == (th.rock_cover_low, th.rock_cover_high)
     assert bounds("snow_f") == (th.snow_low, th.snow_high)
     assert nodes["snow_on_rock"]["inputs"]["Value_001"] == -th.snow_rock_cut
 

@@ -1,0 +1,252 @@
+"""Rivers, lakes and land cover (core/rivers.py, core/landcover.py): golden values on small
+fixed grids (a synthetic valley, a closed basin), properties on a generated island."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from terrain_maps import maps as terrain_maps
+
+from chance_island_addon.core.landcover import CoverParams, box_mean, land_cover
+from chance_island_addon.core.rivers import (
+    RiverParams,
+    dilate,
+    fill_levels,
+    labels,
+    river_maps,
+)
+from chance_island_addon.core.scatter import KINDS, ScatterParams, scatter_points
+
+CELL = 2.0
+
+
+def valley(n: int = 32) -> tuple[np.ndarray, np.ndarray]:
+    """A V valley along +x draining to a sea at ``ix < 4``; its floor is the row ``iy = 16``.
+
+    Drainage area: every floor cell drains ``30 (n - ix)`` cells, every other cell itself.
+    """
+    iy, ix = np.mgrid[0:n, 0:n]
+    h = np.where(ix < 4, -2.0, 0.25 * (ix - 3.5) + 0.4 * np.abs(iy - 16)).astype(np.float32)
+    area = np.where((iy == 16) & (ix >= 4), 30.0 * (n - ix) * CELL**2, CELL**2)
+    return h, np.log10(area).astype(np.float32)
+
+
+def basin(n: int = 24) -> np.ndarray:
+    """A plateau 4 m high in a sea, with a closed 6 × 6 pit 1 m high in its middle."""
+    h = np.full((n, n), 4.0, np.float32)
+    h[:3], h[-3:], h[:, :3], h[:, -3:] = -1.0, -1.0, -1.0, -1.0
+    h[9:15, 9:15] = 1.0
+    return h
+
+
+VALLEY = RiverParams(catchment=0.05, width=4.0, max_width=8.0, depth=0.5, banks=6.0)
+
+
+def test_valley_river_runs_down_its_floor_to_the_sea():
+    h, flow = valley()
+    r = river_maps(h, flow, CELL, VALLEY)
+    iy, ix = np.nonzero(r.channel)
+    # Every floor cell from the shore to the one whose drainage falls below the threshold
+    # (0.05 of 896 land cells x 4 m² = 179 m²: 30 (32 - ix) 4 m² >= 179 up to ix = 30).
+    assert set(iy) == {16}
+    assert ix.min() == 4 and ix.max() == 30 and len(ix) == 27
+    # The level: depth over the floor, easing to the sea level at the mouth.
+    assert r.level[16, 20] == pytest.approx(h[16, 20] + 0.5)
+    assert r.level[16, 4] == pytest.approx(h[16, 4] + 0.5 * h[16, 4] / 0.5)
+    # Width: about 4 m (one cell either side) at the top, 8 m (2 cells) near the mouth.
+    assert r.water[:, 30].sum() == 3
+    assert r.water[:, 10].sum() == 5
+    # The banks take the lowest level of the channel within its reach (2 cells here).
+    assert r.level[17, 20] == pytest.approx(h[16, 18] + 0.5)
+    # The river reaches the sea, and ends there: no water beyond one cell off the shore.
+    assert r.water[16, 3] and r.level[16, 3] == 0.0
+    assert not r.water[:, :3].any()
+    # Wet banks: 1 at the water, falling over 6 m (3 cells) beyond it, dry further out.
+    assert r.wet[16, 20] == 1.0
+    assert r.wet[13, 30] == pytest.approx(1 - 2 / 3, abs=1e-6)  # 2 cells from the water
+    assert r.wet[10, 28] == 0.0
+    assert r.lakes == 0
+
+
+def test_rivers_off_or_without_flow_give_no_water():
+    h, flow = valley()
+    off = river_maps(h, flow, CELL, RiverParams(enabled=False))
+    assert not off.water.any() and not off.channel.any() and (off.wet == 0).all()
+    dry = river_maps(h, None, CELL, VALLEY)
+    assert not dry.channel.any()
+
+
+def test_catchment_sets_how_many_rivers():
+    m = terrain_maps(size=128, seed=3)
+    counts = [
+        river_maps(m.heights, m.flow, m.cell_size, RiverParams(catchment=c)).channel.sum()
+        for c in (0.002, 0.01, 0.05)
+    ]
+    assert counts[0] > counts[1] > counts[2]
+
+
+def test_a_channel_that_never_reaches_the_sea_is_dropped():
+    h, flow = valley()
+    # A second high-drainage line on the valley side, ending before the shore.
+    flow = flow.copy()
+    flow[6, 12:20] = 5.0
+    r = river_maps(h, flow, CELL, VALLEY)
+    assert not r.channel[6].any()
+    assert r.channel[16].sum() == 27
+
+
+def test_basin_becomes_a_flat_lake_at_its_spill_level():
+    h = basin()
+    r = river_maps(h, None, CELL, RiverParams(lake_min_area=100.0, lake_min_depth=1.0))
+    assert r.lakes == 1
+    np.testing.assert_array_equal(r.lake_levels, [4.0])
+    assert r.lake.sum() == 36 and r.lake[9:15, 9:15].all()
+    # The surface covers the pit and its shore ring, flat at the spill level.
+    assert r.water.sum() == 64
+    np.testing.assert_array_equal(r.level[r.water], 4.0)
+    # Nothing on the sea.
+    assert not (r.water & (h <= 0)).any()
+
+
+@pytest.mark.parametrize(
+    "change",
+    [{"lakes": False}, {"lake_min_depth": 3.5}, {"lake_min_area": 200.0}],
+)
+def test_basins_too_small_or_lakes_off_give_no_lake(change):
+    p = RiverParams(**{"lake_min_area": 100.0, "lake_min_depth": 1.0, **change})
+    r = river_maps(basin(), None, CELL, p)
+    assert r.lakes == 0 and not r.water.any()
+
+
+def test_fill_levels_raise_a_pit_to_its_lowest_pass():
+    h = np.array(
+        [
+            [0, 0, 0, 0, 0],
+            [0, 5, 3, 5, 0],
+            [0, 5, 1, 5, 0],
+            [0, 5, 5, 5, 0],
+            [0, 0, 0, 0, 0],
+        ],
+        float,
+    )
+    outlet = h == 0
+    level = fill_levels(h, outlet)
+    assert level[2, 2] == 3.0  # through the pass of 3 at (1, 2)
+    np.testing.assert_array_equal(level[h != 1], h[h != 1])
+
+
+def test_labels_and_dilate_on_a_small_mask():
+    mask = np.array(
+        [
+            [1, 1, 0, 0, 0],
+            [0, 0, 1, 0, 1],
+            [0, 0, 0, 0, 1],
+            [1, 0, 0, 0, 0],
+        ],
+        bool,
+    )
+    lab = labels(mask)
+    # 8-connected: the diagonal step joins (0, 1) and (1, 2).
+    np.testing.assert_array_equal(
+        lab,
+        [[0, 0, -1, -1, -1], [-1, -1, 0, -1, 1], [-1, -1, -1, -1, 1], [2, -1, -1, -1, -1]],
+    )
+    assert dilate(mask, 1).sum() == 19  # all but (3, 2)
+    assert labels(np.zeros((3, 3), bool)).max() == -1
+
+
+def test_labels_join_a_long_winding_chain():
+    mask = np.zeros((40, 40), bool)
+    mask[::2, :] = True  # rows, joined alternately at the right and the left end
+    mask[1::4, -1] = True
+    mask[3::4, 0] = True
+    assert labels(mask).max() == 0
+
+
+def test_river_params_are_validated():
+    with pytest.raises(ValueError, match="catchment"):
+        RiverParams(catchment=0.0)
+    with pytest.raises(ValueError, match="max_width"):
+        RiverParams(width=10.0, max_width=5.0)
+
+
+def test_box_mean_is_a_clamped_square_mean():
+    a = np.arange(25, dtype=float).reshape(5, 5)
+    assert box_mean(a, 1)[2, 2] == pytest.approx(a[1:4, 1:4].mean())
+    assert box_mean(a, 1)[0, 0] == pytest.approx(np.pad(a, 1, mode="edge")[0:3, 0:3].mean())
+
+
+def _cover(size=128, seed=1, **kw):
+    m = terrain_maps(size=size, seed=seed)
+    return m, land_cover(m.heights, m.slope, m.cell_size, CoverParams(**kw), flow=m.flow)
+
+
+def test_rock_share_rises_with_slope_and_forest_stops_at_the_treeline():
+    m, c = _cover()
+    land = m.heights > 0
+    deg = np.degrees(np.arctan(m.slope))
+    shares = [c.rock[land & (deg >= lo) & (deg < lo + 10)].mean() for lo in (0, 20, 40)]
+    assert shares[0] < 0.05 < shares[1] < shares[2] and shares[2] > 0.5
+    rel = m.heights / m.heights.max()
+    assert c.forest[rel > 0.7].max() == 0.0  # above the treeline on any ground
+    assert c.forest[deg > 40].max() == 0.0  # too steep for a forest
+    assert c.forest[land & (rel < 0.3) & (deg < 15)].mean() > 0.9
+    # Scree lies below rock and never on it.
+    assert (c.scree > 0.1).any()
+    assert c.scree[c.rock > 0.5].max() == 0.0
+
+
+def test_gullies_keep_their_soil():
+    # A 50 degree face with a gully down its middle column.
+    n = 16
+    h = np.tile(np.linspace(10.0, 60.0, n, dtype=np.float32)[:, None], (1, n))
+    slope = np.full((n, n), np.tan(np.radians(50.0)), np.float32)
+    flow = np.full((n, n), 1.5, np.float32)
+    flow[:, 8] = 3.8
+    with_flow = land_cover(h, slope, 4.0, CoverParams(), flow=flow)
+    without = land_cover(h, slope, 4.0, CoverParams())
+    assert with_flow.rock[:, 8].max() < 0.2
+    assert with_flow.rock[:, 3].min() == without.rock[:, 8].min() == 1.0
+
+
+def test_no_cover_band_follows_height_alone():
+    # Along a contour band of the mountains, cover must vary with the ground (slope,
+    # crests), not be one colour: a horizontal band would have the same cover all round.
+    m, c = _cover(size=256)
+    rel = m.heights / m.heights.max()
+    band = (rel > 0.45) & (rel < 0.5)
+    assert c.rock[band].std() > 0.2
+
+
+def test_scatter_trees_stop_at_the_treeline():
+    m, c = _cover(size=128, treeline=0.5, treeline_drop=0.0)
+    cover = {"forest": c.forest, "rock": c.rock, "scree": c.scree}
+    p = ScatterParams(density=3.0)
+    trees = [KINDS.index(k) for k in ("broadleaf", "conifer")]
+    top = m.heights.max()
+
+    def tree_heights(pts):
+        keep = np.isin(pts.kind, trees)
+        return pts.positions[keep, 2] / top
+
+    with_cover = tree_heights(scatter_points(m, p, 1, cover=cover))
+    without = tree_heights(scatter_points(m, p, 1))
+    assert len(with_cover) > 100
+    assert with_cover.max() < 0.5
+    assert (without > 0.5).sum() > 20  # the old height bands let trees higher
+
+
+def test_scatter_keeps_rivers_clear_and_rocks_on_rock():
+    m, c = _cover(size=128)
+    r = river_maps(m.heights, m.flow, m.cell_size, RiverParams())
+    assert r.channel.any()
+    cover = {"forest": c.forest, "rock": c.rock, "scree": c.scree, "wet": r.wet}
+    pts = scatter_points(m, ScatterParams(density=3.0), 1, cover=cover)
+    ij = np.round((pts.positions[:, :2] + m.params.extent / 2) / m.cell_size).astype(int)
+    on_water = r.water[ij[:, 1], ij[:, 0]]
+    # Instances may straddle a dry ring cell of the surface, never a channel.
+    assert not r.channel[ij[:, 1], ij[:, 0]].any()
+    assert on_water.mean() < 0.01
+    rocks = pts.kind == KINDS.index("rock")
+    stone = np.maximum(c.rock, c.scree)[ij[:, 1], ij[:, 0]]
+    assert stone[rocks].mean() > 3 * stone[~rocks].mean()
