@@ -1,0 +1,179 @@
+"""Rivers, lakes and land cover in the scene: evaluated geometry and a render read back."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from pixels import image_pixels  # noqa: E402
+
+from chance_island_addon import api  # noqa: E402
+from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.core.terrain import TerrainMaps, TerrainParams  # noqa: E402
+from chance_island_addon.scene import collections, rivers  # noqa: E402
+from chance_island_addon.ui import props  # noqa: E402
+
+FAST = {"hierarchy": {"enabled": False}, "camera": {"culling": False}}
+
+
+def build(scene, maps=None, **parts):
+    values = {"terrain": {"size": 256, "seed": 1}, **FAST}
+    for part, fields in parts.items():
+        values.setdefault(part, {}).update(fields)
+    params = IslandParams.from_values(values)
+    props.write_params(scene, params)
+    report = api.generate_island(scene, params, maps=maps)
+    return params, report.maps
+
+
+def river_vertices(scene) -> np.ndarray:
+    ob = collections.find_object(scene, rivers.ROLE)
+    assert ob is not None, "no river object"
+    me = ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    co = np.empty(len(me.vertices) * 3, np.float32)
+    me.vertices.foreach_get("co", co)
+    faces = len(me.polygons)
+    ob.to_mesh_clear()
+    return co.reshape(-1, 3), faces
+
+
+def grid_index(maps, co):
+    ij = np.round((co[:, :2] + maps.params.extent / 2) / maps.cell_size).astype(int)
+    return ij[:, 1], ij[:, 0]
+
+
+def test_rivers_carry_water_from_high_drainage_down_to_the_sea(clean_scene):
+    params, maps = build(clean_scene)
+    co, faces = river_vertices(clean_scene)
+    assert faces >= 20
+    iy, ix = grid_index(maps, co)
+    land = maps.heights > 0
+    # Where the drainage is high: each vertex within two cells of drainage far above the
+    # land's typical one.
+    high = np.zeros_like(maps.flow)
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            high = np.maximum(high, np.roll(maps.flow, (dy, dx), axis=(0, 1)))
+    assert np.median(high[iy, ix]) > np.percentile(maps.flow[land], 95)
+    # They reach the sea: water within a cell of the coastline, and none on the open sea.
+    coast = maps.coast_distance[iy, ix]
+    assert coast.min() < maps.cell_size
+    assert coast.min() > -2 * maps.cell_size
+    # The surface stands over the ground at its channel: a water layer, never buried.
+    r, _ = rivers.waters(maps, params)
+    on_channel = r.channel[iy, ix]
+    depth = co[on_channel, 2] - maps.heights[iy[on_channel], ix[on_channel]]
+    assert on_channel.sum() > 10 and depth.min() >= 0.0 and np.median(depth) > 0.3
+    # It lives in the island's collections and goes away, with its data, when switched off.
+    ob = collections.find_object(clean_scene, rivers.ROLE)
+    assert ob.users_collection[0].get("ci_part") == rivers.PART
+    build(clean_scene, rivers={"enabled": False})
+    assert collections.find_object(clean_scene, rivers.ROLE) is None
+    assert not [m for m in bpy.data.meshes if m.name.startswith("CI Rivers")]
+    assert bpy.data.materials.get("CI River") is None
+    assert not [c for c in bpy.data.collections if c.get("ci_part") == rivers.PART]
+
+
+def basin_maps(n: int = 48) -> TerrainMaps:
+    """A plateau 4 m high in a sea, with a closed pit 1 m high in its middle."""
+    h = np.full((n, n), 4.0, np.float32)
+    h[:6], h[-6:], h[:, :6], h[:, -6:] = -5.0, -5.0, -5.0, -5.0
+    h[18:30, 18:30] = 1.0
+    land = (h > 0).astype(np.float32)
+    tp = TerrainParams(size=n)
+    cell = tp.extent / (n - 1)
+    coast = np.where(h > 0, cell, -cell).astype(np.float32)
+    zero = np.zeros((n, n), np.float32)
+    return TerrainMaps(tp, h, zero, land, zero, coast, flow=None, sediment=None)
+
+
+def test_a_closed_basin_holds_a_flat_lake_at_its_spill_level(clean_scene):
+    maps = basin_maps()
+    build(clean_scene, maps=maps, terrain={"size": 48, "seed": 1})
+    co, faces = river_vertices(clean_scene)
+    # The pit and its shore ring, flat at the plateau's height (where it would spill).
+    assert len(co) == 14 * 14 and faces == 13 * 13
+    np.testing.assert_array_equal(co[:, 2], 4.0)
+    assert collections.find_object(clean_scene, rivers.ROLE)["ci_lakes"] == 1
+    build(clean_scene, maps=maps, terrain={"size": 48, "seed": 1}, rivers={"lakes": False})
+    assert river_vertices(clean_scene)[1] == 0
+
+
+SIZE = 180
+
+
+def top_down_render(scene, tmp_path, name):
+    """The island from straight above at noon: terrain and water only, Cycles 4 samples."""
+    terrain = collections.find_object(scene, "terrain")
+    cam = scene.camera
+    cam.data.type = "ORTHO"
+    cam.data.ortho_scale = terrain["ci_extent"]
+    cam.location = (0, 0, 500)
+    cam.rotation_euler = (0, 0, 0)
+    cam.data.clip_end = 2000
+    for ob in scene.objects:
+        ob.hide_render = ob.get("ci_role") not in ("terrain", rivers.ROLE, "sun", "camera")
+    scene.render.resolution_x = scene.render.resolution_y = SIZE
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 4
+    scene.cycles.use_denoising = False
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.filepath = str(tmp_path / f"{name}.exr")
+    bpy.ops.render.render(write_still=True)
+    return image_pixels(scene.render.filepath)[..., :3]
+
+
+def pixels_at(rgb, mask):
+    n = mask.shape[0]
+    iy, ix = np.nonzero(mask)
+    rows = np.clip(np.round(iy / (n - 1) * (SIZE - 1)).astype(int), 0, SIZE - 1)
+    cols = np.clip(np.round(ix / (n - 1) * (SIZE - 1)).astype(int), 0, SIZE - 1)
+    return rgb[rows, cols]
+
+
+def share(px, channel):
+    return float((px[:, channel] / np.maximum(px.sum(axis=1), 1e-6)).mean())
+
+
+def test_render_shows_blue_rivers_wet_banks_green_valleys_and_rock_on_steep_ground(
+    clean_scene, tmp_path
+):
+    params, maps = build(
+        clean_scene,
+        sky={"time_of_day": 12.0, "animate": False},
+        scatter={"enabled": False},
+        water={"enabled": False},
+    )
+    rgb = top_down_render(clean_scene, tmp_path, "island")
+    r, cover = rivers.waters(maps, params)
+    land = maps.heights > 1.0
+    dry = land & (r.wet == 0)
+    # Rivers: the widest channels are bluer than their banks.
+    wide = r.channel & (maps.flow >= np.percentile(maps.flow[r.channel], 50))
+    banks = land & ~r.water & (r.wet > 0.2)
+    river_px, bank_px = pixels_at(rgb, wide), pixels_at(rgb, banks)
+    assert len(river_px) > 10 and len(bank_px) > 30
+    assert share(river_px, 2) > share(bank_px, 2) + 0.04, (share(river_px, 2), share(bank_px, 2))
+    # Banks are wet: darker than dry ground of the same cover.
+    grassy = (cover.rock < 0.1) & (cover.scree < 0.1)
+    dry_px = pixels_at(rgb, dry & grassy & (maps.flow < 2.2))
+    bank_grass = pixels_at(rgb, banks & grassy)
+    assert bank_grass.mean() < 0.85 * dry_px.mean(), (bank_grass.mean(), dry_px.mean())
+    # Valleys (high drainage, still dry) greener than the open slopes between them.
+    inland = dry & grassy & (maps.sediment < 0.15) & (maps.coast_distance > 60.0)
+    valley = pixels_at(rgb, inland & (maps.flow > 3.0))
+    slope_px = pixels_at(rgb, inland & (maps.flow < 2.0))
+    assert len(valley) > 10
+    assert share(valley, 1) > share(slope_px, 1) + 0.015, (share(valley, 1), share(slope_px, 1))
+    # Rock share rises with slope: steep ground is grey (low saturation), gentle is green.
+    deg = np.degrees(np.arctan(maps.slope))
+
+    def saturation(px):
+        return float(((px.max(axis=1) - px.min(axis=1)) / np.maximum(px.max(axis=1), 1e-6)).mean())
+
+    gentle = pixels_at(rgb, dry & (deg < 15) & (maps.heights > 5))
+    steep = pixels_at(rgb, dry & (deg > 45))
+    assert len(steep) > 30
+    assert saturation(steep) < saturation(gentle) - 0.15, (saturation(steep), saturation(gentle))
