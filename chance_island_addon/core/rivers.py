@@ -9,8 +9,9 @@ reach the sea (or a lake that does) are kept, so every river visibly runs to the
   of real rivers, width ∝ discharge^0.5): ``width`` metres at the threshold, at most
   ``max_width``.
 - **Water surface**: ``depth`` metres above the channel's ground, falling to the sea level
-  at the mouth; the vertices around a channel take the lowest level of the channel next to
-  them, so the surface meets the banks where the ground rises above it.
+  at the mouth; the vertices around a channel take the lowest level of the channel within
+  their reach, or their own ground where that is lower, so the surface meets the banks
+  where the ground rises above it and never floods a bank.
 - **Lakes** are the depressions of the final heights that a priority fill would flood
   (the spill level of each basin), kept when they are at least ``lake_min_area`` square
   metres and ``lake_min_depth`` deep: a flat surface at the spill level. The fill runs on
@@ -52,7 +53,9 @@ _NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1,
 class RiverParams:
     """Rivers and lakes: how many, how wide, how deep, how far the banks are wet."""
 
-    enabled: bool = param(True, "Rivers", "Water in the channels that drain to the sea")
+    enabled: bool = param(
+        True, "Rivers", "Water in the channels that drain to the sea", cli="rivers"
+    )
     catchment: float = param(
         0.01,
         "Catchment",
@@ -407,7 +410,9 @@ def river_maps(
                 np.maximum(grown_reach, r, out=grown_reach)
                 np.minimum(grown_level, np.where(r >= 0.0, lv, np.inf), out=grown_level)
             reach, level = grown_reach, grown_level
-        level = np.where(channel, own, level)  # a channel keeps its own level
+        # A channel keeps its own level; beside it the water never stands above the
+        # ground, so it floods no bank and fades out to the ring's vertices.
+        level = np.where(channel, own, np.minimum(level, h))
         # On the sea the river meets it at the sea level (and ends there).
         river = (reach >= 0.0) & ~lake & ~(sea & ~dilate(channel, 1))
         level = np.where(river & sea, 0.0, level).astype(np.float32)

@@ -27,7 +27,7 @@ MODIFIER = "CI Lighting"
 GROUP = "CI Lighting Inputs"
 SHADING_PROP = "ci_shading"
 # Shaded objects: role → (specular grey, shininess factor of LightingParams.shininess)
-SHADED = {"terrain": (None, 1.0), "sea": (1.0, 8.0), "sea_far": (1.0, 8.0)}
+SHADED = {"terrain": (None, 1.0), "sea": (1.0, 8.0), "sea_far": (1.0, 8.0), "rivers": (1.0, 8.0)}
 POINT_COLOUR = (1.0, 0.72, 0.45)
 PIXEL_PROPS = ("ci_sun_l", "ci_sun_c", "ci_pt_p", "ci_pt_c", "ci_sp_p", "ci_sp_d", "ci_sp_c")
 SPOT_COLOUR = (0.85, 0.9, 1.0)
