@@ -26,9 +26,9 @@ import dataclasses
 import numpy as np
 
 from .params import param, validate_fields
-from .rivers import dilate
+from .raster import box_mean, dilate
 
-__all__ = ["CoverParams", "LandCover", "land_cover", "box_mean", "CREST_RADIUS", "SCREE_REACH"]
+__all__ = ["CoverParams", "LandCover", "land_cover", "CREST_RADIUS", "SCREE_REACH"]
 
 CREST_RADIUS = 24.0
 """Metres over which a crest must stand above its surroundings."""
@@ -84,37 +84,14 @@ class LandCover:
 
 
 def _smooth(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    t = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
-    return t * t * (3.0 - 2.0 * t)
-
-
-def box_mean(a: np.ndarray, radius: int) -> np.ndarray:
-    """Mean over a square of side ``2 radius + 1`` (edges clamped), by running sums: O(n).
-
-    Parameters
-    ----------
-    a:
-        ``(ny, nx)`` array.
-    radius:
-        Half the side in cells (0 returns a float copy).
-
-    Returns
-    -------
-    numpy.ndarray
-        float64, same shape.
-    """
-    out = np.asarray(a, dtype=np.float64)
-    r = int(radius)
-    if r <= 0:
-        return out.copy()
-    for axis in (0, 1):
-        pad = [(0, 0), (0, 0)]
-        pad[axis] = (r + 1, r)
-        c = np.cumsum(np.pad(out, pad, mode="edge"), axis=axis)
-        n = out.shape[axis]
-        hi = np.take(c, np.arange(2 * r + 1, 2 * r + 1 + n), axis=axis)
-        lo = np.take(c, np.arange(0, n), axis=axis)
-        out = (hi - lo) / (2 * r + 1)
+    """Smoothstep from ``lo`` to ``hi``, float32, with in-place steps (these maps are big)."""
+    t = np.subtract(x, np.float32(lo), dtype=np.float32)
+    t *= np.float32(1.0 / (hi - lo))
+    np.clip(t, 0.0, 1.0, out=t)
+    out = np.multiply(t, t)
+    t *= -2.0
+    t += 3.0
+    out *= t
     return out
 
 
@@ -148,19 +125,19 @@ def land_cover(
     -------
     LandCover
     """
-    h = np.asarray(heights, dtype=np.float64)
+    h = np.asarray(heights, dtype=np.float32)
     land = h > 0.0
     top = max(float(h.max()), 1e-6)
-    rel = h / top
-    deg = np.degrees(np.arctan(np.asarray(slope, dtype=np.float64)))
+    rel = h / np.float32(top)
+    deg = np.degrees(np.arctan(np.asarray(slope, dtype=np.float32)))
     steep = _smooth(deg, p.rock_slope - 4.0, p.rock_slope + 4.0)
     # Crest: higher than the mean of its surroundings by a share of the relief, up high.
     radius = max(2, int(round(CREST_RADIUS / cell_size)))
-    tpi = (h - box_mean(h, radius)) / top
+    tpi = ((h - box_mean(h, radius)) / top).astype(np.float32)
     crest = _smooth(tpi, 0.03, 0.08) * _smooth(rel, 0.35, 0.55)
     rock = np.maximum(steep, crest) * land
     if flow is not None:
-        rock = rock * (1.0 - 0.85 * _smooth(np.asarray(flow, np.float64), 2.6, 3.4))
+        rock = rock * (1.0 - 0.85 * _smooth(np.asarray(flow, np.float32), 2.6, 3.4))
     # Scree: the ground below rock, within reach, on a slope that holds loose stones.
     reach = max(1, int(round(SCREE_REACH / cell_size)))
     rocky = rock > 0.5

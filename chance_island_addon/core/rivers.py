@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from .params import param, validate_fields
+from .raster import dilate, shift
 
 __all__ = [
     "LAKE_GRID",
@@ -40,10 +41,9 @@ __all__ = [
     "river_maps",
     "fill_levels",
     "labels",
-    "dilate",
 ]
 
-LAKE_GRID = 256
+LAKE_GRID = 128
 """Largest side of the grid the lakes' spill levels are found on."""
 
 _NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
@@ -160,45 +160,6 @@ class RiverMaps:
         return int(self.lake_levels.size)
 
 
-def _shift(a: np.ndarray, dy: int, dx: int, fill) -> np.ndarray:
-    """``out[y, x] = a[y + dy, x + dx]``, ``fill`` beyond the border."""
-    out = np.full_like(a, fill)
-    ny, nx = a.shape
-    ys = slice(max(dy, 0), ny + min(dy, 0))
-    xs = slice(max(dx, 0), nx + min(dx, 0))
-    yd = slice(max(-dy, 0), ny + min(-dy, 0))
-    xd = slice(max(-dx, 0), nx + min(-dx, 0))
-    out[yd, xd] = a[ys, xs]
-    return out
-
-
-def dilate(mask: np.ndarray, steps: int) -> np.ndarray:
-    """``mask`` grown by ``steps`` cells (8-neighbourhood, i.e. a square of side 2 steps + 1).
-
-    Parameters
-    ----------
-    mask:
-        bool ``(ny, nx)``.
-    steps:
-        Cells to grow by (0 returns a copy).
-
-    Returns
-    -------
-    numpy.ndarray
-        bool, same shape.
-    """
-    out = mask.copy()
-    for _ in range(int(steps)):
-        # A square is separable: one step along y, then one along x.
-        grown = out.copy()
-        grown[1:] |= out[:-1]
-        grown[:-1] |= out[1:]
-        out = grown.copy()
-        out[:, 1:] |= grown[:, :-1]
-        out[:, :-1] |= grown[:, 1:]
-    return out
-
-
 def labels(mask: np.ndarray) -> np.ndarray:
     """Connected components of ``mask`` (8-neighbourhood) as labels, -1 outside.
 
@@ -283,7 +244,7 @@ def fill_levels(heights: np.ndarray, outlet: np.ndarray, max_rounds: int | None 
     for _ in range(rounds):
         low = level.copy()
         for dy, dx in _NEIGHBOURS:
-            np.minimum(low, _shift(level, dy, dx, np.inf), out=low)
+            np.minimum(low, shift(level, dy, dx, np.inf), out=low)
         new = np.maximum(h, low)
         new[outlet] = h[outlet]
         if np.array_equal(new, level):
@@ -319,27 +280,98 @@ def _lakes(heights: np.ndarray, cell: float, p: RiverParams):
     flat = ids >= 0
     spill = np.full(count, -np.inf)
     np.maximum.at(spill, ids[flat], level[flat])
-    # Back on the full grid: a cell is under the lake of its block (or of a neighbouring
-    # block: a lake's edge runs through blocks) when it lies below that lake's level.
-    up = np.repeat(np.repeat(ids, block, 0), block, 1)[: heights.shape[0], : heights.shape[1]]
+    # Basins far too small even counted in whole blocks never make a lake: drop them
+    # before the full grid is touched (most islands have none left).
+    blocks = np.bincount(ids[flat], minlength=count)
+    big = blocks * (block * cell) ** 2 >= p.lake_min_area / 4
+    ids = np.where(flat & big[np.maximum(ids, 0)], ids, -1)
+    if not big.any():
+        return empty
+    # Back on the full grid, within the kept basins' bounding box: a cell is under the
+    # lake of its block (or of a neighbouring block: a lake's edge runs through blocks)
+    # when it lies below that lake's level.
+    rows = np.flatnonzero((ids >= 0).any(axis=1))
+    cols = np.flatnonzero((ids >= 0).any(axis=0))
+    y0, y1 = max(rows[0] - 1, 0), min(rows[-1] + 2, ids.shape[0])
+    x0, x1 = max(cols[0] - 1, 0), min(cols[-1] + 2, ids.shape[1])
+    sub = heights[y0 * block : y1 * block, x0 * block : x1 * block]
+    up = np.repeat(np.repeat(ids[y0:y1, x0:x1], block, 0), block, 1)[
+        : sub.shape[0], : sub.shape[1]
+    ]
     near = up.copy()
     for dy, dx in _NEIGHBOURS:
-        other = _shift(up, dy * block, dx * block, -1)
+        other = shift(up, dy * block, dx * block, -1)
         np.maximum(near, np.where(near < 0, other, -1), out=near)
     cand = near >= 0
     lake_level = np.where(cand, spill[np.maximum(near, 0)], -np.inf)
-    under = cand & (heights < lake_level) & (heights > 0.0)
+    under = cand & (sub < lake_level) & (sub > 0.0)
     lake = np.where(under, near, -1)
     cells = np.bincount(lake[under], minlength=count)
     deepest = np.zeros(count)
-    np.maximum.at(deepest, lake[under], (lake_level - heights)[under])
+    np.maximum.at(deepest, lake[under], (lake_level - sub)[under])
     keep = (cells * cell * cell >= max(p.lake_min_area, cell * cell)) & (
         deepest >= p.lake_min_depth
     )
     remap = np.full(count, -1, np.int32)
     remap[keep] = np.arange(int(keep.sum()), dtype=np.int32)
-    lake = np.where(under, remap[np.maximum(lake, 0)], -1).astype(np.int32)
-    return lake, spill[keep].astype(np.float32)
+    out = np.full(heights.shape, -1, np.int32)
+    out[y0 * block : y1 * block, x0 * block : x1 * block] = np.where(
+        under, remap[np.maximum(lake, 0)], -1
+    )
+    return out, spill[keep].astype(np.float32)
+
+
+def _touching(mask: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Cells of ``mask`` with a ``target`` cell among their 8 neighbours (sparse: O(mask))."""
+    ny, nx = mask.shape
+    iy, ix = np.nonzero(mask)
+    hit = np.zeros(iy.size, bool)
+    for dy, dx in _NEIGHBOURS:
+        jy = np.clip(iy + dy, 0, ny - 1)
+        jx = np.clip(ix + dx, 0, nx - 1)
+        hit |= target[jy, jx]
+    out = np.zeros(mask.shape, bool)
+    out[iy[hit], ix[hit]] = True
+    return out
+
+
+def _river_levels(
+    h: np.ndarray,
+    flow: np.ndarray,
+    channel: np.ndarray,
+    threshold: float,
+    cell_size: float,
+    p: RiverParams,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Water level (inf where dry) and the cells a river covers.
+
+    Each channel cell floods the square of its reach (half its width, at least a cell); a
+    cell beside it takes the lowest level of the channel cells reaching it, or its own
+    ground where that is lower, so the water floods no bank. Sparse: the cost is the
+    squares' cells, never the whole map's.
+    """
+    ny, nx = h.shape
+    cy, cx = np.nonzero(channel)
+    hc = h[cy, cx].astype(np.float64)
+    # Water stands ``depth`` over the channel floor, easing to the sea level at the mouth.
+    own = hc + p.depth * np.clip(hc / p.depth, 0.0, 1.0)
+    area = 10.0 ** flow[cy, cx].astype(np.float64)
+    width = np.minimum(p.width * np.sqrt(area / threshold), p.max_width)
+    reach = np.floor(np.maximum(width / (2 * cell_size), 1.0)).astype(np.int64)
+    flat = np.full(ny * nx, np.inf)
+    for r in np.unique(reach):
+        sel = reach == r
+        oy, ox = np.mgrid[-r : r + 1, -r : r + 1]
+        yy = cy[sel, None] + oy.reshape(1, -1)
+        xx = cx[sel, None] + ox.reshape(1, -1)
+        ok = (yy >= 0) & (yy < ny) & (xx >= 0) & (xx < nx)
+        values = np.broadcast_to(own[sel, None], yy.shape)
+        np.minimum.at(flat, (yy * nx + xx)[ok], values[ok])
+    level = flat.reshape(ny, nx)
+    covered = level < np.inf
+    level = np.minimum(level, h)
+    level[cy, cx] = own  # a channel keeps its own level
+    return level.astype(np.float32), covered
 
 
 def river_maps(
@@ -379,65 +411,48 @@ def river_maps(
     lake = lake_id >= 0
 
     channel = none.copy()
-    reach = np.full(shape, -1.0, np.float32)
+    river = none.copy()
     level = np.full(shape, np.inf, np.float32)
     if flow is not None and land.any():
-        area = 10.0 ** np.asarray(flow, dtype=np.float64)
+        flow = np.asarray(flow, dtype=np.float32)
         threshold = max(p.catchment * land.sum() * cell_size**2, 4 * cell_size**2)
-        channel = land & ~lake & (area >= threshold)
+        channel = land & ~lake & (flow >= np.float32(math.log10(threshold)))
         # Keep the channels that reach the sea or a lake (which reaches the sea itself).
         # Joined across gaps of two cells (a drainage map resampled from a coarser grid
         # breaks a diagonal course into dots).
         ids = labels(dilate(channel, 2) & ~sea)
-        ends = dilate(sea | lake, 1) & (ids >= 0)
-        kept = np.zeros(int(ids.max()) + 2, bool)
-        kept[ids[ends]] = True
-        channel &= kept[np.maximum(ids, 0)] & (ids >= 0)
-        width = np.minimum(p.width * np.sqrt(area / threshold), p.max_width)
-        reach = np.where(channel, np.maximum(width / (2 * cell_size), 1.0), -1.0).astype(
-            np.float32
-        )
-        # Water stands ``depth`` over the channel floor, easing to the sea level at the mouth.
-        level = np.where(channel, h + p.depth * np.clip(h / p.depth, 0.0, 1.0), np.inf)
-        level = level.astype(np.float32)
-        own = level.copy()
-        steps = int(math.ceil(float(reach.max()))) if channel.any() else 0
-        for _ in range(steps):
-            grown_reach, grown_level = reach.copy(), level.copy()
-            for dy, dx in _NEIGHBOURS:
-                r = _shift(reach, dy, dx, -1.0) - 1.0
-                lv = _shift(level, dy, dx, np.inf)
-                np.maximum(grown_reach, r, out=grown_reach)
-                np.minimum(grown_level, np.where(r >= 0.0, lv, np.inf), out=grown_level)
-            reach, level = grown_reach, grown_level
-        # A channel keeps its own level; beside it the water never stands above the
-        # ground, so it floods no bank and fades out to the ring's vertices.
-        level = np.where(channel, own, np.minimum(level, h))
+        if ids.max() >= 0:
+            kept = np.zeros(int(ids.max()) + 1, bool)
+            kept[ids[_touching(ids >= 0, sea | lake)]] = True
+            channel &= kept[np.maximum(ids, 0)] & (ids >= 0)
+        level, covered = _river_levels(h, flow, channel, threshold, cell_size, p)
         # On the sea the river meets it at the sea level (and ends there).
-        river = (reach >= 0.0) & ~lake & ~(sea & ~dilate(channel, 1))
-        level = np.where(river & sea, 0.0, level).astype(np.float32)
-    else:
-        river = none.copy()
+        river = covered & ~lake & ~(sea & ~dilate(channel, 1))
+        level[river & sea] = 0.0
 
-    lake_ring = dilate(lake, 1) & ~lake
-    ring_id = np.full(shape, -1, np.int32)
-    for dy, dx in _NEIGHBOURS:
-        ring_id = np.maximum(ring_id, np.where(lake_ring, _shift(lake_id, dy, dx, -1), -1))
-    lake_cover = lake | (ring_id >= 0)
-    cover_id = np.where(lake, lake_id, ring_id)
-    water = river | lake_cover
+    water = river.copy()
     out_level = np.full(shape, np.nan, np.float32)
     out_level[river] = level[river]
     if lake_levels.size:
+        lake_ring = dilate(lake, 1) & ~lake
+        ring_id = np.full(shape, -1, np.int32)
+        for dy, dx in _NEIGHBOURS:
+            ring_id = np.maximum(ring_id, np.where(lake_ring, shift(lake_id, dy, dx, -1), -1))
+        lake_cover = lake | (ring_id >= 0)
+        cover_id = np.where(lake, lake_id, ring_id)
+        water |= lake_cover
         out_level[lake_cover] = lake_levels[cover_id[lake_cover]]
 
     wet = water.astype(np.float32)
     if p.banks > 0.0 and water.any():
-        steps = min(int(math.ceil(p.banks / cell_size)), 64)
+        # Falling linearly over ``banks`` metres: exact in cells up to 8 rings, in 8 rings
+        # of equal width beyond (each one running-sum dilation: O(n) at any width).
+        cells = p.banks / cell_size
+        rings = min(int(math.ceil(cells)), 8)
         near = water.copy()
-        for k in range(1, steps + 1):
-            grown = dilate(near, 1)
-            ring = grown & ~near
-            wet[ring] = max(0.0, 1.0 - k * cell_size / p.banks)
+        for k in range(1, rings + 1):
+            radius = int(math.ceil(k * cells / rings))
+            grown = dilate(water, radius)
+            wet[grown & ~near] = max(0.0, 1.0 - radius / cells)
             near = grown
     return RiverMaps(channel, water, out_level, lake, lake_id, lake_levels, wet)

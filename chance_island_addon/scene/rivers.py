@@ -16,7 +16,8 @@ import numpy as np
 
 from ..core.island import IslandParams
 from ..core.landcover import LandCover, land_cover
-from ..core.rivers import RiverMaps, dilate, river_maps
+from ..core.raster import dilate
+from ..core.rivers import RiverMaps, river_maps
 from ..core.terrain import TerrainMaps
 from . import collections
 from .materials import named_material

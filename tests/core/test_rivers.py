@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from terrain_maps import maps as terrain_maps
 
-from chance_island_addon.core.landcover import CoverParams, box_mean, land_cover
+from chance_island_addon.core.landcover import CoverParams, land_cover
+from chance_island_addon.core.raster import box_mean, dilate, square_min
 from chance_island_addon.core.rivers import (
     RiverParams,
-    dilate,
     fill_levels,
     labels,
     river_maps,
@@ -250,3 +250,26 @@ def test_scatter_keeps_rivers_clear_and_rocks_on_rock():
     rocks = pts.kind == KINDS.index("rock")
     stone = np.maximum(c.rock, c.scree)[ij[:, 1], ij[:, 0]]
     assert stone[rocks].mean() > 3 * stone[~rocks].mean()
+
+
+def test_square_filters_match_a_direct_window_at_any_radius():
+    rng = np.random.default_rng(4)
+    a = rng.random((23, 31))
+    mask = a > 0.93
+    for r in (1, 2, 5, 12):
+        pad = np.pad(a, r, constant_values=np.inf)
+        direct = np.array(
+            [
+                [pad[y : y + 2 * r + 1, x : x + 2 * r + 1].min() for x in range(31)]
+                for y in range(23)
+            ]
+        )
+        np.testing.assert_array_equal(square_min(a, r), direct)
+        padm = np.pad(mask, r)
+        grown = np.array(
+            [
+                [padm[y : y + 2 * r + 1, x : x + 2 * r + 1].any() for x in range(31)]
+                for y in range(23)
+            ]
+        )
+        np.testing.assert_array_equal(dilate(mask, r), grown)
