@@ -576,6 +576,8 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
             f"{info['width']}x{info['height']}, {scale}; range in {heightmap}.json)"
         )
     if exports.get("splat"):
+        from chance_island_addon.scene import rivers
+
         maps = report.maps
         export_splat_file(
             exports["splat"],
@@ -584,6 +586,7 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
             exports.get("size"),
             coast_distance=maps.coast_distance,
             beach_width=maps.params.beach_width,
+            rock_cover=rivers.waters(maps, params)[1].rock,  # the material's rock
         )
         print(f"render.py: splat map {exports['splat']} (RGBA = sand, grass, rock, snow)")
     if blend:

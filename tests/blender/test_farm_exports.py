@@ -119,11 +119,19 @@ def test_cli_preset_and_engine_exports(tmp_path):
     lo, hi = side["min_height_m"], side["max_height_m"]
     np.testing.assert_allclose(lo + values / 65535 * (hi - lo), expected, atol=(hi - lo) / 65535)
     rgba = export.read_png(splat.read_bytes())[::-1] / 255.0
+    from chance_island_addon.core.landcover import CoverParams, land_cover
+    from chance_island_addon.core.rivers import RiverParams, river_maps
+
+    r = river_maps(maps.heights, maps.flow, maps.cell_size, RiverParams())
+    cover = land_cover(
+        maps.heights, maps.slope, maps.cell_size, CoverParams(), r.channel | r.lake, maps.flow
+    )
     weights = splat_weights(
         maps.heights,
         maps.slope,
         coast_distance=maps.coast_distance,
         beach_width=maps.params.beach_width,
+        rock_cover=cover.rock,
     )
     weights = export.resample(weights, 65)
     np.testing.assert_allclose(rgba, weights, atol=0.5 / 255 + 1e-6)
