@@ -26,7 +26,7 @@ import dataclasses
 import numpy as np
 
 from .params import param, validate_fields
-from .raster import box_mean, dilate
+from .raster import bounding_box, box_mean, dilate
 
 __all__ = ["CoverParams", "LandCover", "land_cover", "CREST_RADIUS", "SCREE_REACH"]
 
@@ -133,8 +133,11 @@ def land_cover(
     steep = _smooth(deg, p.rock_slope - 4.0, p.rock_slope + 4.0)
     # Crest: higher than the mean of its surroundings by a share of the relief, up high.
     radius = max(2, int(round(CREST_RADIUS / cell_size)))
-    tpi = ((h - box_mean(h, radius)) / top).astype(np.float32)
-    crest = _smooth(tpi, 0.03, 0.08) * _smooth(rel, 0.35, 0.55)
+    crest = np.zeros(h.shape, np.float32)
+    high = bounding_box(rel > 0.35, radius)  # only the upper half of the relief can hold a crest
+    if high is not None:
+        tpi = ((h[high] - box_mean(h[high], radius)) / top).astype(np.float32)
+        crest[high] = _smooth(tpi, 0.03, 0.08) * _smooth(rel[high], 0.35, 0.55)
     rock = np.maximum(steep, crest) * land
     if flow is not None:
         rock = rock * (1.0 - 0.85 * _smooth(np.asarray(flow, np.float32), 2.6, 3.4))
@@ -142,10 +145,14 @@ def land_cover(
     reach = max(1, int(round(SCREE_REACH / cell_size)))
     rocky = rock > 0.5
     near = dilate(rocky, reach)
-    rock_height = box_mean(np.where(rocky, h, 0.0), reach) / np.maximum(
-        box_mean(rocky.astype(np.float64), reach), 1e-9
-    )
-    below = near & ~rocky & (h < rock_height)
+    below = np.zeros(h.shape, bool)
+    box = bounding_box(rocky, reach)
+    if box is not None:
+        r_box, h_box = rocky[box], h[box]
+        rock_height = box_mean(np.where(r_box, h_box, 0.0), reach) / np.maximum(
+            box_mean(r_box, reach), 1e-9
+        )
+        below[box] = near[box] & ~r_box & (h_box < rock_height)
     scree = below * _smooth(deg, 15.0, 25.0) * (1.0 - rock) * land
     treeline = p.treeline - p.treeline_drop * _smooth(deg, 15.0, 45.0)
     forest = (

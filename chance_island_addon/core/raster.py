@@ -2,16 +2,15 @@
 
 Rivers, banks, scree and crests reach a number of *metres*, so their windows grow in cells
 with the map's resolution; a filter whose cost grew with the window would make a 4096² map
-far dearer per cell than a 256² one. Running sums (:func:`box_mean`, :func:`dilate`) and
-van Herk / Gil-Werman block extrema (:func:`square_min`) cost a few passes per cell at any
-radius.
+far dearer per cell than a 256² one. Running sums (:func:`box_mean`, :func:`dilate`) cost
+a few passes per cell at any radius, over the bounding box of what they grow.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["shift", "box_mean", "dilate", "square_min"]
+__all__ = ["shift", "bounding_box", "box_mean", "dilate"]
 
 
 def shift(a: np.ndarray, dy: int, dx: int, fill) -> np.ndarray:
@@ -85,7 +84,21 @@ def box_mean(a: np.ndarray, radius: int) -> np.ndarray:
     return out / float((2 * r + 1) ** 2)
 
 
-def _bbox(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
+def bounding_box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
+    """Slices of the smallest box holding every True cell of ``mask``, grown by ``margin``.
+
+    Parameters
+    ----------
+    mask:
+        bool ``(ny, nx)``.
+    margin:
+        Cells to add on every side (clipped at the border).
+
+    Returns
+    -------
+    (slice, slice) or None
+        None when ``mask`` is all False.
+    """
     rows = np.flatnonzero(mask.any(axis=1))
     if rows.size == 0:
         return None
@@ -114,62 +127,22 @@ def dilate(mask: np.ndarray, steps: int) -> np.ndarray:
     """
     out = np.asarray(mask, bool).copy()
     r = int(steps)
-    if r <= 2:  # a few shifted ORs (a square is separable)
-        for _ in range(max(r, 0)):
-            grown = out.copy()
-            grown[1:] |= out[:-1]
-            grown[:-1] |= out[1:]
-            out = grown.copy()
-            out[:, 1:] |= grown[:, :-1]
-            out[:, :-1] |= grown[:, 1:]
-        return out
-    box = _bbox(out, r)
+    box = bounding_box(out, r) if r > 0 else None
     if box is None:
+        return out
+    if r <= 2:  # a few shifted ORs (a square is separable), within the bounding box
+        part = out[box]
+        for _ in range(r):
+            grown = part.copy()
+            grown[1:] |= part[:-1]
+            grown[:-1] |= part[1:]
+            part = grown.copy()
+            part[:, 1:] |= grown[:, :-1]
+            part[:, :-1] |= grown[:, 1:]
+        out[box] = part
         return out
     # Running counts over the mask's bounding box only (rivers and rock are sparse).
     part = out[box].astype(np.int32)
     count = _running_sum(_running_sum(part, r, 0, "constant"), r, 1, "constant")
     out[box] = count > 0
     return out
-
-
-def _min_1d(a: np.ndarray, r: int, axis: int) -> np.ndarray:
-    a = np.moveaxis(a, axis, -1)
-    n = a.shape[-1]
-    w = 2 * r + 1
-    extra = -(n + 2 * r) % w
-    p = np.pad(a, [(0, 0)] * (a.ndim - 1) + [(r, r + extra)], constant_values=np.inf)
-    blocks = p.reshape(*p.shape[:-1], -1, w)
-    ahead = np.minimum.accumulate(blocks, axis=-1).reshape(p.shape)
-    behind = np.minimum.accumulate(blocks[..., ::-1], axis=-1)[..., ::-1].reshape(p.shape)
-    # The window i .. i + w - 1 spans at most two blocks: the rest of the first, the start
-    # of the second.
-    out = np.minimum(behind[..., :n], ahead[..., w - 1 : w - 1 + n])
-    return np.moveaxis(out, -1, axis)
-
-
-def square_min(a: np.ndarray, radius: int) -> np.ndarray:
-    """Minimum over a square of side ``2 radius + 1`` (``inf`` beyond the border).
-
-    Parameters
-    ----------
-    a:
-        float ``(ny, nx)``.
-    radius:
-        Half the side in cells.
-
-    Returns
-    -------
-    numpy.ndarray
-        Same shape, float.
-    """
-    out = np.asarray(a, dtype=np.float64)
-    r = int(radius)
-    if r <= 0:
-        return out.copy()
-    box = _bbox(np.isfinite(out) | (out < np.inf), r)
-    if box is None:
-        return out.copy()
-    result = np.full(out.shape, np.inf)
-    result[box] = _min_1d(_min_1d(out[box], r, 0), r, 1)
-    return result

@@ -445,14 +445,17 @@ def river_maps(
 
     wet = water.astype(np.float32)
     if p.banks > 0.0 and water.any():
-        # Falling linearly over ``banks`` metres: exact in cells up to 8 rings, in 8 rings
-        # of equal width beyond (each one running-sum dilation: O(n) at any width).
+        # Falling linearly over ``banks`` metres: ring by ring (one cheap step each) up to
+        # 12 rings, beyond in 8 rings of equal width (each a running-sum dilation, O(n) at
+        # any width), all within the water's bounding box.
         cells = p.banks / cell_size
-        rings = min(int(math.ceil(cells)), 8)
+        rings = int(math.ceil(cells))
+        by_step = rings <= 12
+        rings = rings if by_step else 8
         near = water.copy()
         for k in range(1, rings + 1):
-            radius = int(math.ceil(k * cells / rings))
-            grown = dilate(water, radius)
+            radius = k if by_step else int(math.ceil(k * cells / rings))
+            grown = dilate(near, 1) if by_step else dilate(water, radius)
             wet[grown & ~near] = max(0.0, 1.0 - radius / cells)
             near = grown
     return RiverMaps(channel, water, out_level, lake, lake_id, lake_levels, wet)

@@ -8,7 +8,7 @@ import pytest
 from terrain_maps import maps as terrain_maps
 
 from chance_island_addon.core.landcover import CoverParams, land_cover
-from chance_island_addon.core.raster import box_mean, dilate, square_min
+from chance_island_addon.core.raster import box_mean, dilate
 from chance_island_addon.core.rivers import (
     RiverParams,
     fill_levels,
@@ -174,6 +174,7 @@ def test_box_mean_is_a_clamped_square_mean():
     a = np.arange(25, dtype=float).reshape(5, 5)
     assert box_mean(a, 1)[2, 2] == pytest.approx(a[1:4, 1:4].mean())
     assert box_mean(a, 1)[0, 0] == pytest.approx(np.pad(a, 1, mode="edge")[0:3, 0:3].mean())
+    assert box_mean(a, 3)[4, 1] == pytest.approx(np.pad(a, 3, mode="edge")[4:11, 1:8].mean())
 
 
 def _cover(size=128, seed=1, **kw):
@@ -252,19 +253,10 @@ def test_scatter_keeps_rivers_clear_and_rocks_on_rock():
     assert stone[rocks].mean() > 3 * stone[~rocks].mean()
 
 
-def test_square_filters_match_a_direct_window_at_any_radius():
+def test_dilate_matches_a_direct_window_at_any_radius():
     rng = np.random.default_rng(4)
-    a = rng.random((23, 31))
-    mask = a > 0.93
+    mask = rng.random((23, 31)) > 0.93
     for r in (1, 2, 5, 12):
-        pad = np.pad(a, r, constant_values=np.inf)
-        direct = np.array(
-            [
-                [pad[y : y + 2 * r + 1, x : x + 2 * r + 1].min() for x in range(31)]
-                for y in range(23)
-            ]
-        )
-        np.testing.assert_array_equal(square_min(a, r), direct)
         padm = np.pad(mask, r)
         grown = np.array(
             [
