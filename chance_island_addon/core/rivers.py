@@ -57,7 +57,7 @@ class RiverParams:
         True, "Rivers", "Water in the channels that drain to the sea", cli="rivers"
     )
     catchment: float = param(
-        0.01,
+        0.006,
         "Catchment",
         "Share of the island's land a channel must drain to carry a river (lower: more rivers)",
         minimum=0.0005,
@@ -65,7 +65,7 @@ class RiverParams:
         soft_max=0.1,
     )
     width: float = param(
-        6.0,
+        8.0,
         "Width",
         "Width of a river where it starts (it grows with the square root of the drained area)",
         unit="LENGTH",
@@ -73,7 +73,7 @@ class RiverParams:
         maximum=500.0,
     )
     max_width: float = param(
-        24.0,
+        32.0,
         "Max Width",
         "Widest a river gets near its mouth",
         unit="LENGTH",

@@ -375,8 +375,8 @@ def scatter_points(
     cover:
         Optional land cover and wet ground on the terrain's grid (``forest``, ``rock``,
         ``scree``, ``wet``: ``core/landcover.py``, ``core/rivers.py``): trees only in the
-        forest, up to its treeline; rocks on rock and scree; nothing in a river or lake
-        (``wet`` 1) and plants greener along the banks.
+        forest, up to its treeline, and off the wet banks; rocks on rock and scree; nothing
+        in a river or lake (``wet`` 1) and plants greener along the banks.
 
     Returns
     -------
@@ -440,6 +440,10 @@ def scatter_points(
         sink = size * (rule.sink + rule.foot * np.minimum(slope, 1.0))
         z = height - sink
         accept = _masks(kind, m, beach)
+        if kind in TREES and "wet" in cover:
+            # Trees keep off the wet banks (meadow, shrubs and grass grow there), so the
+            # crowns never roof a river over.
+            accept = accept * (1.0 - _band(sample_grid(maps, cover["wet"], xy), 0.2, 0.5))
         ok = (slope <= math.tan(math.radians(min(rule.max_slope, 89.0)))) & (z > p.clearance)
         keep = ok & (draw < accept)
         n = int(keep.sum())

@@ -145,6 +145,7 @@ def test_render_shows_blue_rivers_wet_banks_green_valleys_and_rock_on_steep_grou
         sky={"time_of_day": 12.0, "animate": False},
         scatter={"enabled": False},
         water={"enabled": False},
+        rivers={"catchment": 0.02},  # the larger rivers only: dry valleys stay to compare
     )
     rgb = top_down_render(clean_scene, tmp_path, "island")
     r, cover = rivers.waters(maps, params)
@@ -162,7 +163,9 @@ def test_render_shows_blue_rivers_wet_banks_green_valleys_and_rock_on_steep_grou
     bank_grass = pixels_at(rgb, banks & grassy)
     assert bank_grass.mean() < 0.85 * dry_px.mean(), (bank_grass.mean(), dry_px.mean())
     # Valleys (high drainage, still dry) greener than the open slopes between them.
-    inland = dry & grassy & (maps.sediment < 0.15) & (maps.coast_distance > 60.0)
+    # (The banks' wetness darkens, it does not change the hue the shares measure.)
+    inland = land & ~r.water & (r.wet < 0.5) & grassy
+    inland &= (maps.sediment < 0.15) & (maps.coast_distance > 60.0)
     valley = pixels_at(rgb, inland & (maps.flow > 3.0))
     slope_px = pixels_at(rgb, inland & (maps.flow < 2.0))
     assert len(valley) > 10

@@ -244,13 +244,18 @@ def test_scatter_keeps_rivers_clear_and_rocks_on_rock():
     cover = {"forest": c.forest, "rock": c.rock, "scree": c.scree, "wet": r.wet}
     pts = scatter_points(m, ScatterParams(density=3.0), 1, cover=cover)
     ij = np.round((pts.positions[:, :2] + m.params.extent / 2) / m.cell_size).astype(int)
-    on_water = r.water[ij[:, 1], ij[:, 0]]
-    # Instances may straddle a dry ring cell of the surface, never a channel.
+    under = r.water & (np.nan_to_num(r.level, nan=-1e9) > m.heights + 0.05)
+    # Instances may stand on a dry ring cell of the surface, never in a channel or under
+    # water (the nearest cell may be wet where the instance itself stands just beside it).
     assert not r.channel[ij[:, 1], ij[:, 0]].any()
-    assert on_water.mean() < 0.01
+    assert under[ij[:, 1], ij[:, 0]].mean() < 0.002
     rocks = pts.kind == KINDS.index("rock")
     stone = np.maximum(c.rock, c.scree)[ij[:, 1], ij[:, 0]]
     assert stone[rocks].mean() > 3 * stone[~rocks].mean()
+    # No tree on a wet bank: the crowns would roof the river over.
+    trees = np.isin(pts.kind, [KINDS.index(k) for k in ("palm", "broadleaf", "conifer")])
+    assert r.wet[ij[trees, 1], ij[trees, 0]].max() < 0.5
+    assert (r.wet[ij[~trees, 1], ij[~trees, 0]] > 0.5).any()  # shrubs and grass may
 
 
 def test_dilate_matches_a_direct_window_at_any_radius():
