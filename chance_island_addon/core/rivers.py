@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from .params import param, validate_fields
-from .raster import dilate, shift
+from .raster import bounding_box, dilate, shift
 
 __all__ = [
     "LAKE_GRID",
@@ -425,6 +425,14 @@ def river_maps(
             kept = np.zeros(int(ids.max()) + 1, bool)
             kept[ids[_touching(ids >= 0, sea | lake)]] = True
             channel &= kept[np.maximum(ids, 0)] & (ids >= 0)
+            # Close those gaps (a closing: grow by two cells, shrink back by two), so the
+            # water runs on unbroken.
+            box = bounding_box(channel, 4)
+            if box is not None:
+                part = channel[box]
+                # (Padded: beyond the map is open ground, so nothing grows out to it.)
+                closed = ~dilate(~dilate(np.pad(part, 2), 2), 2)[2:-2, 2:-2]
+                channel[box] = (part | closed) & land[box] & ~lake[box]
         level, covered = _river_levels(h, flow, channel, threshold, cell_size, p)
         # On the sea the river meets it at the sea level (and ends there).
         river = covered & ~lake & ~(sea & ~dilate(channel, 1))

@@ -270,3 +270,13 @@ def test_dilate_matches_a_direct_window_at_any_radius():
             ]
         )
         np.testing.assert_array_equal(dilate(mask, r), grown)
+
+
+def test_gaps_in_a_dotted_channel_are_closed():
+    # A drainage map resampled from a coarser grid: every third cell of the floor low.
+    h, flow = valley()
+    flow = flow.copy()
+    flow[16, 6:28:3] = 0.0
+    r = river_maps(h, flow, CELL, VALLEY)
+    assert r.channel[16, 4:31].all()
+    assert r.channel.sum() == 27  # closed along the course, not widened
