@@ -75,7 +75,7 @@ class RiverParams:
     max_width: float = param(
         32.0,
         "Max Width",
-        "Widest a river gets near its mouth",
+        "Widest a river gets near its mouth (never narrower than its Width)",
         unit="LENGTH",
         minimum=0.5,
         maximum=2000.0,
@@ -116,11 +116,6 @@ class RiverParams:
 
     def __post_init__(self) -> None:
         validate_fields(self)
-        if self.max_width < self.width:
-            raise ValueError(
-                f"RiverParams.max_width = {self.max_width!r}: allowed range is "
-                f"[width = {self.width:g}, 2000]"
-            )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -356,7 +351,7 @@ def _river_levels(
     # Water stands ``depth`` over the channel floor, easing to the sea level at the mouth.
     own = hc + p.depth * np.clip(hc / p.depth, 0.0, 1.0)
     area = 10.0 ** flow[cy, cx].astype(np.float64)
-    width = np.minimum(p.width * np.sqrt(area / threshold), p.max_width)
+    width = np.minimum(p.width * np.sqrt(area / threshold), max(p.max_width, p.width))
     reach = np.floor(np.maximum(width / (2 * cell_size), 1.0)).astype(np.int64)
     flat = np.full(ny * nx, np.inf)
     for r in np.unique(reach):

@@ -166,8 +166,8 @@ def test_labels_join_a_long_winding_chain():
 def test_river_params_are_validated():
     with pytest.raises(ValueError, match="catchment"):
         RiverParams(catchment=0.0)
-    with pytest.raises(ValueError, match="max_width"):
-        RiverParams(width=10.0, max_width=5.0)
+    with pytest.raises(ValueError, match="lake_min_depth"):
+        RiverParams(lake_min_depth=-1.0)
 
 
 def test_box_mean_is_a_clamped_square_mean():
