@@ -439,21 +439,24 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
     return out
 
 
-def _heightmap_worker(terrain, conn) -> None:
-    """Worker process: compute the heightmap of ``terrain`` and send it back on ``conn``."""
+def _heightmap_worker(params, conn) -> None:
+    """Worker process: compute the heightmap of ``params`` (an IslandParams) and send it back
+    on ``conn``, with its rivers and land cover (numpy too: they overlap Blender's start-up)."""
     try:
+        from chance_island_addon.core.landcover import waters_and_cover
         from chance_island_addon.core.terrain import generate_terrain
 
         t0 = time.perf_counter()
-        maps = generate_terrain(terrain)
-        conn.send(("maps", maps, time.perf_counter() - t0))
+        maps = generate_terrain(params.terrain)
+        waters = waters_and_cover(maps, params.rivers, params.cover)
+        conn.send(("maps", (maps, waters), time.perf_counter() - t0))
     except BaseException as err:  # handed to the parent, raised there
         conn.send(("error", err, 0.0))
     finally:
         conn.close()
 
 
-def start_heightmap_worker(terrain):
+def start_heightmap_worker(params):
     """Start computing the heightmap in a worker process, to overlap Blender's start-up.
 
     ``import bpy`` takes most of a second on one core; the heightmap (numpy, no bpy)
@@ -479,7 +482,7 @@ def start_heightmap_worker(terrain):
         context = multiprocessing.get_context(method)
         parent, child = context.Pipe(duplex=False)
         process = context.Process(
-            target=_heightmap_worker, args=(terrain, child), name="ci-heightmap", daemon=True
+            target=_heightmap_worker, args=(params, child), name="ci-heightmap", daemon=True
         )
         process.start()
         child.close()
@@ -490,7 +493,9 @@ def start_heightmap_worker(terrain):
 
 
 def finish_heightmap_worker(worker):
-    """The worker's ``(maps, seconds)``; None when it died (the island computes its own).
+    """The worker's ``(maps, seconds, waters)``; None when it died (the island computes its own).
+
+    ``waters`` is the rivers and land cover of ``maps`` (``core.landcover.waters_and_cover``).
 
     Errors of the heightmap itself (bad settings, too large for the memory) are raised
     here as they would be in this process.
@@ -508,11 +513,12 @@ def finish_heightmap_worker(worker):
         process.join()
     if kind == "error":
         raise value
-    return value, seconds
+    maps, waters = value
+    return maps, seconds, waters
 
 
 def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
-    worker = start_heightmap_worker(params.terrain)
+    worker = start_heightmap_worker(params)
     import bpy
 
     import chance_island_addon
@@ -532,6 +538,10 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
     computed = finish_heightmap_worker(worker)
+    if computed:
+        from chance_island_addon.scene import rivers
+
+        rivers.prime(computed[0], params, computed[2])
     report = api.generate_island(scene, params, maps=computed[0] if computed else None)
     api.apply_look(scene)
     terrain = params.terrain

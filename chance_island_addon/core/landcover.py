@@ -28,7 +28,14 @@ import numpy as np
 from .params import param, validate_fields
 from .raster import bounding_box, box_mean, dilate
 
-__all__ = ["CoverParams", "LandCover", "land_cover", "CREST_RADIUS", "SCREE_REACH"]
+__all__ = [
+    "CoverParams",
+    "LandCover",
+    "land_cover",
+    "waters_and_cover",
+    "CREST_RADIUS",
+    "SCREE_REACH",
+]
 
 CREST_RADIUS = 24.0
 """Metres over which a crest must stand above its surroundings."""
@@ -166,3 +173,34 @@ def land_cover(
         dry = ~np.asarray(water, bool)
         rock, scree, forest = rock * dry, scree * dry, forest * dry
     return LandCover(rock.astype(np.float32), scree.astype(np.float32), forest.astype(np.float32))
+
+
+def waters_and_cover(maps, rivers_params, cover_params):
+    """Rivers, lakes and land cover of a terrain, as the island builds them.
+
+    Parameters
+    ----------
+    maps:
+        The terrain (:class:`~.terrain.TerrainMaps`).
+    rivers_params:
+        :class:`~.rivers.RiverParams`.
+    cover_params:
+        :class:`CoverParams`.
+
+    Returns
+    -------
+    (RiverMaps, LandCover)
+        No forest, rock or scree under rivers and lakes; gullies keep their soil.
+    """
+    from .rivers import river_maps
+
+    rivers = river_maps(maps.heights, maps.flow, maps.cell_size, rivers_params)
+    cover = land_cover(
+        maps.heights,
+        maps.slope,
+        maps.cell_size,
+        cover_params,
+        water=rivers.channel | rivers.lake,
+        flow=maps.flow,
+    )
+    return rivers, cover

@@ -15,9 +15,9 @@ import bpy
 import numpy as np
 
 from ..core.island import IslandParams
-from ..core.landcover import LandCover, land_cover
+from ..core.landcover import LandCover, waters_and_cover
 from ..core.raster import dilate
-from ..core.rivers import RiverMaps, river_maps
+from ..core.rivers import RiverMaps
 from ..core.terrain import TerrainMaps
 from . import collections
 from .materials import named_material
@@ -48,13 +48,24 @@ def waters(maps: TerrainMaps, params: IslandParams) -> tuple[RiverMaps, LandCove
     """
     if _LAST and _LAST[0] is maps and _LAST[1] == params.rivers and _LAST[2] == params.cover:
         return _LAST[3]
-    rivers = river_maps(maps.heights, maps.flow, maps.cell_size, params.rivers)
-    water = rivers.channel | rivers.lake
-    cover = land_cover(
-        maps.heights, maps.slope, maps.cell_size, params.cover, water=water, flow=maps.flow
-    )
-    _LAST[:] = [maps, params.rivers, params.cover, (rivers, cover)]
-    return rivers, cover
+    result = waters_and_cover(maps, params.rivers, params.cover)
+    _LAST[:] = [maps, params.rivers, params.cover, result]
+    return result
+
+
+def prime(maps: TerrainMaps, params: IslandParams, result: tuple[RiverMaps, LandCover]) -> None:
+    """Hand :func:`waters` a result computed elsewhere (the command line's worker process).
+
+    Parameters
+    ----------
+    maps:
+        The terrain the result was computed from (the build must use this very object).
+    params:
+        The island's settings it was computed with.
+    result:
+        What :func:`~..core.landcover.waters_and_cover` returned for them.
+    """
+    _LAST[:] = [maps, params.rivers, params.cover, result]
 
 
 def terrain_attributes(maps: TerrainMaps, params: IslandParams) -> dict[str, np.ndarray]:
