@@ -21,7 +21,7 @@ from chance_island_addon.core import export, presets  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.splat import splat_weights  # noqa: E402
 from chance_island_addon.core.terrain import TerrainParams, generate_terrain  # noqa: E402
-from chance_island_addon.scene import selfcontained  # noqa: E402
+from chance_island_addon.scene import collections, selfcontained  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCRIPT = os.path.join(ROOT, "scripts", "render.py")
@@ -75,8 +75,16 @@ def test_panel_exports_every_format_and_they_read_back(clean_scene, tmp_path):
     # terrain object carries (what the panel's export reads back).
     maps = generate_terrain(TerrainParams(size=48))
     np.testing.assert_array_equal(maps.heights, heights)
+    # Rock from the land cover the terrain carries, as the material has it.
+    me = collections.find_object(clean_scene, "terrain").data
+    rock = np.empty(len(me.vertices), dtype=np.float32)
+    me.attributes["rock"].data.foreach_get("value", rock)
     weights = splat_weights(
-        heights, slope, coast_distance=maps.coast_distance, beach_width=maps.params.beach_width
+        heights,
+        slope,
+        coast_distance=maps.coast_distance,
+        beach_width=maps.params.beach_width,
+        rock_cover=rock.reshape(heights.shape),
     )
     expected = export.resample(weights, 65)
     np.testing.assert_allclose(px, expected, atol=1 / 255 + 1e-6)
@@ -111,11 +119,19 @@ def test_cli_preset_and_engine_exports(tmp_path):
     lo, hi = side["min_height_m"], side["max_height_m"]
     np.testing.assert_allclose(lo + values / 65535 * (hi - lo), expected, atol=(hi - lo) / 65535)
     rgba = export.read_png(splat.read_bytes())[::-1] / 255.0
+    from chance_island_addon.core.landcover import CoverParams, land_cover
+    from chance_island_addon.core.rivers import RiverParams, river_maps
+
+    r = river_maps(maps.heights, maps.flow, maps.cell_size, RiverParams())
+    cover = land_cover(
+        maps.heights, maps.slope, maps.cell_size, CoverParams(), r.channel | r.lake, maps.flow
+    )
     weights = splat_weights(
         maps.heights,
         maps.slope,
         coast_distance=maps.coast_distance,
         beach_width=maps.params.beach_width,
+        rock_cover=cover.rock,
     )
     weights = export.resample(weights, 65)
     np.testing.assert_allclose(rgba, weights, atol=0.5 / 255 + 1e-6)

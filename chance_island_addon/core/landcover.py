@@ -1,0 +1,206 @@
+"""Land cover by exposure: forest to a treeline, bare rock on faces and crests, scree below.
+
+Pure numpy, linear in the cells. One set of rules, shared by the terrain material (through
+the mesh attributes ``rock``, ``scree`` and ``forest``) and the scatter (trees only where
+``forest`` is), so the ground under the trees and the trees agree:
+
+- **rock** where the ground is too steep to hold soil (``rock_slope`` and steeper: faces
+  and cliffs) and on crests (ground standing above its surroundings within
+  :data:`CREST_RADIUS` metres, on the upper half of the relief), but not in the gullies,
+  which keep their soil;
+- **scree** on the slopes just below rock (within :data:`SCREE_REACH` metres of it, lower
+  than it, steeper than 15°);
+- **forest** below the treeline: ``treeline`` of the highest peak on gentle ground, lower
+  on steep, exposed ground (down by ``treeline_drop`` of the peak at 45°), never on rock,
+  never steeper than ``forest_slope``.
+
+Nothing here depends on the height alone over a whole mountain, so no cover makes
+horizontal bands across it: each boundary follows slope, crests and the terrain's own
+shape.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .params import param, validate_fields
+from .raster import bounding_box, box_mean, dilate
+
+__all__ = [
+    "CoverParams",
+    "LandCover",
+    "land_cover",
+    "waters_and_cover",
+    "CREST_RADIUS",
+    "SCREE_REACH",
+]
+
+CREST_RADIUS = 24.0
+"""Metres over which a crest must stand above its surroundings."""
+
+SCREE_REACH = 30.0
+"""Metres below rock that scree reaches."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CoverParams:
+    """Where forest, rock and scree are."""
+
+    treeline: float = param(
+        0.7,
+        "Treeline",
+        "Highest forest on gentle ground, fraction of the highest peak",
+        minimum=0.0,
+        maximum=1.0,
+    )
+    treeline_drop: float = param(
+        0.25,
+        "Treeline Drop",
+        "How much lower the treeline is on steep, exposed slopes (fraction of the peak)",
+        minimum=0.0,
+        maximum=1.0,
+    )
+    forest_slope: float = param(
+        40.0,
+        "Forest Slope",
+        "Steepest ground a forest grows on, degrees",
+        minimum=0.0,
+        maximum=90.0,
+    )
+    rock_slope: float = param(
+        44.0,
+        "Rock Slope",
+        "Ground this steep and steeper is bare rock, degrees",
+        minimum=0.0,
+        maximum=90.0,
+    )
+
+    def __post_init__(self) -> None:
+        validate_fields(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class LandCover:
+    """Cover shares per cell, float32 0..1 on the terrain's ``[iy, ix]`` grid."""
+
+    rock: np.ndarray
+    scree: np.ndarray
+    forest: np.ndarray
+
+
+def _smooth(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Smoothstep from ``lo`` to ``hi``, float32, with in-place steps (these maps are big)."""
+    t = np.subtract(x, np.float32(lo), dtype=np.float32)
+    t *= np.float32(1.0 / (hi - lo))
+    np.clip(t, 0.0, 1.0, out=t)
+    out = np.multiply(t, t)
+    t *= -2.0
+    t += 3.0
+    out *= t
+    return out
+
+
+def land_cover(
+    heights: np.ndarray,
+    slope: np.ndarray,
+    cell_size: float,
+    p: CoverParams,
+    water: np.ndarray | None = None,
+    flow: np.ndarray | None = None,
+) -> LandCover:
+    """Rock, scree and forest shares of every cell.
+
+    Parameters
+    ----------
+    heights:
+        float ``(n, n)`` metres, sea at ``<= 0``.
+    slope:
+        Rise over run, same shape.
+    cell_size:
+        Metres between cells.
+    p:
+        Cover settings.
+    water:
+        Optional bool mask of rivers and lakes (no forest, rock or scree there).
+    flow:
+        Optional log10 drainage area in m²: gullies and valley floors (from 10^2.6 to
+        10^3.4 m² drained) keep their soil even when steep, so they stay green.
+
+    Returns
+    -------
+    LandCover
+    """
+    h = np.asarray(heights, dtype=np.float32)
+    land = h > 0.0
+    top = max(float(h.max()), 1e-6)
+    rel = h / np.float32(top)
+    deg = np.degrees(np.arctan(np.asarray(slope, dtype=np.float32)))
+    steep = _smooth(deg, p.rock_slope - 4.0, p.rock_slope + 4.0)
+    # Crest: higher than the mean of its surroundings by a share of the relief, up high.
+    radius = max(2, int(round(CREST_RADIUS / cell_size)))
+    crest = np.zeros(h.shape, np.float32)
+    high = bounding_box(rel > 0.35, radius)  # only the upper half of the relief can hold a crest
+    if high is not None:
+        tpi = ((h[high] - box_mean(h[high], radius)) / top).astype(np.float32)
+        crest[high] = _smooth(tpi, 0.03, 0.08) * _smooth(rel[high], 0.35, 0.55)
+    rock = np.maximum(steep, crest) * land
+    if flow is not None:
+        rock = rock * (1.0 - 0.85 * _smooth(np.asarray(flow, np.float32), 2.6, 3.4))
+    # Scree: the ground below rock, within reach, on a slope that holds loose stones.
+    reach = max(1, int(round(SCREE_REACH / cell_size)))
+    rocky = rock > 0.5
+    near = dilate(rocky, reach)
+    below = np.zeros(h.shape, bool)
+    box = bounding_box(rocky, reach)
+    if box is not None:
+        r_box, h_box = rocky[box], h[box]
+        rock_height = box_mean(np.where(r_box, h_box, 0.0), reach) / np.maximum(
+            box_mean(r_box, reach), 1e-9
+        )
+        below[box] = near[box] & ~r_box & (h_box < rock_height)
+    scree = below * _smooth(deg, 15.0, 25.0) * (1.0 - rock) * land
+    treeline = p.treeline - p.treeline_drop * _smooth(deg, 15.0, 45.0)
+    forest = (
+        _smooth(treeline - rel, 0.0, 0.06)
+        * _smooth(p.forest_slope - deg, 0.0, 6.0)
+        * (1.0 - rock)
+        * (1.0 - scree)
+        * land
+    )
+    if water is not None:
+        dry = ~np.asarray(water, bool)
+        rock, scree, forest = rock * dry, scree * dry, forest * dry
+    return LandCover(rock.astype(np.float32), scree.astype(np.float32), forest.astype(np.float32))
+
+
+def waters_and_cover(maps, rivers_params, cover_params):
+    """Rivers, lakes and land cover of a terrain, as the island builds them.
+
+    Parameters
+    ----------
+    maps:
+        The terrain (:class:`~.terrain.TerrainMaps`).
+    rivers_params:
+        :class:`~.rivers.RiverParams`.
+    cover_params:
+        :class:`CoverParams`.
+
+    Returns
+    -------
+    (RiverMaps, LandCover)
+        No forest, rock or scree under rivers and lakes; gullies keep their soil.
+    """
+    from .rivers import river_maps
+
+    rivers = river_maps(maps.heights, maps.flow, maps.cell_size, rivers_params)
+    cover = land_cover(
+        maps.heights,
+        maps.slope,
+        maps.cell_size,
+        cover_params,
+        water=rivers.channel | rivers.lake,
+        flow=maps.flow,
+    )
+    return rivers, cover
