@@ -90,21 +90,22 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
     # A large island crossed by long, high, branching ranges with sharp crests and deep
     # valleys.
-    # Fewer, longer ranges with a steeper talus and stronger erosion: crests and valleys
-    # (at 400 m and 36° the talus limit turned the island into one faceted pyramid).
+    # Many long ranges and a steep talus: stronger erosion keeps the faces below it, so
+    # the uplift along the ranges is carved into sharp crests and deep valleys (at the
+    # talus angle everywhere the faces would be planes).
     "Alpine": {
         "land_passes": 20,
-        "mountain_seeds": 5,
+        "mountain_seeds": 8,
         "mountain_length": 0.8,
         "mountain_passes": 10,
-        "child_range_chance": 0.08,
+        "child_range_chance": 0.12,
         "height_scale": 220.0,
         "ridge_sharpness": 2.6,
         "hills": 0.12,
         "cliffs": 0.2,
         "cliff_height": 25.0,
-        "erosion_strength": 5.0,
-        "talus_angle": 44.0,
+        "erosion_strength": 2.5,
+        "talus_angle": 52.0,
     },
 }
 """Preset name → TerrainParams overrides (fields not named take their defaults)."""

@@ -14,14 +14,18 @@ import numpy as np
 import pytest
 from terrain_maps import maps
 
-from chance_island_addon.core.terrain import TerrainMaps, TerrainParams
-from chance_island_addon.core.terrain.erosion import (
-    fill_depressions,
-    flow_accumulation,
-    flow_tree,
-    thermal_erosion,
+from chance_island_addon.core.terrain import TerrainMaps, TerrainParams, generate_terrain
+from chance_island_addon.core.terrain.erosion import fill_depressions, thermal_erosion
+from chance_island_addon.core.terrain.flow import accumulate, basins, receivers, route
+from chance_island_addon.core.terrain.grid import box_sum
+from chance_island_addon.core.terrain.measures import (
+    contour_sinuosity,
+    measure_carving,
+    measure_relief,
+    psd_slope,
+    slope_degrees,
+    tpi,
 )
-from chance_island_addon.core.terrain.measures import measure_relief, slope_degrees
 from chance_island_addon.core.terrain.relief import shore_profile
 
 
@@ -43,6 +47,81 @@ def test_default_relief_reads_as_real_land(size: int, seed: int) -> None:
     assert r.coast_steep_fraction < 0.25, "cliffs on some headlands only"
     assert r.depression_fraction < 0.03, "valleys drain to the sea"
     assert 0.08 < r.hypsometric_integral < 0.6
+
+
+# --- how carved the uplands are (valleys, channels, contours, roughness) ----------------
+
+# Maps carved at their own resolution, one per size (the 1024² map takes about a second).
+CARVED: dict[int, TerrainMaps] = {}
+CARVING_SEEDS = {512: 2, 1024: 2}
+
+
+def _carved(size: int) -> TerrainMaps:
+    if size not in CARVED:
+        CARVED[size] = generate_terrain(TerrainParams(size=size, seed=CARVING_SEEDS[size]))
+    return CARVED[size]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _carved_maps():
+    for size in CARVING_SEEDS:
+        _carved(size)
+    yield
+    CARVED.clear()
+
+
+@pytest.mark.parametrize("size", sorted(CARVING_SEEDS))
+def test_uplands_are_carved_by_valleys(size: int) -> None:
+    m = CARVED[size]
+    c = measure_carving(m.heights)
+    # matplotlib's real DEM: 0.39 / 0.43 / PSD beta 3.0; fastscapelib on this island
+    # 0.33 / 0.37 (issue figures). A smooth cone or tent gives 0.0-0.2 / 0.0-0.2 / >4.
+    assert c.valley_fraction >= 0.27
+    assert c.channel_concavity >= 0.3
+    assert c.sinuosity >= 1.5
+    assert 2.2 <= c.psd_beta <= 3.8
+    r = measure_relief(m.heights, m.cell_size)
+    assert 5.0 <= r.slope_median <= 30.0 and r.slope_p95 < 60.0
+    assert r.coast_slope_median < 15.0 and r.coast_steep_fraction < 0.25
+    assert r.depression_fraction < 0.01, "valleys drain to the sea"
+
+
+def test_the_erosion_is_what_carves_them() -> None:
+    # The same island without erosion is the uplift's smooth skeleton: barely carved.
+    flat = measure_carving(maps(size=512, seed=2, erosion_strength=0.0).heights)
+    carved = measure_carving(CARVED[512].heights)
+    assert carved.channel_concavity > flat.channel_concavity + 0.1
+    assert carved.psd_beta < flat.psd_beta - 0.3
+
+
+def test_carving_measures_of_simple_surfaces() -> None:
+    n = 128
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    r = np.hypot(yy - 64, xx - 64)
+    cone = np.maximum(60.0 - r, 0.0).astype(np.float32)
+    c = measure_carving(cone)
+    assert c.valley_fraction < 0.02 and abs(c.channel_concavity) < 0.05
+    assert c.sinuosity == pytest.approx(1.0, abs=0.08)  # a round contour
+    # A star-shaped contour: five lobes around the circle.
+    theta = np.arctan2(yy - 64, xx - 64)
+    star = np.maximum(60.0 - r * (1.0 + 0.5 * np.cos(5 * theta)), 0.0).astype(np.float32)
+    assert contour_sinuosity(star, star > 0) > 1.2
+    # tpi: positive in a valley, negative on a ridge, 0 on a plane.
+    v = np.abs(xx - 64)
+    t = tpi(v, 5)
+    assert t[64, 64] > 0.3 and tpi(-v, 5)[64, 64] < -0.3 and abs(tpi(xx, 5)[64, 30]) < 1e-6
+    # White noise is flat in the spectrum (beta ~ 0), a smooth surface steep.
+    noise = np.random.default_rng(0).random((n, n)).astype(np.float32) + 1.0
+    assert abs(psd_slope(noise, np.ones((n, n), dtype=bool))) < 0.5
+    assert psd_slope(cone + 1.0, np.ones((n, n), dtype=bool)) > 3.0
+
+
+def test_carving_measures_of_the_real_dem() -> None:
+    dem, _, _ = _dem()
+    c = measure_carving(dem - dem.min() + 1.0, np.ones(dem.shape, dtype=bool))
+    assert c.valley_fraction == pytest.approx(0.39, abs=0.01)
+    assert c.channel_concavity == pytest.approx(0.43, abs=0.01)
+    assert c.psd_beta == pytest.approx(3.0, abs=0.1)
 
 
 def test_measures_of_simple_surfaces() -> None:
@@ -137,8 +216,6 @@ def test_shore_profile_shape() -> None:
 
 def _incision(m: TerrainMaps, where: np.ndarray) -> float:
     """Median depth of ``where`` cells below the mean of the 9x9 cells around them."""
-    from chance_island_addon.core.terrain.grid import box_sum
-
     around = box_sum(m.heights, 4) / 81.0
     return float(np.median((around - m.heights)[where]))
 
@@ -171,16 +248,49 @@ def test_talus_angle_bounds_the_slopes() -> None:
     assert r30.slope_p95 < 40.0
 
 
+def _main_valleys(m: TerrainMaps, share: float = 0.01) -> np.ndarray:
+    """Cells draining at least ``share`` of the land."""
+    land_area = float((m.heights > 0).sum()) * m.cell_size**2
+    return (m.heights > 0) & (m.flow > math.log10(share * land_area))
+
+
 def test_valleys_do_not_depend_on_the_size() -> None:
-    # Erosion runs on fixed coarse grids: the drainage network of a 256² and a 512² map
-    # of one seed is the same (compared at 256²).
-    a = maps(size=256, seed=6)
-    b = maps(size=512, seed=6)
-    fb = b.flow.reshape(256, 2, 256, 2).mean(axis=(1, 3))
-    hb = b.heights.reshape(256, 2, 256, 2).mean(axis=(1, 3))
-    land = (a.heights > 0) & (hb > 0)
-    assert np.corrcoef(a.flow[land], fb[land])[0, 1] > 0.9
-    assert np.corrcoef(a.heights[land], hb[land])[0, 1] > 0.98
+    # The coarse levels carve the large valleys; finer maps only add gullies. Compared
+    # at 256²: heights alike, and the main valleys of the 256² map run where the finer
+    # maps have theirs (within two cells).
+    a = maps(size=256, seed=CARVING_SEEDS[1024])
+    land = a.heights > 0
+    main = _main_valleys(a)
+    assert main.sum() > 100
+    for b in (maps(size=512, seed=CARVING_SEEDS[1024]), CARVED[1024]):
+        f = b.params.size // 256
+        hb = b.heights.reshape(256, f, 256, f).mean(axis=(1, 3))
+        both = land & (hb > 0)
+        assert np.corrcoef(a.heights[both], hb[both])[0, 1] > 0.97
+        theirs = _main_valleys(b, 0.005).reshape(256, f, 256, f).any(axis=(1, 3))
+        near = box_sum(theirs.astype(np.float32), 2) > 0
+        assert near[main].mean() > 0.8
+
+
+def _priority_flood(h: np.ndarray, outlet: np.ndarray) -> np.ndarray:
+    """Reference fill: Barnes et al.'s priority flood with a heap, 8-neighbours."""
+    import heapq
+
+    ny, nx = h.shape
+    w = h.astype(np.float64).copy()
+    done = outlet.copy()
+    heap = [(float(w[y, x]), y, x) for y, x in zip(*np.nonzero(outlet), strict=True)]
+    heapq.heapify(heap)
+    while heap:
+        z, y, x = heapq.heappop(heap)
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                yy, xx = y + dy, x + dx
+                if 0 <= yy < ny and 0 <= xx < nx and not done[yy, xx]:
+                    done[yy, xx] = True
+                    w[yy, xx] = max(w[yy, xx], z)
+                    heapq.heappush(heap, (float(w[yy, xx]), yy, xx))
+    return w.astype(np.float32)
 
 
 def test_fill_depressions_fills_a_bowl_to_its_rim() -> None:
@@ -188,15 +298,53 @@ def test_fill_depressions_fills_a_bowl_to_its_rim() -> None:
     h[0, :] = 0.0  # the sea along one edge
     h[3:6, 3:6] = 1.0  # a pit
     outlet = h == 0.0
-    w = fill_depressions(h, outlet, eps=0.0)
+    w = fill_depressions(h, outlet)
     np.testing.assert_array_equal(w[3:6, 3:6], 5.0)
     assert (w >= h).all() and (w[outlet] == h[outlet]).all()
-    # With a drainage slope every cell has a strictly lower neighbour or is an outlet.
-    w = fill_depressions(h, outlet, eps=1e-3)
-    tree = flow_tree(w, outlet)
-    inner = ~outlet.ravel()
-    assert (tree.receiver[inner] != np.arange(81)[inner]).all()
-    assert (w.ravel()[tree.receiver[inner]] < w.ravel()[inner]).all()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_basin_spanning_tree_fill_equals_a_priority_flood(seed: int) -> None:
+    # Rough noise on a dome: hundreds of pits, basins inside basins.
+    rng = np.random.default_rng(seed)
+    n = 48
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    h = 20.0 - 0.3 * np.hypot(yy - 24, xx - 24) + 6.0 * rng.random((n, n)).astype(np.float32)
+    outlet = np.zeros((n, n), dtype=bool)
+    outlet[0] = outlet[-1] = outlet[:, 0] = outlet[:, -1] = True
+    rec, _ = receivers(h, outlet)
+    assert ((rec == np.arange(n * n)) & ~outlet.ravel()).sum() > 50  # many pits
+    np.testing.assert_array_equal(fill_depressions(h, outlet), _priority_flood(h, outlet))
+
+
+def test_sinks_drain_over_their_lowest_pass() -> None:
+    # Two pits in a plateau; the left one spills over a low notch to the sea on the left,
+    # the right one into the left basin (its pass there is lower than to the right sea).
+    h = np.full((7, 13), 9.0, dtype=np.float32)
+    h[:, 0] = h[:, -1] = 0.0
+    h[1:6, 2:5] = 2.0  # left pit
+    h[1:6, 7:11] = 1.0  # right pit, deeper
+    h[3, 1] = 3.0  # the left pit's notch to the sea
+    h[3, 5:7] = 4.0  # the notch between the pits
+    outlet = h == 0.0
+    stack = route(h, outlet)
+    root = basins(stack.receiver)
+    assert outlet.ravel()[root].all(), "every cell reaches the sea"
+    # Water from the right pit passes the notch between the pits, then the left notch.
+    path, c = [], 3 * 13 + 9
+    while stack.receiver[c] != c:
+        path.append(c)
+        c = stack.receiver[c]
+    assert {3 * 13 + 5, 3 * 13 + 6} <= set(path) and 3 * 13 + 1 in path
+    assert c == 3 * 13 + 0
+    # Every step is to an 8-neighbour, and the stack puts receivers first.
+    ys, xs = np.divmod(np.arange(h.size), 13)
+    r = stack.receiver
+    assert (np.abs(ys - ys[r]) <= 1).all() and (np.abs(xs - xs[r]) <= 1).all()
+    pos = np.empty(h.size, dtype=np.int64)
+    pos[stack.order] = np.arange(h.size)
+    inner = r != np.arange(h.size)
+    assert (pos[r[inner]] < pos[np.flatnonzero(inner)]).all()
 
 
 def test_flow_accumulation_equals_a_plain_loop() -> None:
@@ -204,20 +352,36 @@ def test_flow_accumulation_equals_a_plain_loop() -> None:
     h = rng.random((23, 19)).astype(np.float32) + np.linspace(0, 3, 19, dtype=np.float32)
     outlet = np.zeros(h.shape, dtype=bool)
     outlet[:, 0] = True
-    w = fill_depressions(h, outlet, eps=1e-3)
-    tree = flow_tree(w, outlet)
+    stack = route(h, outlet)
     weight = rng.random(h.shape).astype(np.float32)
-    fast = flow_accumulation(tree, weight).ravel()
+    fast = accumulate(stack, weight).ravel()
     slow = np.zeros(h.size)
     for i in range(h.size):  # follow every cell to its outlet
         j = i
         while True:
             slow[j] += weight.ravel()[i]
-            if tree.receiver[j] == j:
+            if stack.receiver[j] == j:
                 break
-            j = tree.receiver[j]
+            j = stack.receiver[j]
     np.testing.assert_allclose(fast, slow, rtol=1e-5)
     assert fast.max() > 10 * weight.max()  # water converges: the test means something
+
+
+def test_jittered_receivers_spread_flow_on_a_plane() -> None:
+    # On a plane tilted between two D8 directions every cell's steepest neighbour is the
+    # same: plain D8 sends all water down one direction (straight streaks); the jitter
+    # picks between the two nearly-equal directions.
+    n = 32
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    h = 0.5 * xx + 0.2 * yy  # between E-W and the diagonal
+    outlet = np.zeros((n, n), dtype=bool)
+    outlet[:, 0] = outlet[0, :] = True
+    plain, _ = receivers(h, outlet)
+    jit = np.random.default_rng(0).integers(0, 256, (n, n), dtype=np.uint8)
+    mixed, _ = receivers(h, outlet, jit)
+    inner = ~outlet.ravel()
+    assert len(np.unique((plain - np.arange(n * n))[inner])) == 1
+    assert len(np.unique((mixed - np.arange(n * n))[inner])) == 2
 
 
 def test_thermal_erosion_holds_the_talus_angle() -> None:

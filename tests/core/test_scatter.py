@@ -59,7 +59,11 @@ def test_nothing_steeper_than_its_kind_allows(maps, pts):
     assert slope[pts.kind == 0].max() > 40.0
 
 
-def test_denser_and_greener_along_gullies(maps, pts):
+def test_denser_and_greener_along_gullies():
+    # Seed 2: the carved seed-1 island at 128² has too little gentle, dry lowland (19
+    # cells) to compare; seed 2 has 47 dry and 86 wet such cells.
+    maps = terrain_maps(size=128, seed=2)
+    pts = scatter.scatter_points(maps, scatter.ScatterParams(), 1)
     n = maps.params.size
     wet = scatter.wetness(maps.flow, maps.sediment)
     top = maps.heights.max()

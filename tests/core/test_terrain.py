@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "d647356bcb26aaf7a9cfbb58276bfc4ce58710f7cc3a71dd5eb2dc239f2091f3"
+GOLDEN_64_SEED_7 = "91981e8d96db8475a6ce0d9de8815a29a5152d0b3b58dff6c6f86d6f6e43b322"
 
 
 def heights_hash(m: TerrainMaps) -> str:
@@ -91,24 +91,29 @@ def test_shapes_dtypes_and_ranges(size: int) -> None:
 
 
 def test_an_island_without_land_stays_finite() -> None:
-    m = maps(size=64, seed=1, land_seeds=1, land_passes=0, zoom_growth_passes=0)
-    for name in ("heights", "slope", "land", "mountain", "coast_distance"):
+    # One seed cell that never grows makes an islet a few cells wide and a metre high;
+    # the highest sea level floods it, so nothing of the map is land.
+    m = maps(size=64, seed=1, land_seeds=1, land_passes=0, zoom_growth_passes=0, sea_level=0.5)
+    assert (m.land == 0).all() and (m.heights <= 0).all()
+    for name in ("heights", "slope", "land", "mountain", "coast_distance", "flow", "sediment"):
         assert np.isfinite(getattr(m, name)).all(), name
 
 
-def test_highest_peak_is_height_scale_and_can_carry_snow() -> None:
+def test_highest_peak_reaches_height_scale_where_the_talus_allows() -> None:
+    # Steep faces allowed: the top is stretched to (nearly) height_scale.
     m = maps(size=256, seed=2, height_scale=150.0, talus_angle=70.0)
-    assert m.heights.max() == pytest.approx(150.0, rel=1e-5)
+    assert 0.75 * 150.0 < m.heights.max() <= 150.0
     # A few high ridge cells, not a high plateau: snow only on the top peaks.
-    high = (m.heights > 0.7 * 150.0).mean()
+    high = (m.heights > 0.7 * m.heights.max()).mean()
     assert 0.0005 < high < 0.05
 
 
 def test_the_talus_angle_can_keep_a_peak_below_height_scale() -> None:
     # An island too small to carry the height at the talus angle keeps a lower top
     # (stretching it would steepen every face beyond the talus angle again).
-    m = maps(size=256, seed=2, height_scale=150.0, talus_angle=30.0)
-    assert 0.4 * 150.0 < m.heights.max() <= 150.0
+    low = maps(size=256, seed=2, height_scale=150.0, talus_angle=30.0).heights.max()
+    high = maps(size=256, seed=2, height_scale=150.0, talus_angle=70.0).heights.max()
+    assert 0.25 * 150.0 < low < 0.8 * high
 
 
 def test_progress_is_called_in_order() -> None:
@@ -117,7 +122,13 @@ def test_progress_is_called_in_order() -> None:
     fractions = [f for f, _ in calls]
     assert fractions[0] == 0.0 and fractions[-1] == 1.0
     assert all(0.0 <= f <= 1.0 for f in fractions)
+    # In order: every report is at least as far as the one before.
+    assert all(b >= a for a, b in zip(fractions, fractions[1:], strict=False))
     assert all(isinstance(s, str) and s for _, s in calls)
+    stages = [s for _, s in calls]
+    assert stages.index("seeding land") < stages.index("seeding mountains")
+    assert stages.index("seeding mountains") < stages.index("carving valleys at 64")
+    assert stages.index("carving valleys at 256") < stages.index("done")
     assert len(calls) >= 6
 
 
@@ -215,12 +226,24 @@ def test_no_mountain_seeds_gives_a_low_island() -> None:
 
 
 def test_smoothing_lowers_the_maximum_slope() -> None:
-    rough = maps(size=128, seed=4, smooth_passes=0)
-    smooth = maps(size=128, seed=4, smooth_passes=3)
-    # Compare shapes, not the final rescale to height_scale.
-    r = rough.slope / rough.heights.max()
-    s = smooth.slope / smooth.heights.max()
-    assert s.max() < 0.8 * r.max()
+    # The seed's smoothing (eq. 9) softens the skeleton the valleys are cut in: its
+    # heights and its uplift, on the relief grid.
+    from chance_island_addon.core.terrain.relief import compose_relief
+
+    n = 256
+    yy, xx = np.mgrid[0:n, 0:n]
+    land = np.hypot(yy - n / 2, xx - n / 2) < n / 3
+    ranges = np.zeros((n, n), dtype=np.float32)
+    ranges[100:156, 126:130] = 1.0  # a sharp-edged range
+    out = {}
+    for passes in (0, 3):
+        p = TerrainParams(smooth_passes=passes)
+        r = compose_relief(land, np.zeros_like(land), ranges, p, np.random.default_rng(1))
+        g = np.hypot(*np.gradient(r.heights - r.base))
+        u = np.hypot(*np.gradient(r.uplift))
+        out[passes] = (float(g.max()), float(u.max()))
+    assert out[3][0] < 0.8 * out[0][0]
+    assert out[3][1] < 0.8 * out[0][1]
 
 
 @pytest.mark.parametrize("seed", [1, 2])

@@ -15,10 +15,14 @@ One module per stage, each readable and testable alone:
 
 - :mod:`.land`: steps 1-2, the seeder, the land growth pass and the zoom stack;
 - :mod:`.mountains`: steps 3-4, the walkers and mountain growth;
-- :mod:`.relief`: shores, shelf, hills, cliffs and ranges from those masks;
-- :mod:`.erosion`: stream-power erosion with deposition, and thermal erosion;
+- :mod:`.relief`: shores, shelf, cliffs, and the uplift (ranges, lowland) from those masks;
+- :mod:`.flow`: O(n) flow routing: receivers, sinks joined by their lowest passes, the
+  flow stack and the drainage area;
+- :mod:`.erosion`: the stream-power steady state against the uplift, creep, talus;
+- :mod:`.carve`: that steady state solved level by level up the zoom stack;
 - :mod:`.derived`: slope, coast distance, coastline dimension;
-- :mod:`.measures`: how real the relief is (slope statistics, hypsometry, depressions);
+- :mod:`.measures`: how real the relief is (slope statistics, hypsometry, depressions,
+  valley fraction, channel concavity, contour sinuosity, spectrum);
 - :mod:`.generate`: :func:`generate_terrain`, the entry point that runs them in order.
 """
 

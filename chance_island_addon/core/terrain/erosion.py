@@ -1,45 +1,45 @@
-"""Erosion on the relief grid: stream-power incision, sediment deposition, talus relaxation.
+"""Erosion: relief in equilibrium between uplift and stream power, solved level by level.
 
-Hydraulic erosion is the stream-power law ``dh/dt = -K (rain·A)^m S`` solved implicitly
-along a D8 flow tree (Braun & Willett 2013), so a step is stable whatever its size. The
-flow tree is routed over the depression-filled surface, so every land cell drains to the
-sea and valleys form a connected network. Sediment eroded upstream travels down the tree
-and is laid down where a stream's carrying capacity (discharge × slope) drops: at the
-foot of slopes (fans) and on valley floors. Thermal erosion moves material off faces
-steeper than the talus angle.
+Heights come from an *uplift* field (ranges where the walkers walked, rising inland,
+none at the shore) and stream-power incision ``dh/dt = U - K A^m S`` (m = 0.5, n = 1)
+run to steady state, as Cordonnier et al. (2016) build large terrains: with a fixed
+drainage tree the steady state is local, ``S = U / (K A^m)``, so one sweep up the tree
+from the sea integrates the heights; the surface is then routed again and the sweep
+repeated until the network settles (a few passes). This is Braun & Willett's (2013)
+implicit step with an infinite time step: nothing to keep stable, no transient to wait
+for. A talus slope caps ``S`` (cliffs collapse), and hillslope diffusion passes round
+the crests between sweeps.
 
-Everything is vectorised: the flow tree's cells are sorted by their distance to the
-outlet (list ranking by pointer jumping), and each sweep runs level by level over
-contiguous slices, so the Python loop has one turn per *level* (the longest flow path in
-cells), never one per cell. The erosion runs on fixed grids (``RELIEF_SIZE`` and half of
-it), so the same seed carves the same valleys at every map size.
+The solve runs on the zoom stack: first on a 64² grid (where the uplift is also
+calibrated so the relief reaches the height scale), then at every doubling up to the
+map's own resolution, each level starting from the previous level's heights upsampled,
+with the level's own uplift detail, so the same seed carves the same large valleys at
+every size and each level adds gullies at its own cell size. Routing (:mod:`.flow`) is
+linear in the cells.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 
-from .grid import NEIGHBOURS
-from .params import TerrainParams
+from .flow import FlowStack, accumulate, fill_levels, route
+from .grid import NEIGHBOURS, box_sum
 
 __all__ = [
-    "ErosionResult",
-    "FlowTree",
-    "erode",
+    "diffuse",
     "fill_depressions",
-    "flow_accumulation",
-    "flow_tree",
+    "integrate_steady_state",
+    "solve_steady_state",
     "thermal_erosion",
 ]
 
+M_EXPONENT = 0.5
+"""Drainage-area exponent of the stream-power law (m / n = 0.5, the usual value)."""
+_MIN_SLOPE = 2e-3  # every cell drops at least this much per metre: nothing is flat
 _DIST = np.array([math.hypot(dy, dx) for dy, dx in NEIGHBOURS], dtype=np.float32)
-_M = 0.5  # drainage-area exponent of the stream-power law (m/n = 0.5, the usual value)
-_K = 0.03  # incision per step of a stream draining one cell, at strength 1
 _COLLAPSE_MARGIN = 5.0  # degrees above the talus angle where faces collapse
-_CAPACITY = 0.25  # carrying capacity per unit discharge (cells) and drop (m)
 
 
 def _box(mask: np.ndarray, pad: int) -> tuple[slice, slice] | None:
@@ -55,15 +55,11 @@ def _box(mask: np.ndarray, pad: int) -> tuple[slice, slice] | None:
     )
 
 
-def fill_depressions(
-    h: np.ndarray, outlet: np.ndarray, eps: float = 1e-3, max_passes: int | None = None
-) -> np.ndarray:
-    """The lowest surface >= ``h`` that drains every cell to an ``outlet`` cell.
+def fill_depressions(h: np.ndarray, outlet: np.ndarray) -> np.ndarray:
+    """The lowest surface >= ``h`` from which every cell drains to an ``outlet`` cell.
 
-    Planchon & Darboux (2001), vectorised: start from +inf off the outlets and lower every
-    cell to ``max(h, min over neighbours of (their level + eps × distance))`` until
-    nothing changes. Each pass is a handful of whole-array operations; the number of
-    passes is about the longest path from an outlet in cells.
+    Exact priority-flood levels in linear work (:func:`.flow.fill_levels`): the basin
+    graph's minimum spanning tree gives every basin the highest pass on its way out.
 
     Parameters
     ----------
@@ -71,130 +67,192 @@ def fill_depressions(
         Float heights ``(ny, nx)``.
     outlet:
         Bool, where water leaves the map (the sea, the border).
-    eps:
-        Drop per cell of distance forced across filled areas, so they still drain.
-    max_passes:
-        Safety bound on the passes (default ``4 * (ny + nx)``).
 
     Returns
     -------
     numpy.ndarray
         Filled heights (float32); equal to ``h`` wherever ``h`` already drains.
     """
-    h = h.astype(np.float32, copy=False)
     box = _box(~outlet, 1)
     if box is None:
-        return h.copy()
-    if box != (slice(0, h.shape[0]), slice(0, h.shape[1])):
-        # Everything outside the box is an outlet: fill only the box (an island is a
-        # small part of its map), keeping the outlets round it as its rim.
-        out = h.copy()
-        out[box] = fill_depressions(h[box], outlet[box], eps, max_passes)
-        return out
-    ny, nx = h.shape
-    w = np.where(outlet, h, np.float32(np.inf)).astype(np.float32)
-    wp = np.full((ny + 2, nx + 2), np.inf, dtype=np.float32)
-    cand = np.empty_like(w)
-    tmp = np.empty_like(w)
-    steps = [(dy, dx, np.float32(eps * d)) for (dy, dx), d in zip(NEIGHBOURS, _DIST, strict=True)]
-    for _ in range(max_passes or 4 * (ny + nx)):
-        wp[1:-1, 1:-1] = w
-        cand.fill(np.inf)
-        for dy, dx, e in steps:
-            np.add(wp[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx], e, out=tmp)
-            np.minimum(cand, tmp, out=cand)
-        np.minimum(cand, w, out=cand)
-        np.maximum(cand, h, out=cand)
-        cand[outlet] = h[outlet]
-        if np.array_equal(cand, w):
-            break
-        w, cand = cand, w
-    return w
+        return h.astype(np.float32, copy=True)
+    out = h.astype(np.float32, copy=True)
+    out[box] = fill_levels(out[box], outlet[box])
+    return out
 
 
-@dataclasses.dataclass(frozen=True)
-class FlowTree:
-    """A D8 flow tree with its cells sorted by distance (in steps) to their outlet.
+def integrate_steady_state(
+    stack: FlowStack,
+    base: np.ndarray,
+    uplift: np.ndarray,
+    area: np.ndarray,
+    cell: float,
+    erodibility: float,
+    talus_slope: float,
+    area0: float = 0.0,
+    min_slope: float = _MIN_SLOPE,
+) -> np.ndarray:
+    """Heights of the stream-power steady state on a fixed drainage tree.
 
-    Arrays are flat over the grid. ``order[bounds[k]:bounds[k + 1]]`` are the cells ``k``
-    steps from their outlet; ``recpos`` is each sorted cell's receiver as a position in
-    ``order`` (a cell's receiver is always one level closer to the outlet).
-    """
-
-    receiver: np.ndarray
-    distance: np.ndarray
-    """Cells from each cell to its receiver (1 or √2; 1 for outlets)."""
-    order: np.ndarray
-    recpos: np.ndarray
-    bounds: np.ndarray
-
-
-def flow_tree(surface: np.ndarray, outlet: np.ndarray) -> FlowTree:
-    """Steepest-descent (D8) receivers of ``surface`` and their level ordering.
+    ``S_i = min(U_i / (K (A_i + A_0)^m), talus)`` (at least a small drainage slope) integrated
+    from the roots (which keep their ``base`` height) up the tree, one level at a time.
 
     Parameters
     ----------
-    surface:
-        Float heights, normally depression-filled so every cell has a lower neighbour.
-    outlet:
-        Bool cells that are their own receiver (the sea, the border).
+    stack:
+        The flow stack the heights are built on.
+    base:
+        Heights of the roots (the sea's level), the grid's shape.
+    uplift:
+        Uplift rate per cell (metres per unit time, any unit: the result is linear in it).
+    area:
+        Drainage area in m² (rain-weighted), the grid's shape.
+    cell:
+        Metres between neighbouring cells.
+    erodibility:
+        ``K`` of the stream-power law.
+    talus_slope:
+        Steepest slope (rise over run) a face keeps; ``inf`` for none.
+    area0:
+        m² added to every drainage area: below it a hillside is about as steep as a
+        channel head, so divides do not steepen without end as the cells shrink.
+    min_slope:
+        Least slope of every cell (rise over run), so nothing is flat and every cell
+        drains to its receiver.
 
     Returns
     -------
-    FlowTree
-        The tree; cells without a lower neighbour are outlets too.
+    numpy.ndarray
+        Float32 heights, the grid's shape.
     """
-    ny, nx = surface.shape
-    nn = ny * nx
-    sp = np.pad(surface.astype(np.float32, copy=False), 1, constant_values=np.inf)
-    best = np.zeros((ny, nx), dtype=np.float32)
-    which = np.full((ny, nx), -1, dtype=np.int64)
-    for k, (dy, dx) in enumerate(NEIGHBOURS):
-        drop = (surface - sp[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx]) / _DIST[k]
-        better = drop > best
-        best = np.where(better, drop, best)
-        which[better] = k
-    which[outlet] = -1
-    idx = np.arange(nn, dtype=np.int64)
-    offs = np.array([dy * nx + dx for dy, dx in NEIGHBOURS], dtype=np.int64)
-    flat = which.ravel()
-    has = flat >= 0
-    rec = idx.copy()
-    rec[has] += offs[flat[has]]
-    dist = np.ones(nn, dtype=np.float32)
-    dist[has] = _DIST[flat[has]]
-    # List ranking by pointer jumping: depth = steps to the outlet, in log2(N) passes.
-    depth = has.astype(np.int32)
-    ptr = rec.copy()
-    while True:
-        nxt = ptr[ptr]
-        if np.array_equal(nxt, ptr):
-            break
-        depth += depth[ptr]
-        ptr = nxt
-    order = np.argsort(depth, kind="stable")
-    bounds = np.zeros(int(depth.max()) + 2, dtype=np.int64)
-    np.cumsum(np.bincount(depth), out=bounds[1:])
-    inv = np.empty(nn, dtype=np.int64)
-    inv[order] = idx
-    recpos = inv[rec[order]]
-    return FlowTree(receiver=rec, distance=dist, order=order, recpos=recpos, bounds=bounds)
+    order = stack.order
+    a = area.ravel()[order]
+    a += area0
+    s = uplift.ravel()[order].astype(np.float64)
+    s /= erodibility * a**M_EXPONENT
+    np.minimum(s, talus_slope, out=s)
+    np.maximum(s, min_slope, out=s)
+    s *= stack.distance[order]
+    s *= cell
+    hs = base.ravel()[order].astype(np.float64)
+    b, rp = stack.bounds, stack.recpos
+    for k in range(1, len(b) - 1):
+        lo, hi = b[k], b[k + 1]
+        np.add(hs[rp[lo:hi]], s[lo:hi], out=hs[lo:hi])
+    out = np.empty(hs.size, dtype=np.float32)
+    out[order] = hs
+    return out.reshape(stack.shape)
 
 
-def flow_accumulation(tree: FlowTree, weight: np.ndarray) -> np.ndarray:
-    """Sum of ``weight`` over every cell upstream of each cell (itself included).
+def diffuse(h: np.ndarray, land: np.ndarray, passes: int, rate: float = 0.2) -> np.ndarray:
+    """Linear hillslope diffusion: ``passes`` explicit steps of ``rate`` × the Laplacian.
 
-    With ``weight`` = cell area this is the drainage area. One sweep from the farthest
-    level to the outlets, one vectorised scatter-add per level.
+    Rounds crests and fills hollows a little (the material creeps downslope); only land
+    cells change, so the coast stays the base level. ``rate`` <= 0.25 is stable.
     """
-    acc = weight.ravel()[tree.order].astype(np.float64)
-    b, rp = tree.bounds, tree.recpos
-    for k in range(len(b) - 2, 0, -1):
-        s, e = b[k], b[k + 1]
-        np.add.at(acc, rp[s:e], acc[s:e])
-    out = np.empty_like(acc)
-    out[tree.order] = acc
-    return out.reshape(weight.shape).astype(np.float32)
+    if passes <= 0:
+        return h
+    h = h.astype(np.float32, copy=True)
+    ny, nx = h.shape
+    k = np.float32(rate)
+    for _ in range(passes):
+        hp = np.pad(h, 1, mode="edge")
+        lap = hp[0:ny, 1 : nx + 1] + hp[2:, 1 : nx + 1]
+        lap += hp[1 : ny + 1, 0:nx]
+        lap += hp[1 : ny + 1, 2:]
+        lap -= np.float32(4.0) * h
+        lap *= k
+        h += np.where(land, lap, np.float32(0.0))
+    return h
+
+
+def solve_steady_state(
+    h: np.ndarray,
+    uplift: np.ndarray,
+    land: np.ndarray,
+    rain: np.ndarray,
+    cell: float,
+    erodibility: float,
+    talus_slope: float,
+    sweeps: int,
+    jitter: np.ndarray | None = None,
+    diffusion: int = 1,
+    area0: float = 0.0,
+    target: float | None = None,
+    rough: np.ndarray | None = None,
+    min_slope: float = _MIN_SLOPE,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Route, accumulate, integrate the steady state; ``sweeps`` times.
+
+    Parameters
+    ----------
+    h:
+        Start heights (metres, 0 at the coast); their drainage seeds the network.
+    uplift:
+        Uplift per cell (0 off land).
+    land:
+        Bool cells that erode; everything else (and the border) is the sea at 0.
+    rain:
+        Rain per cell (1 = the mean); the drainage area is ``rain × cell²`` summed.
+    cell:
+        Metres between neighbouring cells.
+    erodibility, talus_slope:
+        See :func:`integrate_steady_state`.
+    sweeps:
+        Routing and integration passes (the network settles in a few).
+    jitter:
+        Optional uint8 per-cell bytes that randomise ties between receivers.
+    diffusion:
+        Diffusion passes after each sweep (0: none).
+    area0:
+        See :func:`integrate_steady_state`.
+    target:
+        Optional highest height: after each sweep ``K`` is scaled by the ratio of the
+        highest height to it (the steady state is nearly linear in ``1 / K``), so the
+        next sweep reaches it.
+    min_slope:
+        See :func:`integrate_steady_state`.
+    rough:
+        Optional heights added to the surface the sweeps route on (not to the result),
+        fading to nothing by the last sweep: the network branches at their scale.
+
+    Returns
+    -------
+    tuple
+        Float32 heights (0 off land), float64 drainage area in m² (the grid's shape)
+        and the ``K`` of the last sweep.
+    """
+    outlet = ~land
+    outlet[0, :] = outlet[-1, :] = True
+    outlet[:, 0] = outlet[:, -1] = True
+    base = np.zeros(h.shape, dtype=np.float32)
+    weight = rain.astype(np.float32) * np.float32(cell * cell)
+    h = np.where(outlet, np.float32(0.0), h).astype(np.float32)
+    area = weight.astype(np.float64)
+    sweeps = max(1, sweeps)
+    for i in range(sweeps):
+        if rough is not None and i < sweeps - 1:
+            stack = route(h + np.float32(1.0 - i / (sweeps - 1)) * rough, outlet, jitter)
+        else:
+            stack = route(h, outlet, jitter)
+        area = accumulate(stack, weight)
+        h = integrate_steady_state(
+            stack, base, uplift, area, cell, erodibility, talus_slope, area0, min_slope
+        )
+        h = diffuse(h, ~outlet, diffusion)
+        if target is not None and (top := float(h.max())) > 0.0:
+            erodibility *= top / target
+    return h, area, erodibility
+
+
+def blur(a: np.ndarray, r: int) -> np.ndarray:
+    """Box mean over ``(2r+1)²`` cells (edges repeated)."""
+    return box_sum(a, r) / np.float32((2 * r + 1) ** 2)
+
+
+def talus(angle_deg: float) -> float:
+    """Rise over run of a slope of ``angle_deg`` degrees."""
+    return math.tan(math.radians(angle_deg))
 
 
 def _neighbour_min(h: np.ndarray) -> np.ndarray:
@@ -282,138 +340,3 @@ def thermal_erosion(
             break
         h[over] = cap[over]
     return h
-
-
-@dataclasses.dataclass(frozen=True)
-class ErosionResult:
-    """Eroded heights and the maps the look uses (all on the erosion grid)."""
-
-    heights: np.ndarray
-    area: np.ndarray
-    """Drainage area in cells (rain-weighted), from the final surface."""
-    sediment: np.ndarray
-    """Metres laid down by streams."""
-
-
-def _stream_power_step(
-    h: np.ndarray, tree: FlowTree, area: np.ndarray, strength: np.ndarray
-) -> np.ndarray:
-    """One implicit stream-power step ``h_i' = (h_i + F h_r') / (1 + F)`` up the tree."""
-    f = np.float32(_K) * strength.ravel()[tree.order] * area.ravel()[tree.order] ** np.float32(_M)
-    f /= tree.distance[tree.order]
-    g = (1.0 / (1.0 + f)).astype(np.float32)
-    fg = (f * g).astype(np.float32)
-    hs = h.ravel()[tree.order].astype(np.float32)
-    b, rp = tree.bounds, tree.recpos
-    for k in range(1, len(b) - 1):
-        s, e = b[k], b[k + 1]
-        seg = hs[s:e]
-        tmp = hs[rp[s:e]]
-        tmp *= fg[s:e]
-        seg *= g[s:e]
-        seg += tmp
-    out = np.empty_like(hs)
-    out[tree.order] = hs
-    return out.reshape(h.shape)
-
-
-def _deposit(
-    h: np.ndarray, eroded: np.ndarray, tree: FlowTree, area: np.ndarray, share: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Route eroded material down the tree, laying down what exceeds the capacity."""
-    order, b, rp = tree.order, tree.bounds, tree.recpos
-    hs = h.ravel()[order].astype(np.float32)
-    load = eroded.ravel()[order].astype(np.float32)
-    a = area.ravel()[order]
-    dist = tree.distance[order]
-    laid = np.zeros_like(hs)
-    for k in range(len(b) - 2, 0, -1):
-        s, e = b[k], b[k + 1]
-        r = rp[s:e]
-        drop = hs[s:e] - hs[r]
-        cap = np.float32(_CAPACITY) * a[s:e] * np.maximum(drop, 0.0) / dist[s:e]
-        dep = np.float32(share) * np.maximum(load[s:e] - cap, 0.0)
-        # Never build a cell above its receiver's level plus half the drop: fans, not walls.
-        np.minimum(dep, np.maximum(0.5 * drop, 0.0), out=dep)
-        hs[s:e] += dep
-        laid[s:e] += dep
-        np.add.at(load, r, load[s:e] - dep)
-    out_h = np.empty_like(hs)
-    out_h[order] = hs
-    out_l = np.empty_like(laid)
-    out_l[order] = laid
-    return out_h.reshape(h.shape), out_l.reshape(h.shape)
-
-
-def erode(
-    h: np.ndarray,
-    land: np.ndarray,
-    p: TerrainParams,
-    rain: np.ndarray,
-    cell: float,
-    iterations: int,
-    route_final: bool = True,
-    erodibility: np.ndarray | None = None,
-) -> ErosionResult:
-    """Hydraulic then thermal erosion of a relief grid.
-
-    Parameters
-    ----------
-    h:
-        Heights in metres (the sea is ``h <= 0`` or ``~land``).
-    land:
-        Bool land cells (only these erode; the sea and the border are outlets).
-    p:
-        Parameters (``erosion_strength``, ``deposition``, ``talus_angle``,
-        ``thermal_iterations``).
-    rain:
-        Float32 rain per cell (a seeded field around ``p.rainfall``).
-    cell:
-        Metres between neighbouring cells.
-    iterations:
-        Hydraulic steps on this grid.
-    route_final:
-        Route the flow once more over the final surface for ``area`` (else ``area`` is
-        that of the last routing).
-    erodibility:
-        Optional 0..1 factor on the incision per cell (0 keeps a beach as waves made it).
-
-    Returns
-    -------
-    ErosionResult
-        Eroded heights, drainage area (cells, rain-weighted) and sediment (m).
-    """
-    sea = h.astype(np.float32, copy=True)
-    # The sea is the base level: streams cut down to the waterline, never below it.
-    h = np.where(land, sea, np.float32(0.0)).astype(np.float32)
-    outlet = ~land
-    outlet[0, :] = outlet[-1, :] = True
-    outlet[:, 0] = outlet[:, -1] = True
-    sediment = np.zeros_like(h)
-    strength = np.full(h.shape, np.float32(p.erosion_strength), dtype=np.float32)
-    if erodibility is not None:
-        strength *= erodibility.astype(np.float32)
-    # The drop forced across filled hollows, relative to the heights so that a map scaled
-    # in extent and height routes its water the same way.
-    eps = 1e-6 * max(float(np.abs(h).max()), 1e-3)
-    area = rain
-    refill = max(1, iterations // 2)
-    tree = None
-    for it in range(iterations):
-        if tree is None or it % refill == 0:
-            # Routing over the filled surface: every cell drains to the sea.
-            tree = flow_tree(fill_depressions(h, outlet, eps), outlet)
-            area = flow_accumulation(tree, rain)
-        before = h
-        h = _stream_power_step(h, tree, area, strength)
-        if p.deposition > 0.0:
-            eroded = np.maximum(before - h, 0.0)
-            h, laid = _deposit(h, eroded, tree, area, p.deposition)
-            sediment += laid
-    if p.thermal_iterations:
-        h = thermal_erosion(h, land, cell, p.talus_angle, p.thermal_iterations)
-    if route_final:
-        tree = flow_tree(fill_depressions(h, outlet, eps), outlet)
-        area = flow_accumulation(tree, rain)
-    h = np.where(land, h, sea).astype(np.float32)
-    return ErosionResult(heights=h, area=area, sediment=sediment)

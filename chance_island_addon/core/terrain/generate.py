@@ -2,23 +2,30 @@
 
 1. Seeder and land growth on the ``BASE_SIZE`` grid, then the zoom stack (``land``).
 2. On the ``MOUNTAIN_SIZE`` level: walkers and mountain growth (``mountains``).
-3. On the ``RELIEF_SIZE`` level: lagoon, shores, hills and ranges (``relief``), then
-   hydraulic and thermal erosion (``erosion``).
-4. At full resolution: the shore profile on the fine coast plus the resampled relief,
-   the seed's smoothing (eq. 9), sea level, height scale and the derived maps.
+3. On the ``RELIEF_SIZE`` level: lagoon, shores, the skeleton and the uplift field
+   (ranges where the walkers walked, rising inland, none at the shore; ``relief``),
+   softened by the seed's smoothing (eq. 9).
+4. The stream-power steady state against that uplift, solved on 64², 128², 256² and
+   then at every zoom level up to the map's own resolution (``carve``).
+5. At full resolution: the shore profile on the fine coast plus the carved relief, sea
+   level, height scale and the derived maps.
 
 Stages 1-3 run at fixed resolutions and draw their random numbers in a fixed order
-before any finer zoom level draws, so one seed gives the same island, ranges and valleys
-at every ``size``; larger sizes only add coastline detail.
+before any finer zoom level draws, and the carving's generators come from one draw made
+there, so one seed gives the same island, ranges and large valleys at every ``size``;
+larger sizes add coastline detail and gullies of their own cell size.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import memory
+from .carve import carve, resample_to
 from .derived import coast_distance, slope
-from .erosion import _box, erode, thermal_erosion
+from .erosion import _box
 from .grid import (
     BASE_SIZE,
     MOUNTAIN_SIZE,
@@ -36,8 +43,8 @@ from .relief import Relief, compose_relief, cone_field, fbm, ridge_field, shore_
 
 __all__ = ["generate_terrain"]
 
-_HALF = RELIEF_SIZE // 2  # the coarser erosion grid: long valleys for little work
-_MAX_STRETCH = 1.15  # most the final stretch to height_scale may steepen the top
+_MAX_STRETCH = 1.15  # the final stretch to height_scale may always raise the top this much
+_MOST_STRETCH = 2.0  # and never more than this
 
 
 def _lagoon_mask(land: np.ndarray, lagoon: float) -> np.ndarray:
@@ -49,52 +56,6 @@ def _lagoon_mask(land: np.ndarray, lagoon: float) -> np.ndarray:
     if top <= 0.0:
         return np.zeros(land.shape, dtype=bool)
     return land & (inner > (1.0 - lagoon) * top)
-
-
-def _erode_relief(
-    relief: Relief, land: np.ndarray, p: TerrainParams, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Erode on half the relief grid, then (briefly) on the relief grid itself.
-
-    Returns the eroded heights, the drainage area in m² and the sediment in metres, all
-    on the relief grid.
-    """
-    n = land.shape[0]
-    cell = p.extent / n
-    rain = np.float32(p.rainfall) * (0.7 + 0.6 * fbm(n, 3, rng))
-    h = relief.heights
-    if p.erosion_iterations == 0 or (p.erosion_strength == 0.0 and p.thermal_iterations == 0):
-        area = np.full(h.shape, cell * cell, dtype=np.float32)
-        return h, area, np.zeros_like(h)
-    # Most steps on the half grid: valleys as long as the island for a quarter of the
-    # cells. The change it makes is resampled onto the relief grid.
-    # Waves keep the beach: streams cut only inland of it (ramping in over a beach width).
-    bw = max(p.beach_width, cell)
-    erodibility = np.clip((relief.distance - bw) / np.float32(2.0 * bw), 0.0, 1.0)
-    erodibility = erodibility.astype(np.float32)
-    ero_c = erodibility.reshape(_HALF, 2, _HALF, 2).mean(axis=(1, 3))
-    coarse = h.reshape(_HALF, 2, _HALF, 2).mean(axis=(1, 3))
-    land_c = land.reshape(_HALF, 2, _HALF, 2).mean(axis=(1, 3)) > 0.5
-    rain_c = rain.reshape(_HALF, 2, _HALF, 2).sum(axis=(1, 3))
-    steps_c = max(1, (3 * p.erosion_iterations) // 4)
-    ec = erode(
-        coarse, land_c, p, rain_c, 2.0 * cell, steps_c, route_final=False, erodibility=ero_c
-    )
-    h = h + np.where(land, resample_linear(ec.heights - coarse, n), 0.0)
-    sed = resample_linear(ec.sediment, n)
-    steps_f = max(1, p.erosion_iterations - steps_c)
-    ef = erode(h.astype(np.float32), land, p, rain, cell, steps_f, erodibility=erodibility)
-    area = ef.area * np.float32(cell * cell)
-    h = ef.heights
-    # Bring the top back to the height scale here, before the last talus collapse, so
-    # the final stretch at full resolution is tiny and cannot steepen faces again.
-    top = float(h.max())
-    if top > 0.0 and relief.mountain.max() > 0.0:
-        base = relief.heights - relief.mountain
-        base = np.minimum(base, h)
-        h = np.where(land, base + (h - base) * np.float32(p.height_scale / top), h)
-        h = thermal_erosion(h.astype(np.float32), land, cell, p.talus_angle, 0)
-    return h, area, (sed + ef.sediment).astype(np.float32)
 
 
 def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) -> TerrainMaps:
@@ -144,7 +105,9 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     levels = zoom_levels(n)
     ridge = footprint = land128 = None
     relief: Relief | None = None
-    eroded = area = sediment = lagoon = None
+    rain = lagoon = None
+    erosion_seed = 0
+    lands: dict[int, np.ndarray] = {}
     for level in range(1, levels + 1):
         done = 0.05 + 0.3 * level / levels
         report(done, f"zooming to {BASE_SIZE << level}")
@@ -185,10 +148,27 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
             else:
                 ranges = resample_linear(ridge_field(ridge, footprint, land128, p), RELIEF_SIZE)
             relief = compose_relief(land_r, lagoon, ranges, p, rng)
-            report(done, "eroding")
-            eroded, area, sediment = _erode_relief(relief, land_r, p, rng)
+            rain = np.float32(p.rainfall) * (0.7 + 0.6 * fbm(RELIEF_SIZE, 3, rng))
+            # The erosion's own generators (one per level) come from this one draw, so
+            # the finer levels' draws never shift the coarser ones'.
+            erosion_seed = int(rng.integers(0, 2**62))
+        if land.shape[0] > RELIEF_SIZE:
+            assert lagoon is not None
+            lands[land.shape[0]] = land & ~resample_nearest(lagoon, land.shape[0])
     del direction
-    assert relief is not None and eroded is not None and lagoon is not None
+    assert relief is not None and rain is not None and lagoon is not None
+
+    # Heights: the stream-power steady state against the uplift, carved level by level
+    # up to the finest zoom level (the map's own resolution).
+    if p.erosion_iterations == 0 or p.erosion_strength == 0.0:
+        excess = relief.heights - relief.base
+        area = np.full(excess.shape, (p.extent / RELIEF_SIZE) ** 2, dtype=np.float64)
+        sediment = np.zeros_like(excess)
+    else:
+        carved = carve(relief, lands, rain, p, erosion_seed, report)
+        excess, area, sediment = carved.excess, carved.area, carved.sediment
+    del lands
+    top = excess.shape[0]
 
     # Full-resolution land; the outermost ring is forced to water (it is an island).
     report(0.5, "shaping shores")
@@ -202,23 +182,20 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     dist = coast_distance(land, cell)
     np.clip(dist, -2.0 * p.extent, 2.0 * p.extent, out=dist)
 
-    # The shore profile on this map's own coast, plus the coarse relief above it.
-    excess = eroded - shore_profile(relief.distance, relief.cliff, p, relief.lagoon)
+    # The shore profile on this map's own coast, plus the carved relief above it.
     h = shore_profile(dist, resample_linear(relief.cliff, n), p, resample_nearest(lagoon, n))
-    excess = resample_linear(excess, n)
-    # The fine coast wanders up to a coarse cell from the coarse one: fade the relief in
-    # over three coarse cells of this map's own coast distance, so no land cell drops
-    # into the sea as a wall.
-    fade = np.clip(dist / np.float32(3.0 * p.extent / RELIEF_SIZE), 0.0, 1.0)
+    # The seed's smoothing (eq. 9) softens the shore as it softened the skeleton; its
+    # radius is in cells of a REFERENCE_SIZE map.
+    h = smooth(h, p.smooth_passes, max(1, int(round(p.smooth_range * n / REFERENCE_SIZE))))
+    excess = resample_to(excess, n)
+    # The carved level's coast may differ from this map's by a cell of that level: fade
+    # the relief in over two of its cells, so no land cell drops into the sea as a wall.
+    fade = np.clip(dist / np.float32(2.0 * p.extent / top), 0.0, 1.0)
     excess *= fade * fade * (3.0 - 2.0 * fade)
     del fade
     h += excess
     del excess
-
-    # Step 5: the seed's smoothing, radius measured in cells of a REFERENCE_SIZE map.
-    report(0.65, "smoothing")
-    r = max(1, int(round(p.smooth_range * n / REFERENCE_SIZE)))
-    h = smooth(h, p.smooth_passes, r)
+    report(0.65, "shaping land")
     # Land is where the land growth put it, at every size.
     np.maximum(h, np.float32(1e-3), out=h, where=land)
     np.minimum(h, np.float32(-1e-3), out=h, where=~land)
@@ -229,16 +206,22 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     peak = float(h.max())
     if peak > 0.0 and relief.mountain.max() > 0.0:
         # Stretch the heights so the top is height_scale, by a factor growing from 1 at
-        # the waterline (beach slopes stay as set) to hs / peak at the top. The talus
-        # collapse may have cut a peak that the island is too small to carry at the
-        # talus angle: then the stretch stops at 15 % and the top stays lower.
-        k = min(p.height_scale / peak, _MAX_STRETCH)
+        # the waterline (beach slopes stay as set) to hs / peak at the top, which makes
+        # the top faces up to 2k - 1 times steeper. The talus slope and the erosion may
+        # keep a peak lower than the island could carry: the stretch goes as far as the
+        # upper faces stay below the talus angle + 5° (at least 15 %), and then the top
+        # stays lower.
+        upper = h > np.float32(0.5 * peak)
+        s99 = float(np.percentile(slope(h, cell)[upper], 99.0)) if upper.any() else 0.0
+        room = math.tan(math.radians(min(p.talus_angle + 5.0, 89.0))) / max(s99, 1e-6)
+        most = max(_MAX_STRETCH, min(0.5 * (1.0 + room), _MOST_STRETCH))
+        k = min(p.height_scale / peak, most)
         pos = np.maximum(h, np.float32(0.0))
         pos *= pos
         pos *= np.float32((k - 1.0) / peak)
         h += pos
         del pos
-        if k < _MAX_STRETCH:
+        if k < most:
             h[h == h.max()] = hs
     if p.sea_level != 0.0:
         h -= np.float32(p.sea_level) * hs
@@ -252,16 +235,15 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     if p.sea_level != 0.0:
         dist = coast_distance(land_f > 0, cell)
         np.clip(dist, -2.0 * p.extent, 2.0 * p.extent, out=dist)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        share = resample_linear(relief.mountain, n) / h
+    share = resample_linear(relief.mountain_share, n)
     mountain = np.where(h > 0, np.clip(share, 0.0, 1.0), 0.0).astype(np.float32)
-    mountain[~np.isfinite(mountain)] = 0.0
     del share
     report(0.85, "slope")
     slope_map = slope(h, cell)
     report(0.9, "flow")
-    flow = resample_linear(np.log10(np.maximum(area, 1e-6)).astype(np.float32), n)
-    sed = resample_linear(sediment, n)
+    flow = resample_to(np.log10(np.maximum(area, 1e-6)).astype(np.float32), n, peak=True)
+    flow = flow.astype(np.float32, copy=False)
+    sed = np.array(resample_to(sediment, n, peak=True), dtype=np.float32)
     np.maximum(sed, 0.0, out=sed)
     report(1.0, "done")
     return TerrainMaps(

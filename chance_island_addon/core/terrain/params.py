@@ -252,42 +252,47 @@ class TerrainParams:
     erosion_strength: float = param(
         1.0,
         "Erosion Strength",
-        "How deep streams cut valleys per iteration (stream power); 0 = no hydraulic erosion",
+        "Erodibility of the stream-power law against the uplift: higher wears the island "
+        "lower with gentler faces (1 lets the ranges reach the height scale); 0 = no erosion",
         minimum=0.0,
         maximum=10.0,
     )
     erosion_iterations: int = param(
         24,
         "Erosion Iterations",
-        "Hydraulic erosion steps, run on fixed coarse grids so every size erodes alike",
+        "Steady-state sweeps (route the water, integrate the heights) on the coarsest "
+        "64-cell level; half as many on 128 and 256, two on every finer level",
         minimum=0,
         maximum=200,
     )
     rainfall: float = param(
         1.0,
         "Rainfall",
-        "Rainfall: scales the water every cell sends downhill (more rain, more incision)",
+        "Rainfall: scales the water every cell sends downhill (more rain, lower relief)",
         minimum=0.0,
         maximum=10.0,
     )
     deposition: float = param(
         0.5,
         "Deposition",
-        "Share of the sediment beyond a stream's carrying capacity that it lays down",
+        "Unused by the steady-state erosion (kept for saved settings): valley floors and "
+        "fans get their alluvium from drainage and slope",
         minimum=0.0,
         maximum=1.0,
     )
     talus_angle: float = param(
         36.0,
         "Talus Angle",
-        "Steepest stable slope in degrees: thermal erosion relaxes steeper faces",
+        "Steepest stable slope in degrees: the erosion caps faces at it and collapses "
+        "what is steeper",
         minimum=5.0,
         maximum=85.0,
     )
     thermal_iterations: int = param(
         16,
         "Thermal Iterations",
-        "Thermal erosion (slope relaxation) passes after the hydraulic erosion",
+        "Unused by the steady-state erosion, which caps faces at the talus angle (kept for "
+        "saved settings)",
         minimum=0,
         maximum=64,
     )

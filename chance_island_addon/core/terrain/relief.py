@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from .derived import coast_distance
-from .grid import NEIGHBOURS, box_sum, resample_linear
+from .grid import NEIGHBOURS, REFERENCE_SIZE, box_sum, resample_linear, smooth
 from .params import TerrainParams
 
 __all__ = ["Relief", "compose_relief", "cone_field", "fbm", "ridge_field", "shore_profile"]
@@ -46,6 +46,16 @@ class Relief:
     """Signed metres to the coast of this grid (positive on land)."""
     lagoon: np.ndarray
     """Bool, water cells of a flooded interior (shallow lagoon)."""
+    base: np.ndarray
+    """The shore profile part of ``heights`` (beach, cliffs, shelf)."""
+    uplift: np.ndarray
+    """0..1 uplift rate before the coast ramp: 1 on a full range, the lowland's below."""
+    mountain_share: np.ndarray
+    """0..1, the ranges' share of ``uplift``."""
+    ramp_start: float
+    """Metres inland where uplift begins (the beach stays as waves made it)."""
+    ramp_width: float
+    """Metres over which uplift ramps in after ``ramp_start``."""
 
 
 def _smoothstep(e0: float, e1: float, x: np.ndarray) -> np.ndarray:
@@ -311,6 +321,30 @@ def compose_relief(
     mountain = hs * mountains * (mw * mw * (3.0 - 2.0 * mw))
     # Hills and ranges combine smoothly: the higher wins, the lower still adds a little.
     excess = np.maximum(lowland, mountain) + 0.25 * np.minimum(lowland, mountain)
+    # Step 5, the seed's smoothing (eq. 9), softens the skeleton the valleys are cut in
+    # (its heights and its uplift); the radius is in cells of a REFERENCE_SIZE map.
+    r = max(1, int(round(p.smooth_range * n / REFERENCE_SIZE)))
+    excess = smooth(excess.astype(np.float32), p.smooth_passes, r)
     heights = np.where(land, base + excess, base).astype(np.float32)
     mountain = np.where(land, mountain, 0.0).astype(np.float32)
-    return Relief(heights=heights, mountain=mountain, cliff=cliff, distance=d, lagoon=lagoon)
+    # The same combination without the shore ramp is the uplift rate the erosion
+    # carves against (each level ramps it in on its own coast).
+    low_u = np.float32(p.hills) * (0.3 * inland + 0.7 * noise)
+    rng_u = mountains.astype(np.float32)
+    uplift = np.maximum(low_u, rng_u) + 0.25 * np.minimum(low_u, rng_u)
+    uplift = smooth(uplift.astype(np.float32), p.smooth_passes, r)
+    uplift = np.where(land, uplift, 0.0).astype(np.float32)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.where(uplift > 0, np.maximum(rng_u - low_u, 0.0) / uplift, 0.0)
+    return Relief(
+        heights=heights,
+        mountain=mountain,
+        cliff=cliff,
+        distance=d,
+        lagoon=lagoon,
+        base=base,
+        uplift=uplift,
+        mountain_share=np.clip(share, 0.0, 1.0).astype(np.float32),
+        ramp_start=float(p.beach_width),
+        ramp_width=float(ramp),
+    )

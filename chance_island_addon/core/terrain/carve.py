@@ -1,0 +1,235 @@
+"""The relief carved into the uplift, level by level up the zoom stack (DESIGN.md §3b).
+
+:func:`carve` solves the stream-power steady state (:mod:`.erosion`) first on a 64²
+grid, then on 128² and 256² (the relief grid), then at every doubling of the land's
+zoom stack up to the map's own resolution. Each level starts from the previous level's
+heights upsampled, takes the uplift resampled onto its own coast (zero at the shore,
+rising over the lowland ramp) with a little noise of its own cell size, and runs a few
+sweeps: the large valleys are those of the coarse levels (the same seed gives the same
+valleys at every size), and each level adds the gullies of its own cell size.
+
+Random numbers come from generators made from one seed drawn from the island's
+generator at a fixed point, one per level, so adding finer levels never changes the
+coarser ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .derived import coast_distance, slope
+from .erosion import _box, blur, diffuse, solve_steady_state, talus, thermal_erosion
+from .grid import RELIEF_SIZE, resample_linear
+from .params import ProgressFn, TerrainParams
+from .relief import Relief
+
+__all__ = ["CarveResult", "carve"]
+
+COARSEST = 64
+"""Cells per side of the first level solved (where the uplift is calibrated)."""
+_NOISE = 0.35  # relative uplift noise at each level's own cell size
+_ROUGH = 3.0  # start-surface roughness at each level, in cells of relief at the talus slope
+_ROUGH_RADIUS = 3  # its correlation radius in cells
+_ROUGH_ALL = False
+_DIFFUSION = 1  # creep passes after every sweep
+_AREA0_CELLS = 256  # hillsides below a cell of a map this size are as steep as its channel heads
+_FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
+
+
+@dataclasses.dataclass(frozen=True)
+class CarveResult:
+    """The carved relief on the finest level solved (``size`` per side)."""
+
+    excess: np.ndarray
+    """Metres above the shore profile (0 at the coast and at sea)."""
+    area: np.ndarray
+    """Drainage area in m² (rain-weighted)."""
+    sediment: np.ndarray
+    """Metres laid down by creep and on valley floors."""
+
+
+def _block_mean(a: np.ndarray, f: int) -> np.ndarray:
+    n = a.shape[0] // f
+    return a.reshape(n, f, n, f).mean(axis=(1, 3), dtype=np.float32)
+
+
+def _sweeps(p: TerrainParams, size: int) -> int:
+    """Sweeps at one level: the full count on the coarsest, fewer above it."""
+    if size <= COARSEST:
+        return p.erosion_iterations
+    if size <= RELIEF_SIZE:
+        return max(1, p.erosion_iterations // 2)
+    return max(1, min(_FLOOR_SWEEPS, p.erosion_iterations))
+
+
+def carve(
+    relief: Relief,
+    lands: dict[int, np.ndarray],
+    rain: np.ndarray,
+    p: TerrainParams,
+    seed: int,
+    progress: ProgressFn | None = None,
+) -> CarveResult:
+    """Carve the uplift of ``relief`` level by level up to the finest land in ``lands``.
+
+    Parameters
+    ----------
+    relief:
+        The relief grid's skeleton, uplift and shore data (``RELIEF_SIZE``).
+    lands:
+        Bool land (lagoon already flooded) of every zoom level finer than the relief
+        grid, by size.
+    rain:
+        Rain per cell on the relief grid (mean about ``rainfall``).
+    p:
+        Parameters (``erosion_strength``, ``erosion_iterations``, ``talus_angle``,
+        ``height_scale``, ``beach_width``, ``extent``).
+    seed:
+        Seed of the per-level generators.
+    progress:
+        Optional ``progress(fraction, stage)`` (fractions 0.35 to 0.5).
+
+    Returns
+    -------
+    CarveResult
+        On the finest level.
+    """
+    land256 = relief.distance > 0
+    sizes = [COARSEST, 2 * COARSEST, RELIEF_SIZE] + sorted(s for s in lands if s > RELIEF_SIZE)
+    skeleton = relief.heights - relief.base
+    steep = talus(p.talus_angle)
+    uplift = relief.uplift
+    # Hillsides below the coarsest level's cell area are as steep as its channel heads.
+    area0 = (p.extent / _AREA0_CELLS) ** 2
+    target = None
+    h = None
+    k = 1.0
+    for i, size in enumerate(sizes):
+        if progress is not None:
+            progress(0.35 + 0.15 * i / len(sizes), f"carving valleys at {size}")
+        if size < RELIEF_SIZE:
+            f = RELIEF_SIZE // size
+            land = _block_mean(land256.astype(np.float32), f) > 0.5
+        elif size == RELIEF_SIZE:
+            land = land256
+        else:
+            land = lands[size]
+        cell = p.extent / size
+        rng = np.random.default_rng([seed, size])
+        # The uplift on this level's own coast: none on the beach, the lowland ramp in.
+        d = coast_distance(land, cell)
+        ramp = np.clip((d - np.float32(relief.ramp_start)) / np.float32(relief.ramp_width), 0, 1)
+        ramp = ramp * ramp * (3.0 - 2.0 * ramp)
+        up = uplift if size == RELIEF_SIZE else resample_linear(uplift, size)
+        # Detail of this level's own cell size: the network branches at every scale.
+        noise = blur(rng.random((size, size), dtype=np.float32), 1) - np.float32(0.5)
+        up = up * ramp * (np.float32(1.0) + np.float32(2.0 * _NOISE) * noise)
+        up = np.where(land, up, np.float32(0.0)).astype(np.float32)
+        jitter = rng.integers(0, 256, size=(size, size), dtype=np.uint8)
+        r = rain if size == RELIEF_SIZE else resample_linear(rain, size)
+        if h is None:
+            start = _block_mean(skeleton, RELIEF_SIZE // size)
+        else:
+            start = resample_linear(h, size)
+        bump = None
+        if h is not None:
+            # Roughen the upsampled surface by a few cells' worth of relief of this level:
+            # its first routing then branches at this level's scale, and the steady state
+            # deepens the new tributaries into gullies.
+            bump = blur(rng.random((size, size), dtype=np.float32), _ROUGH_RADIUS)
+            bump -= np.float32(0.5)
+            bump *= np.float32(_ROUGH * cell * min(steep, 1.0) / max(bump.std(), 1e-6))
+            if not _ROUGH_ALL:
+                start = start + bump
+        start = np.where(land, start, np.float32(0.0))
+        box = _box(land, 2)
+        out = np.zeros((size, size), dtype=np.float32)
+        area = np.zeros((size, size), dtype=np.float64)
+        if box is None:
+            h = out
+            continue
+        sweeps = _sweeps(p, size)
+        if size == COARSEST:
+            # Calibrate: the steady state is linear in 1/K, so solve once with K = 1 and
+            # choose K so the highest uplift (1 on a full range) reaches the height scale
+            # (at erosion strength 1; a stronger one wears the island lower).
+            hb, _, _ = solve_steady_state(
+                start[box],
+                up[box],
+                land[box],
+                r[box],
+                cell,
+                1.0,
+                np.inf,
+                sweeps,
+                jitter[box],
+                area0=area0,
+                # K = 1 is arbitrary: a floor in its units would depend on the extent.
+                min_slope=1e-9,
+            )
+            top = float(hb.max())
+            target = p.height_scale * max(float(up.max()), 1e-3) / p.erosion_strength
+            k = max(top, 1e-6) / target
+            start = np.zeros_like(start)
+            start[box] = hb
+            start *= np.float32(1.0 / k)
+        hb, ab, k = solve_steady_state(
+            start[box],
+            up[box],
+            land[box],
+            r[box],
+            cell,
+            k,
+            steep,
+            sweeps,
+            jitter[box],
+            _DIFFUSION,
+            area0,
+            None,
+            (bump[box] if _ROUGH_ALL and bump is not None else None),
+        )
+        out[box] = hb
+        area[box] = ab
+        h = out
+    assert h is not None
+    # Creep rounds the finest crests once more. Faces left steeper than the talus slope
+    # between neighbouring flow paths collapse.
+    cell = p.extent / h.shape[0]
+    rounded = diffuse(h, land, 1)
+    rounded = thermal_erosion(rounded, land, cell, p.talus_angle, 0)
+    return CarveResult(excess=rounded, area=area, sediment=alluvium(rounded, area, cell))
+
+
+_FLOOR_AREA = 1e3  # m² of drainage where a valley floor starts to hold alluvium
+_FLOOR_SLOPE = 0.15  # steepest floor that keeps it (about 8.5°)
+
+
+def alluvium(h: np.ndarray, area: np.ndarray, cell: float) -> np.ndarray:
+    """Metres of sediment on valley floors and fans: where much water runs gently.
+
+    Rises by half a metre per tenfold drainage area above ``_FLOOR_AREA`` (at most
+    1.5 m) and thins to nothing as the floor steepens to ``_FLOOR_SLOPE``: the stream
+    lays down what it can no longer carry (capacity ~ discharge × slope).
+    """
+    with np.errstate(divide="ignore"):
+        depth = np.clip(0.5 * (np.log10(np.maximum(area, 1e-6)) - np.log10(_FLOOR_AREA)), 0, 1.5)
+    gentle = np.clip(1.0 - slope(h, cell) / np.float32(_FLOOR_SLOPE), 0.0, 1.0)
+    return (depth * gentle).astype(np.float32)
+
+
+def resample_to(a: np.ndarray, n: int, peak: bool = False) -> np.ndarray:
+    """Resample a square level to ``n`` per side (nothing to do when it is ``n``).
+
+    With ``peak``, a smaller map takes the largest value of the cells each of its cells
+    covers: a channel one cell wide keeps its drainage (an average would blur it into
+    the hillsides).
+    """
+    m = a.shape[0]
+    if m == n:
+        return a
+    if peak and n < m:
+        edges = (np.arange(n) * m) // n
+        return np.maximum.reduceat(np.maximum.reduceat(a, edges, axis=0), edges, axis=1)
+    return resample_linear(a, n)
