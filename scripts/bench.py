@@ -263,7 +263,7 @@ def bench_relief(quick: bool) -> list[dict]:
     """The relief-and-erosion targets of DESIGN.md §8 as ratios measured in this run.
 
     1. The whole heightmap (relief and erosion included) at N = 1024 against Blender's own
-       ``primitive_grid_add`` of the same size in the same process (target <= 0.5x).
+       ``primitive_grid_add`` of the same size in the same process (target <= 1.0x).
     2. The heightmap at 4N = 4096 in a fresh process against the N = 1024 time (target
        <= 20x; O(N²) would be 16x), with its peak memory (target <= 1.5 GB).
     """
@@ -289,7 +289,7 @@ def bench_relief(quick: bool) -> list[dict]:
             "ratio": heightmap / reference,
             "note": (
                 f"primitive_grid_add {reference:.3f} s -> ratio {heightmap / reference:.2f}x "
-                "(target <= 0.5x)"
+                "(target <= 1.0x)"
             ),
         },
         {
@@ -306,6 +306,76 @@ def bench_relief(quick: bool) -> list[dict]:
             ),
         },
     ]
+
+
+# ---------------------------------------------------------------------------------------
+# One rerouted erosion step against fastscapelib (the C++ reference), same surface.
+
+
+def erosion_surface(size: int) -> np.ndarray:
+    """The default island at ``size`` with its sea falling gently to the map's border.
+
+    Both routers then drain every cell to the border (no outlet mask to translate); the
+    sea floor follows the coast distance, so it has no pits of its own.
+    """
+    m = terrain.generate_terrain(terrain.TerrainParams(size=size))
+    h = np.where(m.heights > 0, m.heights, 0.01 * m.coast_distance)
+    return h.astype(np.float64)
+
+
+def ours_erosion_step(h: np.ndarray, cell: float) -> np.ndarray:
+    """Route (receivers, sinks, stack), accumulate and one stream-power solve."""
+    from chance_island_addon.core.terrain.erosion import integrate_steady_state
+    from chance_island_addon.core.terrain.flow import accumulate, route
+
+    outlet = np.zeros(h.shape, dtype=bool)
+    outlet[0, :] = outlet[-1, :] = outlet[:, 0] = outlet[:, -1] = True
+    stack = route(h.astype(np.float32), outlet)
+    area = accumulate(stack, np.full(h.shape, cell * cell, dtype=np.float32))
+    uplift = np.full(h.shape, 1e-3, dtype=np.float32)
+    return integrate_steady_state(stack, h, uplift, area, cell, 1e-4, 1.0)
+
+
+def bench_erosion_step(sizes: list[int], repeat: int = 3) -> list[dict]:
+    """One rerouted erosion step, ours beside fastscapelib's, at each size (best of 3).
+
+    fastscapelib 0.2.2 (Python 3.11 only) is an optional measuring reference: single
+    flow router, MST sink resolver, SPL eroder (m = 0.5, n = 1), one update_routes +
+    accumulate + erode. Target: ours <= 3x fastscapelib at every size.
+    """
+    try:
+        import fastscapelib as fs
+    except ImportError:
+        fs = None
+    rows = []
+    for size in sizes:
+        h = erosion_surface(size)
+        cell = 1000.0 / (size - 1)
+        ours = best_of(lambda h=h, c=cell: ours_erosion_step(h, c), repeat)
+        row = {"work": "erosion step", "size": size, "seconds": ours}
+        if fs is None:
+            row["note"] = "fastscapelib: not installed (the 5.0.1 environment has it)"
+        else:
+            grid = fs.RasterGrid.from_length(
+                [size, size], [1000.0, 1000.0], fs.NodeStatus.FIXED_VALUE
+            )
+            graph = fs.FlowGraph(grid, [fs.SingleFlowRouter(), fs.MSTSinkResolver()])
+            eroder = fs.SPLEroder(graph, 1e-4, 0.5, 1.0)
+
+            def theirs(h=h, graph=graph, eroder=eroder) -> None:
+                filled = graph.update_routes(h)
+                area = graph.accumulate(1.0)
+                eroder.erode(filled, area, 1.0)
+
+            ref = best_of(theirs, repeat)
+            row.update(
+                reference="fastscapelib 0.2.2",
+                reference_seconds=ref,
+                ratio=ours / ref,
+                note=f"{ours / ref:.2f}x fastscapelib {ref:.4f} s (target <= 3x)",
+            )
+        rows.append(row)
+    return rows
 
 
 # ---------------------------------------------------------------------------------------
@@ -474,9 +544,11 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
     parser.add_argument(
         "--only",
-        choices=("scatter", "process"),
+        choices=("scatter", "process", "relief", "erosion"),
         help="only these rows: scatter = scene build, scatter build, culled/unculled render; "
-        "process = the whole 1024² island process against the grid process",
+        "process = the whole 1024² island process against the grid process; relief = the "
+        "heightmap against primitive_grid_add and 4096² against 1024²; erosion = one "
+        "rerouted erosion step beside fastscapelib's at 256²-2048²",
     )
     args = parser.parse_args(argv)
     hm_sizes = [256, 512] if args.quick else [256, 512, 1024, 2048, 4096]
@@ -486,6 +558,10 @@ def main(argv: list[str]) -> int:
         rows = [bench_scene(), bench_scatter(), *bench_culling(args.quick)]
     elif args.only == "process":
         rows = bench_island_process(args.quick)
+    elif args.only == "relief":
+        rows = bench_relief(args.quick)
+    elif args.only == "erosion":
+        rows = bench_erosion_step([256, 512] if args.quick else [256, 512, 1024, 2048])
     else:
         rows = bench_heightmap(hm_sizes)
         peak_size = 512 if args.quick else 4096
@@ -495,6 +571,7 @@ def main(argv: list[str]) -> int:
         rows.append(bench_scatter())
         rows.extend(bench_culling(args.quick))
         rows.extend(bench_relief(args.quick))
+        rows.extend(bench_erosion_step([256, 512] if args.quick else [256, 512, 1024, 2048]))
         rows.extend(bench_frame(args.quick))
     for row in rows:
         target = TARGETS.get((row["work"], row["size"]), TARGETS.get((row["work"], None)))

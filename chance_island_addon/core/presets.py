@@ -52,11 +52,15 @@ PRESETS: dict[str, dict[str, Any]] = {
         "cliffs": 0.08,
         "shelf_width": 60.0,
     },
-    # A small island that is mostly one tall cone with a summit crater; streams cut
-    # radial gullies into its flanks.
+    # A stratovolcano: one round island grown from a single seed, all one cone of uplift
+    # that the erosion carves into radial gullies on concave flanks (steepest near the
+    # top, at the talus angle), with a summit crater cut into it.
     "Volcanic": {
-        "land_seeds": 3,
-        "land_passes": 12,
+        "land_seeds": 1,
+        "land_passes": 27,
+        "land_growth": 0.6,
+        "direction_bias": 0.1,
+        "coast_jitter": 0.6,
         "mountain_seeds": 1,
         "mountain_length": 0.03,
         "child_range_chance": 0.0,
@@ -64,14 +68,14 @@ PRESETS: dict[str, dict[str, Any]] = {
         "mountain_growth": 0.8,
         "height_scale": 350.0,
         "ridge_sharpness": 1.3,
-        "crater": 0.15,
-        "hills": 0.08,
+        "crater": 0.22,
+        "hills": 0.0,
         "beach_width": 8.0,
         "beach_slope": 8.0,
         "cliffs": 0.3,
         "cliff_height": 15.0,
-        "erosion_strength": 1.5,
-        "talus_angle": 42.0,
+        # The talus angle plus the final stretch give upper flanks of 33-35°.
+        "talus_angle": 25.0,
         "smooth_passes": 2,
     },
     # A low ring of land around a shallow lagoon, no mountains, wide beaches and a reef.

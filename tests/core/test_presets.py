@@ -121,7 +121,9 @@ def test_volcanic_is_small_and_tall(stats):
     def tallness(name):
         return float(np.mean([s["peak"] / np.sqrt(s["land"]) for s in stats[name]]))
 
-    assert tallness("Volcanic") > 1.5 * tallness("Default")
+    # Both are bounded by the talus angle now (the Default's ranges are carved to it
+    # too), so the cone is taller for its size by a smaller factor than the old tents.
+    assert tallness("Volcanic") > 1.2 * tallness("Default")
 
 
 def test_alpine_is_mountainous(stats):

@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "91981e8d96db8475a6ce0d9de8815a29a5152d0b3b58dff6c6f86d6f6e43b322"
+GOLDEN_64_SEED_7 = "0588d62e1d565a5e029032e4c756800e4aaa1c348f167e3428711bf399d520e3"
 
 
 def heights_hash(m: TerrainMaps) -> str:

@@ -32,8 +32,11 @@ COARSEST = 64
 _NOISE = 0.35  # relative uplift noise at each level's own cell size
 _ROUGH = 3.0  # start-surface roughness at each level, in cells of relief at the talus slope
 _ROUGH_RADIUS = 3  # its correlation radius in cells
+_ROUGH_UPTO = 512  # levels up to this size are roughened
 _ROUGH_ALL = False
-_DIFFUSION = 1  # creep passes after every sweep
+_DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: one at the end)
+_FINAL_DIFFUSION = 2  # creep passes on the finest level
+_COLLAPSE_PASSES = 4  # talus collapse passes on the finest level (the steady state obeys it)
 _AREA0_CELLS = 256  # hillsides below a cell of a map this size are as steep as its channel heads
 _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
 
@@ -134,7 +137,7 @@ def carve(
         else:
             start = resample_linear(h, size)
         bump = None
-        if h is not None:
+        if h is not None and size <= _ROUGH_UPTO:
             # Roughen the upsampled surface by a few cells' worth of relief of this level:
             # its first routing then branches at this level's scale, and the steady state
             # deepens the new tributaries into gullies.
@@ -185,7 +188,7 @@ def carve(
             steep,
             sweeps,
             jitter[box],
-            _DIFFUSION,
+            _DIFFUSION if size <= RELIEF_SIZE else 0,
             area0,
             None,
             (bump[box] if _ROUGH_ALL and bump is not None else None),
@@ -197,8 +200,8 @@ def carve(
     # Creep rounds the finest crests once more. Faces left steeper than the talus slope
     # between neighbouring flow paths collapse.
     cell = p.extent / h.shape[0]
-    rounded = diffuse(h, land, 1)
-    rounded = thermal_erosion(rounded, land, cell, p.talus_angle, 0)
+    rounded = diffuse(h, land, _FINAL_DIFFUSION)
+    rounded = thermal_erosion(rounded, land, cell, p.talus_angle, 0, _COLLAPSE_PASSES)
     return CarveResult(excess=rounded, area=area, sediment=alluvium(rounded, area, cell))
 
 

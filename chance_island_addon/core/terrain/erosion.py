@@ -265,7 +265,12 @@ def _neighbour_min(h: np.ndarray) -> np.ndarray:
 
 
 def thermal_erosion(
-    h: np.ndarray, mask: np.ndarray, cell: float, talus_deg: float, iterations: int
+    h: np.ndarray,
+    mask: np.ndarray,
+    cell: float,
+    talus_deg: float,
+    iterations: int,
+    collapse_passes: int | None = None,
 ) -> np.ndarray:
     """Relax slopes steeper than the talus angle.
 
@@ -288,6 +293,9 @@ def thermal_erosion(
         Steepest stable slope in degrees.
     iterations:
         Creep passes (0: collapse only).
+    collapse_passes:
+        Most collapse passes (default: until no face is too steep). A few passes trim
+        single steep cells; a long face needs as many passes as it has cells.
 
     Returns
     -------
@@ -300,7 +308,7 @@ def thermal_erosion(
         return h
     if box != (slice(0, h.shape[0]), slice(0, h.shape[1])):
         # Only mask cells give material away, and it lands at most one cell off them.
-        h[box] = thermal_erosion(h[box], mask[box], cell, talus_deg, iterations)
+        h[box] = thermal_erosion(h[box], mask[box], cell, talus_deg, iterations, collapse_passes)
         return h
     ny, nx = h.shape
     tan_t = math.tan(math.radians(talus_deg))
@@ -329,7 +337,7 @@ def thermal_erosion(
     hp = np.full((ny + 2, nx + 2), np.inf, dtype=np.float32)
     cap = np.empty_like(h)
     tmp = np.empty_like(h)
-    for _ in range(ny + nx):
+    for _ in range(ny + nx if collapse_passes is None else collapse_passes):
         hp[1:-1, 1:-1] = h
         cap.fill(np.inf)
         for k, (dy, dx) in enumerate(NEIGHBOURS):

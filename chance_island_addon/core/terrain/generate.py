@@ -39,7 +39,16 @@ from .grid import (
 from .land import edge_falloff, growth_pass, seed_land, zoom
 from .mountains import grow_mountains, walk_mountains
 from .params import ProgressFn, TerrainMaps, TerrainParams
-from .relief import Relief, compose_relief, cone_field, fbm, ridge_field, shore_profile
+from .relief import (
+    Relief,
+    compose_relief,
+    cone_centre,
+    cone_field,
+    crater_cut,
+    fbm,
+    ridge_field,
+    shore_profile,
+)
 
 __all__ = ["generate_terrain"]
 
@@ -106,6 +115,7 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     ridge = footprint = land128 = None
     relief: Relief | None = None
     rain = lagoon = None
+    cone: tuple[float, ...] | None = None
     erosion_seed = 0
     lands: dict[int, np.ndarray] = {}
     for level in range(1, levels + 1):
@@ -145,6 +155,8 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
             land_r = land & ~lagoon
             if p.crater > 0.0:
                 ranges = cone_field(land_r, p) if p.mountain_seeds > 0 else 0.0 * land_r
+                if p.mountain_seeds > 0 and (c := cone_centre(land_r)) is not None:
+                    cone = tuple(v / RELIEF_SIZE for v in c)
             else:
                 ranges = resample_linear(ridge_field(ridge, footprint, land128, p), RELIEF_SIZE)
             relief = compose_relief(land_r, lagoon, ranges, p, rng)
@@ -195,6 +207,9 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     del fade
     h += excess
     del excess
+    if cone is not None:
+        # The volcano's summit crater, cut after the erosion as a vent's collapse would.
+        h = crater_cut(h, cone, p.crater, cell)
     report(0.65, "shaping land")
     # Land is where the land growth put it, at every size.
     np.maximum(h, np.float32(1e-3), out=h, where=land)

@@ -27,7 +27,16 @@ from .derived import coast_distance
 from .grid import NEIGHBOURS, REFERENCE_SIZE, box_sum, resample_linear, smooth
 from .params import TerrainParams
 
-__all__ = ["Relief", "compose_relief", "cone_field", "fbm", "ridge_field", "shore_profile"]
+__all__ = [
+    "Relief",
+    "compose_relief",
+    "cone_centre",
+    "cone_field",
+    "crater_cut",
+    "fbm",
+    "ridge_field",
+    "shore_profile",
+]
 
 _SPREAD = 1.2  # cells of a 128 grid per growth pass the flanks reach beyond the footprint
 
@@ -230,31 +239,83 @@ def ridge_field(
     return np.where(reach, m, 0.0).astype(np.float32)
 
 
-def cone_field(land: np.ndarray, p: TerrainParams) -> np.ndarray:
-    """A volcano: one cone over the whole island with a summit crater (0..1 heights).
+def cone_centre(land: np.ndarray) -> tuple[float, float, float] | None:
+    """Centre (row, column) and radius in cells of a volcano's cone over ``land``.
 
-    Used instead of :func:`ridge_field` when ``crater > 0``. ``t`` is 0 at the island's
-    most inland point and 1 at the radius of a disc of its area; the flank is
-    ``(1 - t) ** ridge_sharpness``
-    and inside ``t < crater`` the ground falls back into a bowl at 55 % of the rim.
+    The centre is the most inland point; the radius is that of a disc of the island's
+    area (a little more). None without land.
     """
     d = coast_distance(land, 1.0)
-    top = float(d.max()) if land.any() else 0.0
-    if top <= 0.0:
-        return np.zeros(land.shape, dtype=np.float32)
-    # Radial about the most inland point, over the radius of a disc of the island's area.
+    if not land.any() or float(d.max()) <= 0.0:
+        return None
     cy, cx = np.unravel_index(int(np.argmax(d)), d.shape)
+    return float(cy), float(cx), 1.1 * math.sqrt(float(land.sum()) / math.pi)
+
+
+def cone_field(land: np.ndarray, p: TerrainParams) -> np.ndarray:
+    """A volcano's uplift: one cone over the whole island (0..1).
+
+    Used instead of :func:`ridge_field` when ``crater > 0``. ``t`` is 0 at the island's
+    most inland point and 1 at the radius of a disc of its area; the uplift is
+    ``(1 - t) ** ridge_sharpness``. The erosion carves radial gullies into it; the
+    summit crater is cut afterwards (:func:`crater_cut`), as a vent's collapse would.
+    """
+    cone = cone_centre(land)
+    if cone is None:
+        return np.zeros(land.shape, dtype=np.float32)
+    cy, cx, radius = cone
     yy, xx = np.indices(land.shape, dtype=np.float32)
     r = np.hypot(yy - np.float32(cy), xx - np.float32(cx))
-    radius = np.float32(1.1 * math.sqrt(float(land.sum()) / math.pi))
-    t = np.clip(r / radius, 0.0, 1.0)
+    t = np.clip(r / np.float32(radius), 0.0, 1.0)
     m = (1.0 - t) ** np.float32(p.ridge_sharpness)
-    c = np.float32(p.crater)
-    rim = (1.0 - c) ** np.float32(p.ridge_sharpness)
-    inner = np.clip(t / c, 0.0, 1.0)
-    bowl = rim * (0.55 + 0.45 * inner**2)
-    m = np.where(t < c, bowl, m)
     return np.where(land, m, 0.0).astype(np.float32)
+
+
+def crater_cut(
+    h: np.ndarray, cone: tuple[float, float, float], crater: float, cell: float
+) -> np.ndarray:
+    """Cut a summit crater into ``h`` (a square map; the cone in fractions of its side).
+
+    Parameters
+    ----------
+    h:
+        Heights in metres.
+    cone:
+        Centre row, centre column and cone radius, as fractions of the map side.
+    crater:
+        Crater radius as a fraction of the cone radius.
+    cell:
+        Metres between neighbouring cells.
+
+    Returns
+    -------
+    numpy.ndarray
+        Float32 heights: inside the rim (the crater's circle at the height most of the
+        circle has) a parabolic bowl with 40° walls at the rim, at most 45 % of the rim
+        height deep.
+    """
+    n = h.shape[0]
+    cy, cx, radius = (v * n for v in cone)
+    # The vent is the summit: the highest ground within half the cone's radius.
+    y0, y1 = max(0, int(cy - 0.5 * radius)), min(n, int(cy + 0.5 * radius) + 1)
+    x0, x1 = max(0, int(cx - 0.5 * radius)), min(n, int(cx + 0.5 * radius) + 1)
+    top = np.unravel_index(int(np.argmax(h[y0:y1, x0:x1])), (y1 - y0, x1 - x0))
+    cy, cx = float(top[0] + y0), float(top[1] + x0)
+    rc = max(crater * radius, 2.0)
+    lo_y, hi_y = max(0, int(cy - 1.2 * rc)), min(n, int(cy + 1.2 * rc) + 2)
+    lo_x, hi_x = max(0, int(cx - 1.2 * rc)), min(n, int(cx + 1.2 * rc) + 2)
+    sub = h[lo_y:hi_y, lo_x:hi_x].astype(np.float32)
+    yy, xx = np.indices(sub.shape, dtype=np.float32)
+    r = np.hypot(yy + np.float32(lo_y - cy), xx + np.float32(lo_x - cx)) / np.float32(rc)
+    ring = (r > 0.9) & (r < 1.1)
+    if not ring.any():
+        return h
+    rim = float(np.percentile(sub[ring], 75.0))
+    depth = min(0.42 * rc * cell, 0.45 * max(rim, 0.0))
+    bowl = np.float32(rim) - np.float32(depth) * (1.0 - np.minimum(r, 1.0) ** 2)
+    out = h.astype(np.float32, copy=True)
+    out[lo_y:hi_y, lo_x:hi_x] = np.where(r < 1.0, np.minimum(sub, bowl), sub)
+    return out
 
 
 def _exposure(land: np.ndarray, radius: int) -> np.ndarray:
