@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "0588d62e1d565a5e029032e4c756800e4aaa1c348f167e3428711bf399d520e3"
+GOLDEN_64_SEED_7 = "a3eed164c6df5d86175859d0b070f4dcda9aaadfc79df2ce2fa3f08a6dc4bf4c"
 
 
 def heights_hash(m: TerrainMaps) -> str:

@@ -38,6 +38,7 @@ _DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: o
 _FINAL_DIFFUSION = 2  # creep passes on the finest level
 _COLLAPSE_PASSES = 4  # talus collapse passes on the finest level (the steady state obeys it)
 _AREA0_CELLS = 256  # hillsides below a cell of a map this size are as steep as its channel heads
+_COARSE_DIVISOR = 4  # the 128 and 256 levels run this fraction of the coarsest's sweeps
 _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
 
 
@@ -50,7 +51,11 @@ class CarveResult:
     area: np.ndarray
     """Drainage area in m² (rain-weighted)."""
     sediment: np.ndarray
-    """Metres laid down by creep and on valley floors."""
+    """Metres of alluvium on valley floors and fans."""
+    land: np.ndarray
+    """Bool land of the finest level."""
+    coast_cells: np.ndarray
+    """Signed distance to that land's coast in cells (positive on land)."""
 
 
 def _block_mean(a: np.ndarray, f: int) -> np.ndarray:
@@ -63,7 +68,7 @@ def _sweeps(p: TerrainParams, size: int) -> int:
     if size <= COARSEST:
         return p.erosion_iterations
     if size <= RELIEF_SIZE:
-        return max(1, p.erosion_iterations // 2)
+        return max(1, p.erosion_iterations // _COARSE_DIVISOR)
     return max(1, min(_FLOOR_SWEEPS, p.erosion_iterations))
 
 
@@ -122,7 +127,8 @@ def carve(
         cell = p.extent / size
         rng = np.random.default_rng([seed, size])
         # The uplift on this level's own coast: none on the beach, the lowland ramp in.
-        d = coast_distance(land, cell)
+        d_cells = coast_distance(land, 1.0)
+        d = d_cells * np.float32(cell)
         ramp = np.clip((d - np.float32(relief.ramp_start)) / np.float32(relief.ramp_width), 0, 1)
         ramp = ramp * ramp * (3.0 - 2.0 * ramp)
         up = uplift if size == RELIEF_SIZE else resample_linear(uplift, size)
@@ -202,7 +208,13 @@ def carve(
     cell = p.extent / h.shape[0]
     rounded = diffuse(h, land, _FINAL_DIFFUSION)
     rounded = thermal_erosion(rounded, land, cell, p.talus_angle, 0, _COLLAPSE_PASSES)
-    return CarveResult(excess=rounded, area=area, sediment=alluvium(rounded, area, cell))
+    return CarveResult(
+        excess=rounded,
+        area=area,
+        sediment=alluvium(rounded, area, cell),
+        land=land,
+        coast_cells=d_cells,
+    )
 
 
 _FLOOR_AREA = 1e3  # m² of drainage where a valley floor starts to hold alluvium

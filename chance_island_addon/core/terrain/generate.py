@@ -172,6 +172,7 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
 
     # Heights: the stream-power steady state against the uplift, carved level by level
     # up to the finest zoom level (the map's own resolution).
+    carved = None
     if p.erosion_iterations == 0 or p.erosion_strength == 0.0:
         excess = relief.heights - relief.base
         area = np.full(excess.shape, (p.extent / RELIEF_SIZE) ** 2, dtype=np.float64)
@@ -191,7 +192,16 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     land[:, :ring] = False
     land[:, -ring:] = False
     cell = p.extent / (n - 1)
-    dist = coast_distance(land, cell)
+    if (
+        carved is not None
+        and carved.land.shape == land.shape
+        and np.array_equal(carved.land, land)
+    ):
+        # The carving measured this very coast already (in cells).
+        dist = carved.coast_cells * np.float32(cell)
+    else:
+        dist = coast_distance(land, cell)
+    carved = None
     np.clip(dist, -2.0 * p.extent, 2.0 * p.extent, out=dist)
 
     # The shore profile on this map's own coast, plus the carved relief above it.

@@ -1,0 +1,139 @@
+"""The relief figures of the README: measures beside a real DEM, and a hillshade.
+
+Usage::
+
+    .venv/bin/python scripts/relief_figures.py --table
+    .venv/bin/python scripts/relief_figures.py --hillshade docs/relief_hillshade.jpg \\
+        [--old-root DIR]
+
+``--table`` prints, for the default island at 512² and 1024² on a few seeds and for each
+preset, the carving measures (valley fraction, channel concavity, contour sinuosity at
+30/50/70 %, PSD slope) and the relief measures (slopes, coast, depressions), then the same
+for matplotlib's real Jacksboro DEM. ``--hillshade`` draws the default island (seed 1,
+512²) lit from the north-west at 45°, heights ×3; with ``--old-root`` (a checkout of an
+older version of the add-on) that version's island beside it. matplotlib is needed (a
+development dependency, never a runtime one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _terrain(root: str):
+    """The terrain package of the add-on checked out at ``root`` (fresh import)."""
+    for name in [m for m in sys.modules if m.startswith("chance_island_addon")]:
+        del sys.modules[name]
+    sys.path.insert(0, root)
+    try:
+        return importlib.import_module("chance_island_addon.core.terrain")
+    finally:
+        sys.path.remove(root)
+
+
+def _row(label: str, h, cell: float, land=None) -> str:
+    from chance_island_addon.core.terrain.measures import (
+        contour_sinuosity,
+        measure_carving,
+        measure_relief,
+    )
+
+    c = measure_carving(h, land)
+    r = measure_relief(h, cell, land=land)
+    lm = (h > 0) if land is None else land
+    sin = "/".join(f"{contour_sinuosity(h, lm, s):.1f}" for s in (0.3, 0.5, 0.7))
+    coast = (
+        "— | —"
+        if math.isnan(r.coast_slope_median)
+        else f"{r.coast_slope_median:.1f}° | {100 * r.coast_steep_fraction:.0f} %"
+    )
+    return (
+        f"| {label} | {c.valley_fraction:.2f} | {c.channel_concavity:.2f} | {sin} | "
+        f"{c.psd_beta:.2f} | {r.slope_median:.1f}° | {r.slope_p95:.1f}° | {coast} | "
+        f"{100 * r.depression_fraction:.2f} % | {float(h.max()):.0f} m |"
+    )
+
+
+def table() -> None:
+    """Print the README's relief table (Markdown)."""
+    import numpy as np
+
+    sys.path.insert(0, ROOT)
+    from chance_island_addon.core import presets
+    from chance_island_addon.core.terrain import TerrainParams, generate_terrain
+
+    print(
+        "| terrain | valley fraction | channel concavity | sinuosity 30/50/70 % | PSD β | "
+        "slope median | slope p95 | coast median | coast > 35° | in depressions | peak |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for size, seeds in ((512, (1, 2, 3, 4)), (1024, (1, 2))):
+        for seed in seeds:
+            m = generate_terrain(TerrainParams(size=size, seed=seed))
+            print(_row(f"Default {size}² seed {seed}", m.heights, m.cell_size), flush=True)
+    for name in presets.preset_names()[1:]:
+        m = generate_terrain(presets.apply_preset(TerrainParams(size=512, seed=1), name))
+        print(_row(f"{name} 512² seed 1", m.heights, m.cell_size), flush=True)
+    from matplotlib import cbook
+
+    data = np.load(cbook.get_sample_data("jacksboro_fault_dem.npz", asfileobj=False))
+    dem = data["elevation"].astype(np.float32)
+    dx = float(data["dx"]) * 111_320.0 * math.cos(math.radians(36.6))
+    dem = dem - dem.min() + 1.0
+    print(_row("real DEM (Jacksboro fault)", dem, dx, np.ones(dem.shape, dtype=bool)))
+
+
+def _shade(h, cell: float):
+    import numpy as np
+    from matplotlib.colors import LightSource
+
+    return LightSource(azdeg=315, altdeg=45).hillshade(
+        np.maximum(h, 0.0), vert_exag=3, dx=cell, dy=cell
+    )
+
+
+def hillshade(out: str, old_root: str | None) -> None:
+    """Write the hillshade figure (JPEG) of the default island, seed 1, 512²."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [("Chance Island now (seed 1, 512², default)", ROOT)]
+    if old_root:
+        panels.insert(0, ("before: tents eroded 24 steps on 128²/256²", old_root))
+    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 6.2))
+    axes = [axes] if len(panels) == 1 else list(axes)
+    for ax, (title, root) in zip(axes, panels, strict=True):
+        t = _terrain(root)
+        m = t.generate_terrain(t.TerrainParams(size=512, seed=1))
+        ax.imshow(_shade(m.heights, m.cell_size), cmap="gray")
+        ax.set_title(title)
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(out, dpi=80, pil_kwargs={"quality": 85})
+    print(f"wrote {out}")
+
+
+def main(argv: list[str]) -> int:
+    """Parse the arguments and write the figures asked for."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--table", action="store_true", help="print the measures table")
+    parser.add_argument("--hillshade", metavar="OUT", help="write the hillshade JPEG")
+    parser.add_argument("--old-root", help="an older checkout to draw beside this one")
+    args = parser.parse_args(argv)
+    if args.table:
+        table()
+    if args.hillshade:
+        hillshade(args.hillshade, args.old_root)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
