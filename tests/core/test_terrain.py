@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "a3eed164c6df5d86175859d0b070f4dcda9aaadfc79df2ce2fa3f08a6dc4bf4c"
+GOLDEN_64_SEED_7 = "731e10bcede73154e55f818f3734666749ccdb1d1c0fbcda36e7bd78a47571ba"
 
 
 def heights_hash(m: TerrainMaps) -> str:

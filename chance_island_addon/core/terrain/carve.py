@@ -35,10 +35,13 @@ _ROUGH_RADIUS = 3  # its correlation radius in cells
 _ROUGH_UPTO = 512  # levels up to this size are roughened
 _ROUGH_ALL = False
 _DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: one at the end)
-_FINAL_DIFFUSION = 2  # creep passes on the finest level
+_FINAL_DIFFUSION = 3  # creep passes on the finest level
 _COLLAPSE_PASSES = 4  # talus collapse passes on the finest level (the steady state obeys it)
 _AREA0_CELLS = 256  # hillsides below a cell of a map this size are as steep as its channel heads
+_CALIBRATION_DIVISOR = 3  # the calibration's sweeps: a third of the coarsest level's
 _COARSE_DIVISOR = 4  # the 128 and 256 levels run this fraction of the coarsest's sweeps
+_TOP_SWEEPS = 2
+_TOP_FROM = 1 << 30
 _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
 
 
@@ -69,7 +72,7 @@ def _sweeps(p: TerrainParams, size: int) -> int:
         return p.erosion_iterations
     if size <= RELIEF_SIZE:
         return max(1, p.erosion_iterations // _COARSE_DIVISOR)
-    return max(1, min(_FLOOR_SWEEPS, p.erosion_iterations))
+    return max(1, min(_TOP_SWEEPS if size >= _TOP_FROM else _FLOOR_SWEEPS, p.erosion_iterations))
 
 
 def carve(
@@ -126,54 +129,61 @@ def carve(
             land = lands[size]
         cell = p.extent / size
         rng = np.random.default_rng([seed, size])
+        out = np.zeros((size, size), dtype=np.float32)
+        area = np.zeros((size, size), dtype=np.float64)
+        box = _box(land, 2)
+        if box is None:
+            h = out
+            continue
+        # Everything below is on the land's bounding box (plus two cells of sea).
+        shape = (box[0].stop - box[0].start, box[1].stop - box[1].start)
+        sub = land[box]
         # The uplift on this level's own coast: none on the beach, the lowland ramp in.
-        d_cells = coast_distance(land, 1.0)
-        d = d_cells * np.float32(cell)
+        # The finest level measures the whole map's coast (the map reuses it).
+        if size == sizes[-1]:
+            d_cells = coast_distance(land, 1.0)
+            d = d_cells[box] * np.float32(cell)
+        else:
+            d = coast_distance(sub, cell)
         ramp = np.clip((d - np.float32(relief.ramp_start)) / np.float32(relief.ramp_width), 0, 1)
         ramp = ramp * ramp * (3.0 - 2.0 * ramp)
-        up = uplift if size == RELIEF_SIZE else resample_linear(uplift, size)
+        up = uplift[box] if size == RELIEF_SIZE else resample_linear(uplift, size, box)
         # Detail of this level's own cell size: the network branches at every scale.
-        noise = blur(rng.random((size, size), dtype=np.float32), 1) - np.float32(0.5)
+        noise = blur(rng.random(shape, dtype=np.float32), 1) - np.float32(0.5)
         up = up * ramp * (np.float32(1.0) + np.float32(2.0 * _NOISE) * noise)
-        up = np.where(land, up, np.float32(0.0)).astype(np.float32)
-        jitter = rng.integers(0, 256, size=(size, size), dtype=np.uint8)
-        r = rain if size == RELIEF_SIZE else resample_linear(rain, size)
+        up = np.where(sub, up, np.float32(0.0)).astype(np.float32)
+        jitter = rng.integers(0, 256, size=shape, dtype=np.uint8)
+        r = rain[box] if size == RELIEF_SIZE else resample_linear(rain, size, box)
         if h is None:
-            start = _block_mean(skeleton, RELIEF_SIZE // size)
+            start = _block_mean(skeleton, RELIEF_SIZE // size)[box]
         else:
-            start = resample_linear(h, size)
+            start = resample_linear(h, size, box)
         bump = None
         if h is not None and size <= _ROUGH_UPTO:
             # Roughen the upsampled surface by a few cells' worth of relief of this level:
             # its first routing then branches at this level's scale, and the steady state
             # deepens the new tributaries into gullies.
-            bump = blur(rng.random((size, size), dtype=np.float32), _ROUGH_RADIUS)
+            bump = blur(rng.random(shape, dtype=np.float32), _ROUGH_RADIUS)
             bump -= np.float32(0.5)
             bump *= np.float32(_ROUGH * cell * min(steep, 1.0) / max(bump.std(), 1e-6))
             if not _ROUGH_ALL:
                 start = start + bump
-        start = np.where(land, start, np.float32(0.0))
-        box = _box(land, 2)
-        out = np.zeros((size, size), dtype=np.float32)
-        area = np.zeros((size, size), dtype=np.float64)
-        if box is None:
-            h = out
-            continue
+        start = np.where(sub, start, np.float32(0.0))
         sweeps = _sweeps(p, size)
         if size == COARSEST:
             # Calibrate: the steady state is linear in 1/K, so solve once with K = 1 and
             # choose K so the highest uplift (1 on a full range) reaches the height scale
             # (at erosion strength 1; a stronger one wears the island lower).
             hb, _, _ = solve_steady_state(
-                start[box],
-                up[box],
-                land[box],
-                r[box],
+                start,
+                up,
+                sub,
+                r,
                 cell,
                 1.0,
                 np.inf,
-                sweeps,
-                jitter[box],
+                max(1, sweeps // _CALIBRATION_DIVISOR),
+                jitter,
                 area0=area0,
                 # K = 1 is arbitrary: a floor in its units would depend on the extent.
                 min_slope=1e-9,
@@ -181,40 +191,36 @@ def carve(
             top = float(hb.max())
             target = p.height_scale * max(float(up.max()), 1e-3) / p.erosion_strength
             k = max(top, 1e-6) / target
-            start = np.zeros_like(start)
-            start[box] = hb
-            start *= np.float32(1.0 / k)
+            start = hb * np.float32(1.0 / k)
         hb, ab, k = solve_steady_state(
-            start[box],
-            up[box],
-            land[box],
-            r[box],
+            start,
+            up,
+            sub,
+            r,
             cell,
             k,
             steep,
             sweeps,
-            jitter[box],
+            jitter,
             _DIFFUSION if size <= RELIEF_SIZE else 0,
             area0,
             None,
-            (bump[box] if _ROUGH_ALL and bump is not None else None),
+            (bump if _ROUGH_ALL and bump is not None else None),
         )
         out[box] = hb
         area[box] = ab
         h = out
     assert h is not None
     # Creep rounds the finest crests once more. Faces left steeper than the talus slope
-    # between neighbouring flow paths collapse.
+    # between neighbouring flow paths collapse. On the land's box, like the levels.
     cell = p.extent / h.shape[0]
-    rounded = diffuse(h, land, _FINAL_DIFFUSION)
-    rounded = thermal_erosion(rounded, land, cell, p.talus_angle, 0, _COLLAPSE_PASSES)
-    return CarveResult(
-        excess=rounded,
-        area=area,
-        sediment=alluvium(rounded, area, cell),
-        land=land,
-        coast_cells=d_cells,
-    )
+    sediment = np.zeros_like(h)
+    box = _box(land, 2)
+    if box is not None:
+        rounded = diffuse(h[box], land[box], _FINAL_DIFFUSION)
+        h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, _COLLAPSE_PASSES)
+        sediment[box] = alluvium(h[box], area[box], cell)
+    return CarveResult(excess=h, area=area, sediment=sediment, land=land, coast_cells=d_cells)
 
 
 _FLOOR_AREA = 1e3  # m² of drainage where a valley floor starts to hold alluvium
@@ -228,8 +234,8 @@ def alluvium(h: np.ndarray, area: np.ndarray, cell: float) -> np.ndarray:
     1.5 m) and thins to nothing as the floor steepens to ``_FLOOR_SLOPE``: the stream
     lays down what it can no longer carry (capacity ~ discharge × slope).
     """
-    with np.errstate(divide="ignore"):
-        depth = np.clip(0.5 * (np.log10(np.maximum(area, 1e-6)) - np.log10(_FLOOR_AREA)), 0, 1.5)
+    a = np.maximum(area, 1e-6).astype(np.float32)
+    depth = np.clip(np.float32(0.5) * (np.log10(a) - np.float32(np.log10(_FLOOR_AREA))), 0, 1.5)
     gentle = np.clip(1.0 - slope(h, cell) / np.float32(_FLOOR_SLOPE), 0.0, 1.0)
     return (depth * gentle).astype(np.float32)
 

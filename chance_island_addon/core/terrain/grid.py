@@ -52,24 +52,36 @@ def resample_nearest(a: np.ndarray, n: int) -> np.ndarray:
     return a[idx][:, idx]
 
 
-def resample_linear(a: np.ndarray, n: int) -> np.ndarray:
-    """Bilinear resample of a square float array to ``n`` per side (cell centres)."""
-    m = a.shape[0]
-    pos = np.clip((np.arange(n, dtype=np.float64) + 0.5) * (m / n) - 0.5, 0.0, m - 1.0)
-    i0 = np.minimum(pos.astype(np.int64), m - 2) if m > 1 else np.zeros(n, np.int64)
+def _linear_weights(m: int, n: int, part: slice) -> tuple[np.ndarray, ...]:
+    idx = np.arange(n, dtype=np.float64)[part]
+    pos = np.clip((idx + 0.5) * (m / n) - 0.5, 0.0, m - 1.0)
+    i0 = np.minimum(pos.astype(np.int64), m - 2) if m > 1 else np.zeros(idx.size, np.int64)
     i1 = np.minimum(i0 + 1, m - 1)
     w = (pos - i0).astype(np.float32)
-    v = np.float32(1.0) - w
+    return i0, i1, np.float32(1.0) - w, w
+
+
+def resample_linear(
+    a: np.ndarray, n: int, window: tuple[slice, slice] | None = None
+) -> np.ndarray:
+    """Bilinear resample of a square float array to ``n`` per side (cell centres).
+
+    With ``window`` (rows, columns of the ``n × n`` result), only that part is made.
+    """
+    m = a.shape[0]
+    rows, cols_part = window if window is not None else (slice(None), slice(None))
+    y0, y1, yv, yw = _linear_weights(m, n, rows)
+    x0, x1, xv, xw = _linear_weights(m, n, cols_part)
     a = a.astype(np.float32, copy=False)
     # Columns first, on the small array; then whole rows, which are contiguous copies
     # (gathering columns of the large result would be several times slower).
-    cols = a[:, i0] * v[None, :]
-    cols += a[:, i1] * w[None, :]
-    out = np.empty((n, n), dtype=np.float32)
-    np.take(cols, i0, axis=0, out=out)
-    out *= v[:, None]
-    tmp = np.take(cols, i1, axis=0)
-    tmp *= w[:, None]
+    cols = a[:, x0] * xv[None, :]
+    cols += a[:, x1] * xw[None, :]
+    out = np.empty((y0.size, x0.size), dtype=np.float32)
+    np.take(cols, y0, axis=0, out=out)
+    out *= yv[:, None]
+    tmp = np.take(cols, y1, axis=0)
+    tmp *= yw[:, None]
     out += tmp
     return out
 
