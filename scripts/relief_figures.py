@@ -37,7 +37,7 @@ def _terrain(root: str):
         sys.path.remove(root)
 
 
-def _row(label: str, h, cell: float, land=None) -> str:
+def _row(label: str, h, cell: float, land=None, dy: float | None = None) -> str:
     from chance_island_addon.core.terrain.measures import (
         contour_sinuosity,
         measure_carving,
@@ -45,7 +45,7 @@ def _row(label: str, h, cell: float, land=None) -> str:
     )
 
     c = measure_carving(h, land)
-    r = measure_relief(h, cell, land=land)
+    r = measure_relief(h, cell, dy, land=land)
     lm = (h > 0) if land is None else land
     sin = "/".join(f"{contour_sinuosity(h, lm, s):.1f}" for s in (0.3, 0.5, 0.7))
     coast = (
@@ -85,8 +85,9 @@ def table() -> None:
     data = np.load(cbook.get_sample_data("jacksboro_fault_dem.npz", asfileobj=False))
     dem = data["elevation"].astype(np.float32)
     dx = float(data["dx"]) * 111_320.0 * math.cos(math.radians(36.6))
+    dy = float(data["dy"]) * 111_320.0
     dem = dem - dem.min() + 1.0
-    print(_row("real DEM (Jacksboro fault)", dem, dx, np.ones(dem.shape, dtype=bool)))
+    print(_row("real DEM (Jacksboro fault)", dem, dx, np.ones(dem.shape, dtype=bool), dy))
 
 
 def _shade(h, cell: float):

@@ -48,6 +48,8 @@ __all__ = [
 
 _DIST = np.array([math.hypot(dy, dx) for dy, dx in NEIGHBOURS], dtype=np.float32)
 _INV_DIST = (1.0 / _DIST).astype(np.float32)
+# Drop weight of a jitter byte: 1 to 1.5.
+_JITTER_WEIGHT = np.arange(256, dtype=np.float32) * np.float32(0.5 / 255.0) + np.float32(1.0)
 # The four "forward" neighbour directions: every 8-neighbour pair of cells once.
 _PAIRS = ((0, 1), (1, 0), (1, 1), (1, -1))
 
@@ -86,15 +88,18 @@ def receivers(
     which = np.full((ny, nx), -1, dtype=np.int8)
     drop = np.empty((ny, nx), dtype=np.float32)
     if jitter is not None:
-        ju = jitter.astype(np.uint16)
+        ju = jitter.astype(np.uint8, copy=False)
+        byte = np.empty((ny, nx), dtype=np.uint8)
         w = np.empty((ny, nx), dtype=np.float32)
     for k, (dy, dx) in enumerate(NEIGHBOURS):
         np.subtract(h, hp[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx], out=drop)
         drop *= _INV_DIST[k]
         if jitter is not None:
-            # A different byte per direction from the cell's one: multiply-and-mask.
-            np.multiply(((ju * (2 * k + 37) + 61 * k) & 255), np.float32(0.5 / 255.0), out=w)
-            w += np.float32(1.0)
+            # A different byte per direction from the cell's one: multiply and add modulo
+            # 256 (uint8 arithmetic wraps), then its weight from a table.
+            np.multiply(ju, np.uint8(2 * k + 37), out=byte)
+            byte += np.uint8((61 * k) % 256)
+            np.take(_JITTER_WEIGHT, byte, out=w)
             drop *= w
         better = drop > best
         np.copyto(best, drop, where=better)

@@ -261,7 +261,7 @@ class TerrainParams:
         24,
         "Erosion Iterations",
         "Steady-state sweeps (route the water, integrate the heights) on the coarsest "
-        "64-cell level; half as many on 128 and 256, two on every finer level",
+        "64-cell level; a quarter of them on 128 and 256, two on every finer level",
         minimum=0,
         maximum=200,
     )
