@@ -151,7 +151,11 @@ def _cells(maps_heights, size, mask):
 
 
 def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
-    params = island(clean_scene, sky={"time_of_day": 12.0, "animate": False})
+    # 128²: the carved relief keeps its faces at the talus angle, so only cliffs and the
+    # walls between gullies pass the rock band, and at 64² (16 m cells) none of them does.
+    params = island(
+        clean_scene, terrain={"size": 128}, sky={"time_of_day": 12.0, "animate": False}
+    )
     from chance_island_addon.core.terrain import generate_terrain
 
     maps = generate_terrain(params.terrain)
