@@ -551,7 +551,10 @@ def test_shading_switch_is_live_from_the_settings(clean_scene, tmp_path):
         assert clean_scene["ci_shading"] == {"PBR": 0, "PHONG": 1, "GOURAUD": 2}[model]
         renders[model] = render(clean_scene, tmp_path / f"{model}.png")[..., :3]
     assert terrain.data is mesh and terrain.data.materials[0] is material  # not rebuilt
-    assert np.abs(renders["PHONG"] - renders["GOURAUD"]).mean() > 0.002
+    # The renders are deterministic (same seed, same samples): a switch that did nothing
+    # would give 0. The carved terrain of this 64² island has smaller highlights for the two
+    # to differ in than the earlier tents (0.0017-0.0020 on seeds 1-3 at 64²-128²).
+    assert np.abs(renders["PHONG"] - renders["GOURAUD"]).mean() > 0.001
     assert np.abs(renders["PBR"] - renders["PHONG"]).mean() > 0.01
 
 
