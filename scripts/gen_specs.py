@@ -270,91 +270,236 @@ def _terms(name: str, tree_type: str) -> dict:
 
 
 def _waves() -> dict:
-    """CI Sea Waves: sum of the sine waves of core.water.WAVES, and two scrolling UVs."""
+    """CI Sea Waves: the wind sea's gain, the seed's sine detail, breaking lines, two UVs.
+
+    Runs after the two Ocean modifiers: their displacement (position - ci_rest) is scaled
+    by the per-vertex gain (depth, shelter, grid spacing: core.water), the sine detail of
+    core.water.WAVES is added on top (same gain), and the breaking-foam lines and the
+    scrolling normal-map coordinates are stored for the material.
+    """
     sys.path.insert(0, ROOT)
-    from chance_island_addon.core.water import NORMAL_SCROLL, WAVES
+    from chance_island_addon.core.water import (
+        BREAKER_INDEX,
+        GRAVITY,
+        NORMAL_SCROLL,
+        NORMAL_TURN,
+        WAVES,
+    )
 
     graph = _Graph()
     nodes, links, node, link = graph.nodes, graph.links, graph.node, graph.link
 
     gi = "group_input"
-    node("pos", "GeometryNodeInputPosition", loc=(-1400, 0))
-    node("xyz", "ShaderNodeSeparateXYZ", loc=(-1200, 0))
-    link("pos", "Position", "xyz", "Vector")
-    node("time", "GeometryNodeInputSceneTime", loc=(-1400, -300))
-    node(
-        "travel",
-        "ShaderNodeMath",
-        {"operation": "MULTIPLY"},
-        loc=(-1200, -300),
-        label="distance travelled = speed * seconds",
+
+    def math_(key, op, a, b=None, loc=(0, 0), label=None, inputs=None, clamp=False):
+        props = {"operation": op}
+        if clamp:
+            props["use_clamp"] = True
+        node(key, "ShaderNodeMath", props, inputs, loc, label)
+        if a is not None:
+            link(*a, key, 0)
+        if b is not None:
+            link(*b, key, 1)
+        return (key, "Value")
+
+    def attr(key, name, kind, loc):
+        node(
+            key,
+            "GeometryNodeInputNamedAttribute",
+            {"data_type": kind},
+            {"Name": name},
+            loc,
+        )
+        return (key, "Attribute")
+
+    node("pos", "GeometryNodeInputPosition", loc=(-1600, 300))
+    rest = attr("rest", "ci_rest", "FLOAT_VECTOR", (-1600, 100))
+    depth = attr("depth", "ci_depth", "FLOAT", (-1600, -100))
+    shelter = attr("shelter", "ci_shelter", "FLOAT", (-1600, -250))
+    shore = attr("shore", "ci_shore", "FLOAT", (-1600, -400))
+    spacing = attr("spacing", "ci_spacing", "FLOAT", (-1600, -550))
+    kp = (gi, "Peak Wavenumber")
+    hs = (gi, "Sea Height")
+    # Gain: depth (tanh(k d / 2) and the breaker limit 0.78 d / Hs), shelter, grid.
+    kd = math_("kd", "MULTIPLY", kp, depth, (-1300, -100), "k_p * depth / 2")
+    kd2 = math_("kd2", "MULTIPLY", kd, None, (-1150, -100), inputs={"1": 0.5})
+    g_depth = math_("g_depth", "TANH", kd2, None, (-1000, -100), "shoaling: tanh(k d / 2)")
+    hs_min = math_("hs_min", "MAXIMUM", hs, None, (-1300, -250), inputs={"1": 0.01})
+    brk = math_("brk", "MULTIPLY", depth, None, (-1150, -250), inputs={"1": BREAKER_INDEX})
+    g_break = math_(
+        "g_break", "DIVIDE", brk, hs_min, (-1000, -250), "breaker limit 0.78 d / Hs", clamp=True
     )
-    link("time", "Seconds", "travel", 0)
-    link(gi, "Wave Speed", "travel", 1)
+    g_dep = math_("g_dep", "MINIMUM", g_depth, g_break, (-850, -150))
+    rel = math_("rel", "MULTIPLY", spacing, kp, (-1300, -550), "spacing / wavelength (x 2 pi)")
+    node(
+        "g_grid",
+        "ShaderNodeMapRange",
+        inputs={
+            "From Min": round(2 * math.pi / 4.0, 6),
+            "From Max": round(2 * math.pi / 2.5, 6),
+            "To Min": 1.0,
+            "To Max": 0.0,
+        },
+        loc=(-1000, -550),
+        label="grid: full at 4 vertices per wavelength, none at 2.5",
+    )
+    link(*rel, "g_grid", "Value")
+    g_ds = math_("g_ds", "MULTIPLY", g_dep, shelter, (-700, -200))
+    gain = math_("gain", "MULTIPLY", g_ds, ("g_grid", "Result"), (-550, -200), "wave gain")
+
+    # The seed's sine detail at the rest position, moving with the scene time.
+    node("xyz", "ShaderNodeSeparateXYZ", loc=(-1300, 700))
+    link(*rest, "xyz", "Vector")
+    node("time", "GeometryNodeInputSceneTime", loc=(-1600, 600))
+    travel = math_(
+        "travel",
+        "MULTIPLY",
+        ("time", "Seconds"),
+        (gi, "Wave Speed"),
+        (-1300, 500),
+        "distance travelled = speed * seconds",
+    )
     prev = None
     for i, (angle, length, share, speed, phase) in enumerate(WAVES):
-        a = math.radians(angle)
+        ang = math.radians(angle)
         k = 2.0 * math.pi / length
-        y = 400 - 300 * i
+        y = 1100 - 200 * i
         w = f"w{i}"
-        # k * (cos a * x + sin a * y) - k * speed * travel + phase
-        node(
+        math_(
             f"{w}_x",
-            "ShaderNodeMath",
-            {"operation": "MULTIPLY"},
-            {"1": round(k * math.cos(a), 6)},
-            (-1000, y),
+            "MULTIPLY",
+            ("xyz", "X"),
+            None,
+            (-1100, y),
             f"wave {i}: {angle} deg, {length} m",
+            {"1": round(k * math.cos(ang), 6)},
         )
-        link("xyz", "X", f"{w}_x", 0)
-        node(
+        math_(
             f"{w}_xy",
-            "ShaderNodeMath",
-            {"operation": "MULTIPLY_ADD"},
-            {"1": round(k * math.sin(a), 6)},
-            (-800, y),
+            "MULTIPLY_ADD",
+            ("xyz", "Y"),
+            None,
+            (-950, y),
+            inputs={"1": round(k * math.sin(ang), 6)},
         )
-        link("xyz", "Y", f"{w}_xy", 0)
         link(f"{w}_x", "Value", f"{w}_xy", 2)
-        node(
-            f"{w}_t",
-            "ShaderNodeMath",
-            {"operation": "MULTIPLY_ADD"},
-            {"1": round(-k * speed, 6)},
-            (-600, y),
+        math_(
+            f"{w}_t", "MULTIPLY_ADD", travel, None, (-800, y), inputs={"1": round(-k * speed, 6)}
         )
-        link("travel", "Value", f"{w}_t", 0)
         link(f"{w}_xy", "Value", f"{w}_t", 2)
-        node(f"{w}_phase", "ShaderNodeMath", {"operation": "ADD"}, {"1": phase}, (-400, y))
-        link(f"{w}_t", "Value", f"{w}_phase", 0)
-        node(f"{w}_sin", "ShaderNodeMath", {"operation": "SINE"}, loc=(-200, y))
-        link(f"{w}_phase", "Value", f"{w}_sin", 0)
-        node(f"{w}_amp", "ShaderNodeMath", {"operation": "MULTIPLY"}, {"1": share}, (0, y))
-        link(gi, "Wave Height", f"{w}_amp", 0)
-        node(f"{w}_z", "ShaderNodeMath", {"operation": "MULTIPLY"}, loc=(200, y))
-        link(f"{w}_sin", "Value", f"{w}_z", 0)
-        link(f"{w}_amp", "Value", f"{w}_z", 1)
+        math_(f"{w}_phase", "ADD", (f"{w}_t", "Value"), None, (-650, y), inputs={"1": phase})
+        math_(f"{w}_sin", "SINE", (f"{w}_phase", "Value"), None, (-500, y))
+        math_(f"{w}_amp", "MULTIPLY", (gi, "Wave Height"), None, (-350, y), inputs={"1": share})
+        z = math_(f"{w}_z", "MULTIPLY", (f"{w}_sin", "Value"), (f"{w}_amp", "Value"), (-200, y))
         if prev is None:
-            prev = (f"{w}_z", "Value")
+            prev = z
         else:
-            node(f"sum{i}", "ShaderNodeMath", {"operation": "ADD"}, loc=(400, y))
-            link(*prev, f"sum{i}", 0)
-            link(f"{w}_z", "Value", f"sum{i}", 1)
-            prev = (f"sum{i}", "Value")
-    node("offset", "ShaderNodeCombineXYZ", loc=(600, 0))
-    link(*prev, "offset", "Z")
-    # Scrolling texture coordinates of the two normal maps (seed 4.2: computed with the
-    # displacement, sampled in the fragment shader).
+            prev = math_(f"sum{i}", "ADD", prev, z, (0, y))
+    node("detail", "ShaderNodeCombineXYZ", loc=(150, 700))
+    link(*prev, "detail", "Z")
+    # position = rest + gain * (ocean displacement + detail)
+    node("disp", "ShaderNodeVectorMath", {"operation": "SUBTRACT"}, loc=(-1300, 300))
+    link("pos", "Position", "disp", 0)
+    link(*rest, "disp", 1)
+    node("disp_all", "ShaderNodeVectorMath", {"operation": "ADD"}, loc=(300, 400))
+    link("disp", "Vector", "disp_all", 0)
+    link("detail", "Vector", "disp_all", 1)
     node(
-        "ripple",
-        "ShaderNodeMath",
-        {"operation": "MULTIPLY"},
-        loc=(-1000, -900),
-        label="ripple distance",
+        "scaled",
+        "ShaderNodeVectorMath",
+        {"operation": "MULTIPLY_ADD"},
+        loc=(450, 300),
+        label="rest + gain * displacement",
     )
-    link("time", "Seconds", "ripple", 0)
-    link(gi, "Ripple Speed", "ripple", 1)
+    link("disp_all", "Vector", "scaled", 0)
+    link(*gain, "scaled", 1)
+    link(*rest, "scaled", 2)
+
+    # Breaking lines: crests running in to the shore (phase k shore + omega t) where the
+    # water is shallower than 1.6 Hs, on the open sea side of any reef.
+    g_k = math_("g_k", "MULTIPLY", kp, None, (-1300, -800), inputs={"1": GRAVITY})
+    omega = math_("omega", "SQRT", g_k, None, (-1150, -800), "omega = sqrt(g k)")
+    wt = math_("wt", "MULTIPLY", omega, ("time", "Seconds"), (-1000, -800))
+    phase = math_("b_phase", "MULTIPLY_ADD", kp, shore, (-850, -800), "k shore + omega t")
+    link(*wt, "b_phase", 2)
+    crest = math_("b_sin", "SINE", phase, None, (-700, -800))
+    node(
+        "b_band",
+        "ShaderNodeMapRange",
+        {"interpolation_type": "SMOOTHSTEP"},
+        {"From Min": 0.4, "From Max": 0.95},
+        (-550, -800),
+        "crest band",
+    )
+    link(*crest, "b_band", "Value")
+    zone_top = math_(
+        "b_top", "MULTIPLY_ADD", hs, None, (-1000, -1000), "breaking depth", {"1": 1.6, "2": 0.3}
+    )
+    node(
+        "b_zone",
+        "ShaderNodeMapRange",
+        {"interpolation_type": "SMOOTHSTEP"},
+        {"From Max": 0.0, "To Min": 0.0, "To Max": 1.0},
+        (-850, -1000),
+        "surf zone: 0 at 1.6 Hs + 0.3 m, 1 at the waterline",
+    )
+    link(*depth, "b_zone", "Value")
+    link(*zone_top, "b_zone", "From Min")
+    b1 = math_("b_zs", "MULTIPLY", ("b_zone", "Result"), shelter, (-550, -1000))
+    has = math_("b_has", "GREATER_THAN", hs, None, (-700, -1150), inputs={"1": 0.02})
+    b2 = math_("b_on", "MULTIPLY", b1, has, (-400, -1000))
+    brk_f = math_("break", "MULTIPLY", b2, ("b_band", "Result"), (-250, -900), "breaking foam")
+
+    # Whitecaps: crests higher than the threshold the coverage sets (core.water), at the
+    # wave gain (none where the sea is calm or the grid too coarse).
+    node("disp_z", "ShaderNodeSeparateXYZ", loc=(-1100, 300))
+    link("disp", "Vector", "disp_z", "Vector")
+    over = math_("cap_over", "SUBTRACT", ("disp_z", "Z"), (gi, "Whitecap Height"), (-950, 250))
+    cap_n = math_(
+        "cap_n",
+        "MULTIPLY",
+        over,
+        (gi, "Whitecap Sharpness"),
+        (-800, 250),
+        "(z - threshold) / width",
+        clamp=True,
+    )
+    cap = math_("cap", "MULTIPLY", cap_n, gain, (-400, 250), "whitecaps")
+
     geo = (gi, "Geometry")
+    stores = [("ci_wave_gain", gain), ("ci_break", brk_f), ("ci_cap", cap)]
+    for j, (name, value) in enumerate(stores):
+        key = f"store_{name}"
+        node(
+            key,
+            "GeometryNodeStoreNamedAttribute",
+            {"data_type": "FLOAT"},
+            {"Name": name},
+            (600 + 150 * j, -200),
+        )
+        link(*geo, key, "Geometry")
+        link(*value, key, "Value")
+        geo = (key, "Geometry")
+    # Scrolling texture coordinates of the two normal maps (seed 4.2: computed with the
+    # displacement, sampled in the fragment shader); the second turned off the first's
+    # lattice.
+    ripple = math_(
+        "ripple",
+        "MULTIPLY",
+        ("time", "Seconds"),
+        (gi, "Ripple Speed"),
+        (-1000, -1400),
+        "ripple distance",
+    )
+    node(
+        "turn",
+        "ShaderNodeVectorRotate",
+        {"rotation_type": "Z_AXIS"},
+        {"Angle": round(math.radians(NORMAL_TURN), 6)},
+        (-1000, -1700),
+        f"map 1 turned {NORMAL_TURN} deg",
+    )
+    link(*rest, "turn", "Vector")
     for j, (tile, (dx, dy)) in enumerate(NORMAL_SCROLL):
         u = f"uv{j}"
         node(
@@ -362,50 +507,61 @@ def _waves() -> dict:
             "ShaderNodeVectorMath",
             {"operation": "SCALE"},
             {"Scale": round(1.0 / tile, 6)},
-            (-800, -700 - 300 * j),
+            (-800, -1400 - 300 * j),
             f"map {j}: tiles every {tile} m",
         )
-        link("pos", "Position", f"{u}_scale", 0)
+        if j == 0:
+            link(*rest, f"{u}_scale", 0)
+        else:
+            link("turn", "Vector", f"{u}_scale", 0)
         node(
             f"{u}_shift",
             "ShaderNodeVectorMath",
             {"operation": "MULTIPLY_ADD"},
             {"1": [round(dx / tile, 6), round(dy / tile, 6), 0.0]},
-            (-600, -700 - 300 * j),
+            (-600, -1400 - 300 * j),
             "+ time * direction",
         )
-        link("ripple", "Value", f"{u}_shift", 0)
+        link(*ripple, f"{u}_shift", 0)
         link(f"{u}_scale", "Vector", f"{u}_shift", 2)
         node(
             f"store_{u}",
             "GeometryNodeStoreNamedAttribute",
             {"data_type": "FLOAT_VECTOR"},
             {"Name": f"ci_uv_{'ab'[j]}"},
-            (-200 + 200 * j, -500),
+            (900 + 150 * j, -200),
         )
         link(*geo, f"store_{u}", "Geometry")
         link(f"{u}_shift", "Vector", f"store_{u}", "Value")
         geo = (f"store_{u}", "Geometry")
-    node("set_position", "GeometryNodeSetPosition", loc=(800, 0))
+    node("set_position", "GeometryNodeSetPosition", loc=(1300, 0))
     link(*geo, "set_position", "Geometry")
-    link("offset", "Vector", "set_position", "Offset")
+    link("scaled", "Vector", "set_position", "Position")
     link("set_position", "Geometry", "group_output", "Geometry")
     F = "NodeSocketFloat"
     return {
         "format": 1,
         "name": "CI Sea Waves",
-        "version": VERSION,
+        "version": 2,
         "tree_type": "GeometryNodeTree",
         "description": (
-            "Sea displacement: the sine waves of core.water.WAVES moving with the scene "
-            "time (no drivers), and the scrolling coordinates ci_uv_a / ci_uv_b of the two "
-            "water normal maps. Generated by scripts/gen_specs.py"
+            "Sea waves after the two Ocean modifiers: their displacement from ci_rest times "
+            "the gain of depth (tanh(k d / 2), breaker limit 0.78 d / Hs), shelter "
+            "(ci_shelter) and grid spacing (ci_spacing), plus the sine detail of "
+            "core.water.WAVES; stores ci_wave_gain, the breaking-foam lines ci_break, the "
+            "whitecaps ci_cap (crests over the Whitecap Height) and the "
+            "scrolling normal-map coordinates ci_uv_a / ci_uv_b. Generated by "
+            "scripts/gen_specs.py"
         ),
         "interface": [
             {"name": "Geometry", "in_out": "INPUT", "socket_type": "NodeSocketGeometry"},
-            {"name": "Wave Height", "in_out": "INPUT", "socket_type": F, "default": 0.8},
+            {"name": "Wave Height", "in_out": "INPUT", "socket_type": F, "default": 0.15},
             {"name": "Wave Speed", "in_out": "INPUT", "socket_type": F, "default": 6.0},
             {"name": "Ripple Speed", "in_out": "INPUT", "socket_type": F, "default": 0.6},
+            {"name": "Peak Wavenumber", "in_out": "INPUT", "socket_type": F, "default": 0.12},
+            {"name": "Sea Height", "in_out": "INPUT", "socket_type": F, "default": 1.3},
+            {"name": "Whitecap Height", "in_out": "INPUT", "socket_type": F, "default": 0.8},
+            {"name": "Whitecap Sharpness", "in_out": "INPUT", "socket_type": F, "default": 6.0},
             {"name": "Geometry", "in_out": "OUTPUT", "socket_type": "NodeSocketGeometry"},
         ],
         "nodes": nodes,

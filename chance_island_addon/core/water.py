@@ -1,11 +1,23 @@
 """Sea surface settings and the wave model shared by the geometry nodes and the tests.
 
-The sea is a grid displaced by a sum of travelling sine waves (several directions), made
-in geometry nodes from the scene time, so it animates with no driver at all. Two
-tileable normal maps (:mod:`.normalmap`) scroll in different directions over it and
-are mixed 70 % / 30 % (seed 4.2).
+The sea is a wind sea: Blender's Ocean modifier (Tessendorf's FFT of a directional
+spectrum, Phillips, Pierson-Moskowitz, JONSWAP or TMA) displaces the sea grid twice, with
+two tiles of incommensurate sizes and turned a little apart, so no repeat shows. Its
+height follows the wind (:func:`significant_height`, the fetch-limited JONSWAP growth
+law, capped at the fully developed Pierson-Moskowitz sea) and its peak wavelength too
+(:func:`peak_wavelength`). Geometry nodes then scale the displacement per vertex by a
+gain that knows the water (:func:`sea_vertex_maps`): lower over the shelf
+(``tanh(k d / 2)``, and at most ``0.78 d``: the breaker index), calm in lagoons and
+behind reefs (water not reachable from the open sea through water deeper than
+:data:`REEF_PASS`), and zero where the grid gets too coarse for the waves (no
+aliasing, no moiré towards the horizon).
 
-Wave ``i`` has a direction ``(cos a_i, sin a_i)``, a wavelength ``L_i`` (metres), an
+On top, as fine detail, the seed's own displacement (a sum of travelling sine waves, in
+geometry nodes from the scene time) and two tileable normal maps (:mod:`.normalmap`)
+that scroll in different directions and are mixed 70 % / 30 % (seed 4.2); the second is
+turned by :data:`NORMAL_TURN` so the two never line up into one repeating pattern.
+
+Detail wave ``i`` has a direction ``(cos a_i, sin a_i)``, a wavelength ``L_i`` (metres), an
 amplitude ``A_i`` (a share of ``wave_height``) and moves at ``wave_speed`` metres per
 second times a per-wave factor::
 
@@ -25,10 +37,43 @@ __all__ = [
     "WaterParams",
     "WAVES",
     "NORMAL_SCROLL",
+    "NORMAL_TURN",
     "FAR_SEA",
+    "OCEAN_TILES",
+    "SPECTRA",
+    "REEF_PASS",
     "wave_height_at",
     "far_sea_rings",
+    "significant_height",
+    "peak_wavelength",
+    "ocean_tiles",
+    "whitecap_coverage",
+    "whitecap_threshold",
+    "sea_vertex_maps",
+    "spectral_concentration",
 ]
+
+GRAVITY = 9.81
+SPECTRA = (
+    ("JONSWAP", "JONSWAP", "Fetch-limited wind sea (peaked spectrum): the default"),
+    ("PIERSON_MOSKOWITZ", "Pierson-Moskowitz", "Fully developed sea (unlimited fetch)"),
+    ("PHILLIPS", "Phillips", "Tessendorf's original spectrum (height as Pierson-Moskowitz)"),
+    ("TEXEL_MARSEN_ARSLOE", "TMA", "JONSWAP in finite depth (Texel, Marsen, Arsloe)"),
+)
+"""The Ocean modifier's spectra (its own identifiers)."""
+OCEAN_TILES: tuple[tuple[float, float, float, int], ...] = (
+    (7.0, 0.0, 0.64, 0),
+    (4.3, 17.0, 0.36, 1),
+)
+"""The two ocean tiles: (size in peak wavelengths, turn of the wind in degrees, share of
+the height variance, random seed). 7 / 4.3 is far from any small ratio, so the tiles'
+common period is dozens of tiles."""
+REEF_PASS = 2.0
+"""Water shallower than this (m) breaks the waves: what lies behind it is sheltered."""
+SURF_RUN = 40.0
+"""Metres waves run on from water deeper than :data:`REEF_PASS` over shallower water."""
+BREAKER_INDEX = 0.78
+"""Largest wave height over depth before a wave breaks (solitary-wave limit)."""
 
 FAR_SEA = 1000.0
 """Radius of the far-field sea in map extents.
@@ -51,6 +96,8 @@ NORMAL_SCROLL: tuple[tuple[float, tuple[float, float]], ...] = (
     (37.0, (-0.45, 0.89)),
 )
 """The two water normal maps: (tile size in metres, scroll direction), mixed 70 % / 30 %."""
+NORMAL_TURN = 29.0
+"""Degrees the second normal map's coordinates turn about Z (breaks the shared lattice)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,17 +106,65 @@ class WaterParams:
 
     enabled: bool = param(True, "Water", "Build the animated sea surface")
     resolution: int = param(
-        256,
+        384,
         "Resolution",
         "Grid vertices per side of the sea mesh (waves need a few per wavelength)",
         minimum=8,
         maximum=2048,
         soft_max=512,
     )
+    wind_speed: float = param(
+        8.0,
+        "Wind Speed",
+        "Wind at 10 m over the sea, m/s: sets the height and length of the waves "
+        "(0: no wind sea, only the detail waves)",
+        minimum=0.0,
+        maximum=40.0,
+        live=True,
+    )
+    wind_direction: float = param(
+        30.0,
+        "Wind Direction",
+        "Where the wind blows towards, degrees anticlockwise from +X",
+        minimum=-360.0,
+        maximum=360.0,
+        live=True,
+    )
+    spectrum: str = param(
+        "JONSWAP",
+        "Spectrum",
+        "Wave spectrum of the wind sea",
+        choices=SPECTRA,
+        live=True,
+    )
+    fetch: float = param(
+        100.0,
+        "Fetch",
+        "Distance the wind has blown over open water, km (JONSWAP, TMA: shorter is lower)",
+        minimum=1.0,
+        maximum=2000.0,
+        live=True,
+    )
+    choppiness: float = param(
+        1.0,
+        "Choppiness",
+        "Sideways pinch of the crests (0: round swell; higher: sharper crests)",
+        minimum=0.0,
+        maximum=3.0,
+        live=True,
+    )
+    whitecaps: float = param(
+        1.0,
+        "Whitecaps",
+        "Foam on breaking crests out at sea; grows with the wind (0: none)",
+        minimum=0.0,
+        maximum=3.0,
+        live=True,
+    )
     wave_height: float = param(
-        0.8,
-        "Wave Height",
-        "Crest-to-mean height of the combined waves in metres",
+        0.15,
+        "Detail Height",
+        "Crest-to-mean height of the seed's sine detail waves on top of the wind sea, m",
         unit="LENGTH",
         minimum=0.0,
         maximum=20.0,
@@ -231,3 +326,253 @@ def far_sea_rings(
         a, b = k * segments + j, k * segments + (j + 1) % segments
         quads.append(np.stack([a, a + segments, b + segments, b], axis=-1))
     return verts, np.concatenate(quads)
+
+
+# ------------------------------------------------------------------- the wind sea
+
+
+def significant_height(wind: float, fetch_km: float, spectrum: str = "JONSWAP") -> float:
+    """Significant wave height ``Hs`` (m, four standard deviations of the surface).
+
+    Fully developed (Pierson-Moskowitz, Phillips): ``Hs = 0.21 U^2 / g``. Fetch-limited
+    (JONSWAP, TMA): ``g Hs / U^2 = 1.6e-3 sqrt(g F / U^2)``, capped at the fully
+    developed sea.
+
+    Parameters
+    ----------
+    wind:
+        Wind speed at 10 m, m/s.
+    fetch_km:
+        Fetch in kilometres.
+    spectrum:
+        One of :data:`SPECTRA`.
+    """
+    if wind <= 0.0:
+        return 0.0
+    full = 0.21 * wind**2 / GRAVITY
+    if spectrum in ("PIERSON_MOSKOWITZ", "PHILLIPS"):
+        return full
+    limited = 1.6e-3 * math.sqrt(GRAVITY * fetch_km * 1000.0 / wind**2) * wind**2 / GRAVITY
+    return min(limited, full)
+
+
+def peak_wavelength(wind: float, fetch_km: float, spectrum: str = "JONSWAP") -> float:
+    """Deep-water wavelength (m) of the spectrum's peak, ``2 pi g / omega_p^2``.
+
+    Fully developed: ``omega_p = 0.877 g / U``; fetch-limited: ``omega_p = 22 (g^2 / (U
+    F))^(1/3)`` (not longer than the fully developed peak). A calm (``wind`` 0) gives
+    the wavelength at 1 m/s, so callers never divide by zero.
+    """
+    u = max(wind, 1.0)
+    w_full = 0.877 * GRAVITY / u
+    w = w_full
+    if spectrum not in ("PIERSON_MOSKOWITZ", "PHILLIPS"):
+        w = max(22.0 * (GRAVITY**2 / (u * fetch_km * 1000.0)) ** (1.0 / 3.0), w_full)
+    return 2.0 * math.pi * GRAVITY / w**2
+
+
+def ocean_tiles(wind: float, fetch_km: float, spectrum: str = "JONSWAP") -> list[dict]:
+    """Settings of the two Ocean modifiers for a wind sea (see :data:`OCEAN_TILES`).
+
+    Returns
+    -------
+    list of dict
+        Per tile: ``spatial_size`` (m, an integer as the modifier wants),
+        ``turn`` (radians added to the wind direction), ``share`` (of the variance),
+        ``seed``, ``wave_scale_min`` (m: shorter waves are left to the normal maps, a
+        few grid spacings at the island).
+    """
+    lam = peak_wavelength(wind, fetch_km, spectrum)
+    tiles = []
+    for size, turn, share, seed in OCEAN_TILES:
+        tiles.append(
+            {
+                "spatial_size": int(max(round(size * lam), 40)),
+                "turn": math.radians(turn),
+                "share": share,
+                "seed": seed,
+                "wave_scale_min": max(0.12 * lam, 1.0),
+            }
+        )
+    return tiles
+
+
+def whitecap_coverage(wind: float, whitecaps: float) -> float:
+    """Share of the sea's surface under whitecaps, 0..1.
+
+    Monahan's fit ``W = 3.84e-6 U^3.41`` (0.5 % at 8 m/s, 4 % at 15 m/s), times the
+    user's ``whitecaps`` factor, clipped to 0.3.
+    """
+    if wind <= 0.0:
+        return 0.0
+    return float(min(3.84e-6 * wind**3.41 * whitecaps, 0.3))
+
+
+def whitecap_threshold(coverage: float, height: float) -> tuple[float, float]:
+    """Crest height above which the sea is white, and the ramp's sharpness (1/m).
+
+    The heights of a wind sea are nearly Gaussian with ``sigma = Hs / 4``: the crests
+    above ``t sigma`` with ``P(z > t sigma) = coverage`` cover that share of the
+    surface. The foam ramps up over half a sigma above the threshold.
+
+    Parameters
+    ----------
+    coverage:
+        From :func:`whitecap_coverage`.
+    height:
+        Significant wave height (m).
+    """
+    sigma = height / 4.0
+    if coverage <= 0.0 or sigma <= 0.0:
+        return 1.0e6, 0.0
+    # Inverse of the normal tail by bisection on erfc (stdlib only, 40 steps: exact enough).
+    lo, hi = -6.0, 6.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if 0.5 * math.erfc(mid / math.sqrt(2.0)) > coverage:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi) * sigma, 2.0 / sigma
+
+
+def _box_blur(a: np.ndarray, radius: int) -> np.ndarray:
+    """Mean over a ``(2 radius + 1)^2`` box (edge values repeated), by cumulative sums."""
+    if radius <= 0:
+        return a
+    out = a
+    for axis in (0, 1):
+        p = np.pad(out, [(radius + 1, radius) if i == axis else (0, 0) for i in range(2)], "edge")
+        c = np.cumsum(p, axis=axis)
+        hi = [slice(None)] * 2
+        lo = [slice(None)] * 2
+        hi[axis] = slice(2 * radius + 1, None)
+        lo[axis] = slice(0, -2 * radius - 1)
+        out = (c[tuple(hi)] - c[tuple(lo)]) / (2 * radius + 1)
+    return out
+
+
+def _open_sea(depth: np.ndarray, passable: float) -> np.ndarray:
+    """Water reachable from the map's border through water deeper than ``passable``."""
+    ok = depth > passable
+    reach = np.zeros_like(ok)
+    reach[0, :], reach[-1, :], reach[:, 0], reach[:, -1] = ok[0], ok[-1], ok[:, 0], ok[:, -1]
+    # Dilate inside the passable water until nothing changes: a few hundred cheap steps
+    # on the coarse grid (a winding channel takes as many steps as it is long).
+    for _ in range(4 * max(depth.shape)):
+        grown = reach.copy()
+        grown[1:] |= reach[:-1]
+        grown[:-1] |= reach[1:]
+        grown[:, 1:] |= reach[:, :-1]
+        grown[:, :-1] |= reach[:, 1:]
+        grown &= ok
+        if np.array_equal(grown, reach):
+            break
+        reach = grown
+    return reach
+
+
+def sea_vertex_maps(
+    heights: np.ndarray,
+    extent: float,
+    axis: np.ndarray,
+    coast_distance: np.ndarray | None = None,
+    coarse: int = 192,
+) -> dict[str, np.ndarray]:
+    """What each sea-grid vertex knows of the water under it (for the waves' gain).
+
+    Parameters
+    ----------
+    heights:
+        The island's heightmap ``[iy, ix]`` (m; the sea floor is negative), cell ``ix``
+        at ``x = ix * extent / n - extent / 2``.
+    extent:
+        Side of the map, m.
+    axis:
+        The sea grid's coordinates along one side (m), as :func:`scene.water.sea_axis`;
+        vertex ``iy * len(axis) + ix`` sits at ``(axis[ix], axis[iy])``.
+    coast_distance:
+        Signed metres to the coast (negative at sea), the map's own; None: derived
+        from the water depth only.
+    coarse:
+        Cells per side of the working grid (the waves are metres long: the map's full
+        resolution adds nothing).
+
+    Returns
+    -------
+    dict
+        Float32 arrays of ``len(axis)**2`` values: ``depth`` (m of water, 0 on land;
+        beyond the map the depth of its border), ``shelter`` (1 on the open sea, 0 in a
+        lagoon or behind a reef, smooth across a few tens of metres), ``shore`` (m to
+        the waterline, for the breaking lines) and ``spacing`` (m between the vertex
+        and its neighbours: the shortest wave the grid can carry is about three).
+    """
+    n = heights.shape[0]
+    step = max(1, int(math.ceil(n / coarse)))
+    h = heights[::step, ::step].astype(np.float64)
+    m = h.shape[0]
+    cell = extent * step / n
+    depth_c = np.maximum(-h, 0.0)
+    # The map's border is open sea (the island never touches it): shelter is reached from there.
+    open_c = _open_sea(depth_c, REEF_PASS)
+    # Waves run on from the open sea over a beach's shallows (a surf zone), not across a
+    # reef flat wider than SURF_RUN into the lagoon behind it.
+    for _ in range(max(1, int(round(SURF_RUN / cell)))):
+        grown = open_c.copy()
+        grown[1:] |= open_c[:-1]
+        grown[:-1] |= open_c[1:]
+        grown[:, 1:] |= open_c[:, :-1]
+        grown[:, :-1] |= open_c[:, 1:]
+        open_c = grown & (depth_c > 0.0)
+    open_c = open_c.astype(np.float64)
+    shelter_c = np.clip(_box_blur(open_c, max(1, int(round(20.0 / cell)))), 0.0, 1.0)
+    shelter_c = np.where(depth_c > 0.0, shelter_c, 0.0)
+    if coast_distance is not None:
+        shore_c = np.maximum(-coast_distance[::step, ::step].astype(np.float64), 0.0)
+    else:
+        shore_c = depth_c * 10.0
+    # Bilinear lookup at the vertices; beyond the map the border's values, the shore
+    # distance growing with the distance out.
+    f = (np.asarray(axis, np.float64) + extent / 2.0) / cell
+    i0 = np.clip(np.floor(f).astype(int), 0, m - 2)
+    t = np.clip(f - i0, 0.0, 1.0)
+    beyond = np.maximum(np.maximum(-f, f - (m - 1)), 0.0) * cell
+
+    def sample(a: np.ndarray) -> np.ndarray:
+        top = a[i0][:, i0] * (1 - t)[None, :] + a[i0][:, i0 + 1] * t[None, :]
+        bot = a[i0 + 1][:, i0] * (1 - t)[None, :] + a[i0 + 1][:, i0 + 1] * t[None, :]
+        return top * (1 - t)[:, None] + bot * t[:, None]
+
+    out = {
+        "depth": sample(depth_c),
+        "shelter": sample(shelter_c),
+        "shore": sample(shore_c) + np.hypot(beyond[:, None], beyond[None, :]),
+    }
+    d = np.gradient(np.asarray(axis, np.float64))
+    out["spacing"] = np.maximum(d[:, None], d[None, :])
+    return {k: v.astype(np.float32).ravel() for k, v in out.items()}
+
+
+def spectral_concentration(z: np.ndarray) -> tuple[float, float]:
+    """How concentrated a height field's variance is in its 2D power spectrum.
+
+    Parameters
+    ----------
+    z:
+        Heights on a regular ``(ny, nx)`` grid.
+
+    Returns
+    -------
+    (strongest, spread)
+        The strongest single bin's share of the variance, and the share of the bins
+        that together hold 90 % of it (strongest first). Three sine trains give about
+        (0.15, 0.02); a wind sea (0.005, 0.2).
+    """
+    z = np.asarray(z, np.float64)
+    power = np.abs(np.fft.fft2(z - z.mean())) ** 2
+    power = np.sort(power.ravel())[::-1]
+    total = power.sum()
+    if total <= 0.0:
+        return 1.0, 0.0
+    cum = np.cumsum(power) / total
+    return float(power[0] / total), float((np.searchsorted(cum, 0.9) + 1) / power.size)

@@ -1,20 +1,32 @@
-"""The sea: a grid around and through the island, displaced by animated waves.
+"""The sea: a grid around and through the island, displaced by a wind sea.
 
-Geometry nodes (``CI Sea Waves``) move the vertices with the scene time, so the waves play
-in a saved .blend with no driver; the material (``CI Water``) mixes two scrolling normal
-maps 70 % / 30 %, colours the water by its depth over the terrain (a packed image of the
-heightmap), lays foam along the shore (within ``foam_depth`` of the waterline, a lace that
-drifts with the ripples) and reflects the sky with the Principled BSDF's Fresnel.
+Two Ocean modifiers (Blender's FFT ocean, settings from :func:`..core.water.ocean_tiles`)
+displace the grid; their time follows the frame by a simple-expression driver, so the sea
+plays in a saved .blend without the add-on. Geometry nodes (``CI Sea Waves``) then scale
+that displacement per vertex by what the vertex knows of the water (depth, shelter, grid
+spacing: attributes written here from the heightmap), add the seed's sine detail, and
+store the breaking-foam lines, the whitecaps and the normal maps' scrolling coordinates.
+
+The material (``CI Water``) mixes the two scrolling normal maps 70 % / 30 % (fading with
+distance, where the surface turns into a rough mirror of the sky), colours the water by
+its depth over the terrain (a packed image of the heightmap), lays foam along the shore
+(within ``foam_depth`` of the waterline, a lace that drifts with the ripples), on the
+breaking lines and on the whitecaps, and reflects the sky with the Principled BSDF's
+Fresnel.
 """
 
 from __future__ import annotations
+
+import math
+import zlib
 
 import bpy
 import numpy as np
 
 from .. import compat
+from ..core import water as core_water
 from ..core.terrain import TerrainMaps
-from ..core.water import FAR_SEA, NORMAL_SCROLL, WaterParams, far_sea_rings
+from ..core.water import FAR_SEA, NORMAL_SCROLL, NORMAL_TURN, WaterParams, far_sea_rings
 from . import collections, images, terrain_mesh
 from .collections import PREFIX
 from .materials import ensure_material
@@ -22,6 +34,7 @@ from .materials import ensure_material
 ROLE = "sea"
 FAR_ROLE = "sea_far"
 MODIFIER = "CI Sea Waves"
+OCEANS = ("CI Ocean A", "CI Ocean B")
 SEA_SCALE = 3.0
 """Half-width of the sea in map extents: far enough that the camera sees water to the horizon."""
 
@@ -29,18 +42,25 @@ SEA_SCALE = 3.0
 def sea_axis(resolution: int, extent: float) -> np.ndarray:
     """Vertex coordinates along one side of the sea grid, dense at the island.
 
-    ``x = R * (0.2 u + 0.8 u^3)`` for ``u`` in [-1, 1] and ``R = SEA_SCALE * extent``:
-    the spacing at the centre is a fifth of a uniform grid's, and grows towards the far
-    sea, where the camera sees the waves only as a texture.
+    ``x = R * (0.3 u + 0.7 u^3)`` for ``u`` in [-1, 1] and ``R = SEA_SCALE * extent``:
+    the spacing at the centre is 0.3 of a uniform grid's and grows slowly out to about
+    one extent (where the island's waves are seen), then faster towards the far sea,
+    where the waves fade (:func:`..core.water.sea_vertex_maps`: ``spacing``).
     """
     u = np.linspace(-1.0, 1.0, resolution)
-    return (SEA_SCALE * extent * (0.2 * u + 0.8 * u**3)).astype(np.float32)
+    return (SEA_SCALE * extent * (0.3 * u + 0.7 * u**3)).astype(np.float32)
 
 
-def _sea_mesh(resolution: int, extent: float) -> bpy.types.Mesh:
+def _set_point(me: bpy.types.Mesh, name: str, kind: str, values: np.ndarray) -> None:
+    attr = me.attributes.get(name) or me.attributes.new(name, kind, "POINT")
+    attr.data.foreach_set("vector" if kind == "FLOAT_VECTOR" else "value", values.ravel())
+
+
+def _sea_mesh(resolution: int, maps: TerrainMaps) -> bpy.types.Mesh:
+    extent = maps.params.extent
     name = f"{PREFIX}Sea"
     me = bpy.data.meshes.get(name)
-    key = f"{resolution} {extent}"
+    key = f"{resolution} {extent} {zlib.crc32(np.ascontiguousarray(maps.heights).tobytes())}"
     if me is not None and me.get("ci_sea") == key:
         return me
     new = terrain_mesh.build_grid_mesh(f"{name} new", resolution)
@@ -48,6 +68,11 @@ def _sea_mesh(resolution: int, extent: float) -> bpy.types.Mesh:
     xx, yy = np.meshgrid(axis, axis)
     co = np.stack([xx, yy, np.zeros_like(xx)], axis=-1).astype(np.float32)
     new.attributes["position"].data.foreach_set("vector", co.ravel())
+    # What the waves know of the water under each vertex (CI Sea Waves reads them).
+    _set_point(new, "ci_rest", "FLOAT_VECTOR", co)
+    info = core_water.sea_vertex_maps(maps.heights, extent, axis, maps.coast_distance)
+    for attr in ("depth", "shelter", "shore", "spacing"):
+        _set_point(new, f"ci_{attr}", "FLOAT", info[attr])
     new.update()
     if me is not None:
         # Rename the old one out of the way; ensure_object frees it once swapped out.
@@ -74,9 +99,15 @@ def _far_sea_mesh(extent: float) -> bpy.types.Mesh:
     new.from_pydata(verts.tolist(), [], quads.tolist())
     # The water material's two normal-map coordinates (the grid's modifier writes them,
     # scrolling); here fixed: seen from this far, mip-mapping and samples average them.
-    for (tile, _), attr in zip(NORMAL_SCROLL, ("ci_uv_a", "ci_uv_b"), strict=True):
+    turn = math.radians(NORMAL_TURN)
+    turned = verts.copy()
+    turned[:, 0] = verts[:, 0] * math.cos(turn) - verts[:, 1] * math.sin(turn)
+    turned[:, 1] = verts[:, 0] * math.sin(turn) + verts[:, 1] * math.cos(turn)
+    for (tile, _), attr, co in zip(
+        NORMAL_SCROLL, ("ci_uv_a", "ci_uv_b"), (verts, turned), strict=True
+    ):
         uv = new.attributes.new(attr, "FLOAT_VECTOR", "POINT")
-        uv.data.foreach_set("vector", (verts / tile).astype(np.float32).ravel())
+        uv.data.foreach_set("vector", (co / tile).astype(np.float32).ravel())
     new.shade_smooth()
     if me is not None:
         me.name = f"{name} old"
@@ -112,7 +143,7 @@ def build_water(
         return None
     images.ensure_normal_maps()
     images.ensure_depth_image(maps)
-    me = _sea_mesh(params.resolution, extent)
+    me = _sea_mesh(params.resolution, maps)
     ob = collections.ensure_object(scene, "Water", ROLE, f"{PREFIX}Sea", me)
     ob.location = (0.0, 0.0, 0.0)
     ob.scale = (1.0, 1.0, 1.0)
@@ -122,12 +153,21 @@ def build_water(
         me.materials.append(mat)
     elif me.materials[0] is not mat:
         me.materials[0] = mat
+    ob["ci_ocean_seed"] = int(maps.params.seed) % 100000
+    for i, name in enumerate(OCEANS):
+        ocean = ob.modifiers.get(name)
+        if ocean is None:
+            ocean = ob.modifiers.new(name, "OCEAN")
+        ocean.geometry_mode = "DISPLACE"
+        # The oceans first, then the gain: the lighting step (added later) must see
+        # the displaced surface.
+        ob.modifiers.move(ob.modifiers.find(name), i)
+        _drive_time(scene, ob, name)
     group = nodes.build_group(MODIFIER)
     mod = ob.modifiers.get(MODIFIER)
     if mod is None:
         mod = ob.modifiers.new(MODIFIER, "NODES")
-        # Waves first: the lighting step (added later) must see the displaced surface.
-        ob.modifiers.move(len(ob.modifiers) - 1, 0)
+    ob.modifiers.move(ob.modifiers.find(MODIFIER), len(OCEANS))
     mod.node_group = group
     # The sea beyond the grid, to the horizon: flat, few vertices, the same material.
     far = collections.ensure_object(
@@ -146,11 +186,121 @@ def _socket(group: bpy.types.NodeTree, name: str) -> str:
     return group.interface.items_tree[name].identifier
 
 
+def _drive_time(scene: bpy.types.Scene, ob: bpy.types.Object, name: str) -> None:
+    """The ocean's time in seconds: ``frame / fps`` (a simple expression: no Python)."""
+    path = f'modifiers["{name}"].time'
+    ob.driver_remove(path)
+    fc = ob.driver_add(path)
+    drv = fc.driver
+    drv.type = "SCRIPTED"
+    for var_name, prop in (("fps", "render.fps"), ("base", "render.fps_base")):
+        var = drv.variables.new()
+        var.name = var_name
+        var.type = "SINGLE_PROP"
+        var.targets[0].id_type = "SCENE"
+        var.targets[0].id = scene
+        var.targets[0].data_path = prop
+    drv.expression = "frame * base / fps"
+    for m in list(fc.modifiers):
+        fc.modifiers.remove(m)
+
+
+_SCALES: dict[tuple, float] = {}
+"""Measured height of an Ocean tile at ``wave_scale`` 1, by its settings (see _ocean_scale)."""
+
+
+def _configure(ocean: bpy.types.Modifier, tile: dict, params: WaterParams, seed: int) -> None:
+    ocean.spectrum = params.spectrum
+    ocean.wind_velocity = max(params.wind_speed, 0.01)
+    ocean.fetch_jonswap = params.fetch
+    ocean.spatial_size = tile["spatial_size"]
+    ocean.wave_scale_min = tile["wave_scale_min"]
+    ocean.wave_direction = math.radians(params.wind_direction) + tile["turn"]
+    # A wind sea: most energy along the wind, waves against it damped.
+    ocean.wave_alignment = 0.6
+    ocean.damping = 0.5
+    ocean.depth = 200.0
+    ocean.choppiness = params.choppiness
+    ocean.random_seed = seed
+    ocean.resolution = ocean.viewport_resolution = 9
+
+
+def _ocean_scale(tile: dict, params: WaterParams, seed: int) -> float:
+    """Standard deviation (m) of one ocean tile's heights at ``wave_scale`` 1.
+
+    Blender's Ocean amplitude is in its own units: a probe grid over exactly one tile
+    in a scratch scene measures it, so the sea's height can follow
+    :func:`..core.water.significant_height`. Cached by the settings.
+    """
+    key = (
+        params.spectrum,
+        round(params.wind_speed, 4),
+        round(params.fetch, 4),
+        tile["spatial_size"],
+        round(tile["wave_scale_min"], 4),
+        round(params.choppiness, 4),
+        seed,
+    )
+    if key in _SCALES:
+        return _SCALES[key]
+    n = 48
+    probe = bpy.data.scenes.new(f"{PREFIX}ocean probe")
+    me = terrain_mesh.build_grid_mesh(f"{PREFIX}ocean probe", n)
+    axis = (np.arange(n) * (tile["spatial_size"] / n)).astype(np.float32)
+    xx, yy = np.meshgrid(axis, axis)
+    co = np.stack([xx, yy, np.zeros_like(xx)], axis=-1)
+    me.attributes["position"].data.foreach_set("vector", co.ravel())
+    ob = bpy.data.objects.new(f"{PREFIX}ocean probe", me)
+    probe.collection.objects.link(ob)
+    try:
+        ocean = ob.modifiers.new("probe", "OCEAN")
+        ocean.geometry_mode = "DISPLACE"
+        _configure(ocean, tile, params, seed)
+        ocean.choppiness = 0.0
+        z = []
+        layer = probe.view_layers[0]
+        for t in (0.0, 7.3):
+            ocean.time = t
+            # A scratch scene's layer has a depsgraph once updated (only this probe in it).
+            layer.update()
+            depsgraph = layer.depsgraph
+            ev = ob.evaluated_get(depsgraph)
+            pos = np.empty(n * n * 3, np.float32)
+            ev.data.attributes["position"].data.foreach_get("vector", pos)
+            z.append(pos[2::3])
+        value = float(np.std(np.concatenate(z)))
+    finally:
+        bpy.data.objects.remove(ob)
+        bpy.data.meshes.remove(me)
+        bpy.data.scenes.remove(probe)
+    _SCALES[key] = value
+    return value
+
+
 def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
-    """Push the live water settings into the modifier and the material."""
+    """Push the live water settings into the oceans, the modifier and the material."""
     ob = collections.find_object(scene, ROLE)
     if ob is None:
         return
+    hs = core_water.significant_height(params.wind_speed, params.fetch, params.spectrum)
+    lam = core_water.peak_wavelength(params.wind_speed, params.fetch, params.spectrum)
+    seed = int(ob.get("ci_ocean_seed", 0))
+    tiles = core_water.ocean_tiles(params.wind_speed, params.fetch, params.spectrum)
+    cap = core_water.whitecap_threshold(
+        core_water.whitecap_coverage(params.wind_speed, params.whitecaps), hs
+    )
+    for i, (name, tile) in enumerate(zip(OCEANS, tiles, strict=True)):
+        ocean = ob.modifiers.get(name)
+        if ocean is None:
+            continue
+        on = hs > 0.0
+        ocean.show_viewport = ocean.show_render = on
+        if not on:
+            continue
+        _configure(ocean, tile, params, seed * 2 + i)
+        # Each tile carries its share of the variance of the wanted sea (Hs = 4 sigma).
+        sigma = _ocean_scale(tile, params, seed * 2 + i)
+        ocean.wave_scale = (hs / 4.0) * math.sqrt(tile["share"]) / max(sigma, 1e-6)
     mod = ob.modifiers.get(MODIFIER)
     if mod is not None and mod.node_group is not None:
         g = mod.node_group
@@ -158,13 +308,17 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
             ("Wave Height", params.wave_height),
             ("Wave Speed", params.wave_speed),
             ("Ripple Speed", params.ripple_speed),
+            # Not shorter than the shortest detail wave: the grid must carry those too.
+            ("Peak Wavenumber", 2.0 * math.pi / max(lam, min(w[1] for w in core_water.WAVES))),
+            ("Sea Height", hs),
+            ("Whitecap Height", cap[0]),
+            ("Whitecap Sharpness", cap[1]),
         ):
             compat.set_modifier_input(mod, _socket(g, name), float(value))
     mat = ob.data.materials[0] if ob.data.materials else None
     if mat is not None and mat.node_tree is not None:
         nt = mat.node_tree.nodes
-        for key in ("normal_a", "normal_b"):
-            nt[key].inputs["Strength"].default_value = params.normal_strength
+        nt["normal_strength"].outputs[0].default_value = params.normal_strength
         nt["deep"].outputs[0].default_value = (*params.deep_colour, 1.0)
         nt["shallow"].outputs[0].default_value = (*params.shallow_colour, 1.0)
         nt["shallow_depth"].outputs[0].default_value = params.shallow_depth

@@ -239,29 +239,35 @@ def _sea_positions(scene, frame):
     sea = collections.find_object(scene, "sea")
     ev = sea.evaluated_get(bpy.context.evaluated_depsgraph_get())
     me = ev.to_mesh()
-    co = np.empty(len(me.vertices) * 3, np.float32)
-    me.attributes["position"].data.foreach_get("vector", co)
-    uv = np.empty(len(me.vertices) * 3, np.float32)
-    me.attributes["ci_uv_a"].data.foreach_get("vector", uv)
+    out = {}
+    for name, width in (("position", 3), ("ci_uv_a", 3), ("ci_rest", 3), ("ci_wave_gain", 1)):
+        a = np.empty(len(me.vertices) * width, np.float32)
+        a_data = me.attributes[name].data
+        a_data.foreach_get("vector" if width == 3 else "value", a)
+        out[name] = a.reshape(-1, width) if width == 3 else a
     ev.to_mesh_clear()
-    return co.reshape(-1, 3), uv.reshape(-1, 3)
+    return out
 
 
 def test_waves_move_and_match_reference(clean_scene):
-    params = island(clean_scene, water={"resolution": 24, "wave_height": 1.5})
+    # No wind: the sea is the seed's sine detail alone, at the wave gain of each vertex.
+    params = island(clean_scene, water={"resolution": 256, "wave_height": 1.5, "wind_speed": 0.0})
     fps = clean_scene.render.fps / clean_scene.render.fps_base
-    co1, uv1 = _sea_positions(clean_scene, 1)
-    co2, uv2 = _sea_positions(clean_scene, 25)
-    for frame, co in ((1, co1), (25, co2)):
-        expected = wave_height_at(
-            co[:, 0], co[:, 1], frame / fps, params.water.wave_height, params.water.wave_speed
+    s1 = _sea_positions(clean_scene, 1)
+    s2 = _sea_positions(clean_scene, 25)
+    for frame, s in ((1, s1), (25, s2)):
+        rest = s["ci_rest"]
+        expected = s["ci_wave_gain"] * wave_height_at(
+            rest[:, 0], rest[:, 1], frame / fps, params.water.wave_height, params.water.wave_speed
         )
-        np.testing.assert_allclose(co[:, 2], expected, atol=2e-3)
-    assert np.abs(co2[:, 2] - co1[:, 2]).mean() > 0.1
-    assert np.abs(uv2 - uv1).max() > 0.01  # the normal-map coordinates scroll
+        np.testing.assert_allclose(s["position"][:, 2], expected, atol=2e-3)
+    assert (s1["ci_wave_gain"] > 0.9).sum() > 20  # the open sea moves at full height
+    moving = s1["ci_wave_gain"] > 0.9
+    assert np.abs(s2["position"][moving, 2] - s1["position"][moving, 2]).mean() > 0.1
+    assert np.abs(s2["ci_uv_a"] - s1["ci_uv_a"]).max() > 0.01  # the normal maps scroll
     clean_scene.chance_island.water.wave_height = 0.0  # live
-    co3, _ = _sea_positions(clean_scene, 25)
-    assert np.abs(co3[:, 2]).max() < 1e-6
+    s3 = _sea_positions(clean_scene, 25)
+    assert np.abs(s3["position"][:, 2]).max() < 1e-6
 
 
 def _sea_from_above(scene, size, **water):
@@ -274,7 +280,7 @@ def _sea_from_above(scene, size, **water):
     params = island(
         scene,
         sky={"time_of_day": 11.0, "animate": False},
-        water={"resolution": 64, "wave_height": 0.0, **water},
+        water={"resolution": 64, "wave_height": 0.0, "wind_speed": 0.0, **water},
     )
     extent = _top_down(scene, size)
     for ob in scene.objects:
