@@ -27,6 +27,8 @@ __all__ = [
     "Node",
     "gimbal_nodes",
     "gimbal_reach",
+    "gimbal_site",
+    "project",
     "lighthouse_site",
     "lamp_power",
     "AXES",
@@ -73,7 +75,7 @@ class HierarchyParams:
         3, "Rings", "Nested gimbal rings; each turns about a different axis", minimum=3, maximum=6
     )
     size: float = param(
-        0.12,
+        0.08,
         "Gimbal Size",
         "Outer ring radius as a fraction of the island radius",
         minimum=0.01,
@@ -179,18 +181,26 @@ class Node:
     channels: tuple[Channel, ...] = ()
 
 
-def gimbal_nodes(p: HierarchyParams, bounds: IslandBounds, maps: TerrainMaps) -> list[Node]:
+def gimbal_nodes(
+    p: HierarchyParams,
+    bounds: IslandBounds,
+    maps: TerrainMaps,
+    site: tuple[float, float, float] | None = None,
+) -> list[Node]:
     """The gimbal's nodes, parents first, sized and placed from the island.
 
-    The root hangs above the mountains nearest the middle of the land. Ring 0 stands
+    The root stands at ``site`` (:func:`gimbal_site`: on the land, in front of the
+    island's skyline as the camera sees it); without one it hangs above the mountains
+    nearest the middle of the land. Ring 0 stands
     upright and turns about Z; ring ``i`` (child of ring ``i - 1``, in its plane)
     turns about local X, Y, X ... so all three axes are used. Each ring carries two
     spheres that scale in and out, and the innermost ring a sphere at the centre.
     """
     outer = p.size * bounds.radius
-    cx, cy, top = _mountain_centre(maps, bounds)
-    z = top + p.clearance * outer
-    nodes = [Node("Gimbal", None, "empty", (cx, cy, z))]
+    if site is None:
+        cx, cy, top = _mountain_centre(maps, bounds)
+        site = (cx, cy, top + p.clearance * outer)
+    nodes = [Node("Gimbal", None, "empty", tuple(float(v) for v in site))]
     parent = "Gimbal"
     for i in range(p.rings):
         radius = outer * 0.8**i
@@ -298,6 +308,128 @@ def _mountain_centre(maps: TerrainMaps, bounds: IslandBounds) -> tuple[float, fl
     iy, ix = np.unravel_index(int(np.argmax(score)), h.shape)
     x, y = ix * cell - extent / 2, iy * cell - extent / 2
     return float(x), float(y), float(max(h.max(), 0.0))
+
+
+def project(
+    points: np.ndarray, cam_pos: np.ndarray, cam_rot: np.ndarray, fov_x: float, fov_y: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Normalised picture coordinates of world points seen by a camera.
+
+    Parameters
+    ----------
+    points:
+        ``(..., 3)`` world positions.
+    cam_pos, cam_rot:
+        Camera position and its world rotation (3x3; the camera looks along its -Z,
+        +Y up, as Blender's).
+    fov_x, fov_y:
+        Full fields of view, radians.
+
+    Returns
+    -------
+    (x, y, depth)
+        ``x``, ``y`` in [-1, 1] across the frame (+y up), and the distance in front of
+        the camera (negative: behind it).
+    """
+    local = (np.asarray(points, float) - np.asarray(cam_pos, float)) @ np.asarray(cam_rot, float)
+    depth = -local[..., 2]
+    safe = np.where(depth > 1e-9, depth, 1e-9)
+    x = local[..., 0] / safe / math.tan(fov_x / 2.0)
+    y = local[..., 1] / safe / math.tan(fov_y / 2.0)
+    return x, y, depth
+
+
+def gimbal_site(
+    maps: TerrainMaps,
+    bounds: IslandBounds,
+    reach: float,
+    cam_pos: np.ndarray,
+    cam_rot: np.ndarray,
+    fov_x: float,
+    fov_y: float,
+    avoid: np.ndarray | None = None,
+) -> tuple[float, float, float] | None:
+    """Where the gimbal stands in the shot: on the land, in front of the island's skyline.
+
+    Candidates are land cells near the coast (headlands, beaches, the near shore): the
+    gimbal's whole reach (``reach`` about its centre, which stands ``1.05 reach`` above
+    the highest land under it) must, seen from the camera, lie in the frame and below
+    the island's silhouette in every column of the picture it covers where there is
+    land, so it is never seen against the sky over the island. Of those, the one
+    nearest a third of the frame's width from either side (the rule of thirds) and the
+    lower third of its height wins.
+
+    Parameters
+    ----------
+    maps, bounds:
+        The island.
+    reach:
+        Radius about the root that holds the gimbal at every frame (:func:`gimbal_reach`).
+    cam_pos, cam_rot, fov_x, fov_y:
+        The shot (:func:`project`).
+    avoid:
+        An xy point to keep at least ``2 reach`` away from (the lighthouse).
+
+    Returns
+    -------
+    tuple or None
+        The root's position, or None when no land cell qualifies (the caller keeps the
+        gimbal over the mountains).
+    """
+    h = maps.heights
+    n = h.shape[0]
+    step = max(1, n // 128)
+    hs = h[::step, ::step]
+    land = maps.land[::step, ::step] > 0.5
+    cell = maps.cell_size * step
+    extent = maps.params.extent
+    axis = np.arange(hs.shape[0]) * cell - extent / 2.0
+    xx, yy = np.meshgrid(axis, axis)
+    # The silhouette: the highest land point (plus a tree's height) in each picture column.
+    tree = 0.02 * bounds.radius
+    px, py, pd = project(np.stack([xx, yy, hs + tree], -1)[land], cam_pos, cam_rot, fov_x, fov_y)
+    cols = 160
+    top = np.full(cols, -np.inf)
+    ok = pd > 0
+    bins = np.clip(((px[ok] + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
+    np.maximum.at(top, bins, py[ok])
+    # Candidate sites: land within a tenth of the radius of the coast.
+    coast = maps.coast_distance[::step, ::step]
+    near = land & (coast <= 0.1 * bounds.radius) & (hs > 0.0)
+    iy, ix = np.nonzero(near)
+    if iy.size == 0:
+        return None
+    # The highest land under the gimbal's footprint: a max filter of the reach's width.
+    k = max(1, int(math.ceil(reach / cell)))
+    hp = np.pad(np.maximum(hs, 0.0), k, mode="edge")
+    hmax = np.full_like(hs, -np.inf)
+    for dy in range(-k, k + 1, max(1, k // 3)):
+        for dx in range(-k, k + 1, max(1, k // 3)):
+            sl = hp[k + dy : k + dy + hs.shape[0], k + dx : k + dx + hs.shape[1]]
+            np.maximum(hmax, sl, out=hmax)
+    centres = np.stack([xx[iy, ix], yy[iy, ix], hmax[iy, ix] + 1.05 * reach], -1)
+    cx, cy, cd = project(centres, cam_pos, cam_rot, fov_x, fov_y)
+    rx = reach / np.maximum(cd, 1e-9) / math.tan(fov_x / 2.0)
+    ry = reach / np.maximum(cd, 1e-9) / math.tan(fov_y / 2.0)
+    valid = (cd > 0) & (np.abs(cx) + rx < 0.92) & (cy - ry > -0.92) & (cy + ry < 0.92)
+    lo = np.clip(((cx - rx + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
+    hi = np.clip(((cx + rx + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
+    margin = 0.02
+    for j in np.nonzero(valid)[0]:
+        span = top[lo[j] : hi[j] + 1]
+        span = span[np.isfinite(span)]
+        # Land in these columns must rise above the gimbal's top (it stands in front).
+        if span.size and span.min() < cy[j] + ry[j] + margin:
+            valid[j] = False
+    if avoid is not None:
+        far = np.hypot(centres[:, 0] - avoid[0], centres[:, 1] - avoid[1]) > 2.0 * reach
+        valid &= far
+    if not valid.any():
+        return None
+    score = np.abs(np.abs(cx) - 1.0 / 3.0) + 0.5 * np.abs(cy + 1.0 / 3.0)
+    score = np.where(valid, score, np.inf)
+    best = int(np.argmin(score))
+    return tuple(float(v) for v in centres[best])
 
 
 def lighthouse_site(

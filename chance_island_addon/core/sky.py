@@ -54,6 +54,7 @@ __all__ = [
     "sun_colour",
     "moon_strength",
     "moon_vector",
+    "moon_disc_range",
     "night_factor",
     "twilight_factor",
     "lamp_factor",
@@ -77,8 +78,9 @@ TWILIGHT = (math.radians(1.0), math.radians(7.0), math.radians(16.0))
 and fades out between 7 and 16 deg below (nautical to astronomical twilight)."""
 MAX_EXPRESSION = 255
 """Longest driver expression Blender keeps (``ChannelDriver.expression`` is 256 bytes)."""
-MOON_RADIUS = math.radians(1.0)
-"""Angular radius of the moon's disc in the sky (twice the real one: it reads in a frame)."""
+MOON_RADIUS = math.radians(0.25)
+"""Angular radius of the moon's disc at the default :attr:`SkyParams.moon_size` (the real
+moon: 0.5 deg across)."""
 MOON_BRIGHTNESS = 4.0
 """Emission of the moon's disc at night (above the sky: a bright disc under AgX)."""
 OVERCAST_VARIABLE = "overcast"
@@ -113,9 +115,10 @@ class SkyParams:
         cli="time-of-day",
     )
     day_length: int = param(
-        480,
+        28800,
         "Day Length",
-        "Frames for one full day and night (the sun and sky go round once)",
+        "Frames for one full day and night (the sun and sky go round once; the default, "
+        "20 minutes at 24 fps, keeps the 10 s loop of a camera flight in the golden hour)",
         minimum=1,
         maximum=1000000,
         soft_max=10000,
@@ -174,6 +177,14 @@ class SkyParams:
         "Moon Strength",
         "Moon light strength at night (W/m²)",
         minimum=0.0,
+        maximum=10.0,
+        live=True,
+    )
+    moon_size: float = param(
+        0.5,
+        "Moon Size",
+        "Angular diameter of the moon's disc in degrees (0.5: the real moon)",
+        minimum=0.05,
         maximum=10.0,
         live=True,
     )
@@ -291,6 +302,16 @@ def sun_colour(elevation: float | np.ndarray) -> np.ndarray:
 def moon_strength(elevation: float | np.ndarray, strength: float) -> np.ndarray:
     """Moon light strength for a *sun* elevation: it takes over when the sun is down."""
     return strength * _smoothstep(0.0, MOON_FADE, -np.asarray(elevation, float))
+
+
+def moon_disc_range(size_deg: float) -> tuple[float, float]:
+    """The moon disc's smoothstep over ``cos(angle to the moon)``: ``(edge, inside)``.
+
+    Full brightness inside the radius (``size_deg / 2``), fading to nothing over a
+    further quarter of it (a soft limb without a ring of aliasing).
+    """
+    r = math.radians(size_deg) / 2.0
+    return math.cos(1.25 * r), math.cos(r)
 
 
 def moon_vector(

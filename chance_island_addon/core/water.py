@@ -70,6 +70,8 @@ the height variance, random seed). 7 / 4.3 is far from any small ratio, so the t
 common period is dozens of tiles."""
 REEF_PASS = 2.0
 """Water shallower than this (m) breaks the waves: what lies behind it is sheltered."""
+OFF_MAP_SLOPE = 0.1
+"""Fall of the sea floor beyond the map's border (m per m out)."""
 SURF_RUN = 40.0
 """Metres waves run on from water deeper than :data:`REEF_PASS` over shallower water."""
 BREAKER_INDEX = 0.78
@@ -502,10 +504,11 @@ def sea_vertex_maps(
     -------
     dict
         Float32 arrays of ``len(axis)**2`` values: ``depth`` (m of water, 0 on land;
-        beyond the map the depth of its border), ``shelter`` (1 on the open sea, 0 in a
-        lagoon or behind a reef, smooth across a few tens of metres), ``shore`` (m to
-        the waterline, for the breaking lines) and ``spacing`` (m between the vertex
-        and its neighbours: the shortest wave the grid can carry is about three).
+        beyond the map the depth of its border, deepening by :data:`OFF_MAP_SLOPE`),
+        ``shelter`` (1 on the open sea, 0 in a lagoon or behind a reef, smooth across
+        a few tens of metres), ``shore`` (m to the waterline, for the breaking lines)
+        and ``spacing`` (m between the vertex and its neighbours: the shortest wave
+        the grid carries well is about four).
     """
     n = heights.shape[0]
     step = max(1, int(math.ceil(n / coarse)))
@@ -543,10 +546,12 @@ def sea_vertex_maps(
         bot = a[i0 + 1][:, i0] * (1 - t)[None, :] + a[i0 + 1][:, i0 + 1] * t[None, :]
         return top * (1 - t)[:, None] + bot * t[:, None]
 
+    out_of_map = np.hypot(beyond[:, None], beyond[None, :])
     out = {
-        "depth": sample(depth_c),
+        # Off the map the sea floor goes on falling (a 1 in 10 slope) from its border.
+        "depth": sample(depth_c) + OFF_MAP_SLOPE * out_of_map,
         "shelter": sample(shelter_c),
-        "shore": sample(shore_c) + np.hypot(beyond[:, None], beyond[None, :]),
+        "shore": sample(shore_c) + out_of_map,
     }
     d = np.gradient(np.asarray(axis, np.float64))
     out["spacing"] = np.maximum(d[:, None], d[None, :])

@@ -19,7 +19,7 @@ from ..core import gimbal, staging
 from ..core.island import IslandParams
 from ..core.scatter import icosphere
 from ..core.terrain import TerrainMaps
-from . import animation, collections, culling, sky
+from . import animation, camera, collections, culling, sky
 from .collections import PREFIX
 from .materials import named_material
 
@@ -156,9 +156,42 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
     sky.apply_lamp_drivers(scene, params.sky)
 
 
+def _camera_view(scene: bpy.types.Scene):
+    """The island camera's position, rotation and fields of view, or None."""
+    cam = collections.find_object(scene, "camera")
+    if cam is None:
+        return None
+    # A camera placed in this build has a stale matrix_world until the layer is evaluated.
+    scene.view_layers[0].update()
+    m = cam.matrix_world
+    rot = np.array([[m[i][j] for j in range(3)] for i in range(3)])
+    rot /= np.linalg.norm(rot, axis=0)
+    fov_x, fov_y = camera.fields_of_view(scene, cam.data)
+    return np.array(m.translation), rot, fov_x, fov_y
+
+
+def site_of_gimbal(
+    scene: bpy.types.Scene,
+    p: gimbal.HierarchyParams,
+    bounds: staging.IslandBounds,
+    maps: TerrainMaps,
+) -> tuple[float, float, float] | None:
+    """Where the gimbal's root stands: :func:`..core.gimbal.gimbal_site` for the island
+    camera's shot (at the current frame), away from the lighthouse; None keeps it over
+    the mountains (no camera, or no land cell in front of the skyline)."""
+    view = _camera_view(scene)
+    if view is None:
+        return None
+    pos, rot, fov_x, fov_y = view
+    reach = gimbal.gimbal_reach(gimbal.gimbal_nodes(p, bounds, maps))
+    foot, _ = gimbal.lighthouse_site(maps, bounds, pos)
+    avoid = foot[:2] if p.lighthouse else None
+    return gimbal.gimbal_site(maps, bounds, reach, pos, rot, fov_x, fov_y, avoid)
+
+
 def _build_gimbal(scene, p, bounds, maps, sphere, metal, built) -> None:
     objects: dict[str, bpy.types.Object] = {}
-    nodes = gimbal.gimbal_nodes(p, bounds, maps)
+    nodes = gimbal.gimbal_nodes(p, bounds, maps, site_of_gimbal(scene, p, bounds, maps))
     # Where the turning, pulsing gimbal can be over the loop (still-camera culling).
     centre, reach = nodes[0].location, gimbal.gimbal_reach(nodes)
     for node in nodes:

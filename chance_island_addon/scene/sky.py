@@ -90,6 +90,10 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
         set_driver(tree, f'nodes["{key}"].sun_rotation', -1, expr["azimuth"])
     tree.nodes["sky_strength"].outputs[0].default_value = params.sky_strength
     tree.nodes["stars"].outputs[0].default_value = params.stars
+    edge, inside = core_sky.moon_disc_range(params.moon_size)
+    disc = tree.nodes["moon_disc"]
+    disc.inputs["From Min"].default_value = edge
+    disc.inputs["From Max"].default_value = inside
     for i, axis in enumerate("xyz"):
         set_driver(tree, f'nodes["moon_dir"].inputs[{i}].default_value', -1, expr[f"moon_{axis}"])
     set_driver(tree, 'nodes["night"].outputs[0].default_value', -1, expr["night"])

@@ -98,30 +98,53 @@ def test_default_cameras_show_the_horizon_and_the_whole_island(clean_scene, move
         far.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
 
 
-def test_low_camera_sees_sea_up_to_the_horizon_in_a_render(clean_scene, tmp_path):
-    """From 8 degrees the rows just below the horizon are sea (reflecting), not an empty
-    band: their colour continues the sea's rows below them and differs from the sky's."""
-    scene = clean_scene
-    island(scene, camera={"elevation": 8.0}, sky={"time_of_day": 12.0, "animate": False})
+def _rows_at_the_horizon(scene, path, hide=()):
+    """From 8 degrees up at noon, only the sea and the sky (less the roles in ``hide``):
+    mean luminance of the rows 2-4 below the horizon, their variation along the row
+    (standard deviation, mean over the rows), the rows 8-13 below and 2-4 above it."""
     scene.render.resolution_x, scene.render.resolution_y = 128, 72
     scene.world.cycles.sampling_method = "NONE"
     # Only the sea and the sky: the land would hide rows of it.
     for ob in scene.objects:
-        if ob.type == "MESH" and ob.get("ci_role") not in ("sea", "sea_far"):
-            ob.hide_render = True
-    px = _render(scene, tmp_path / "low.exr")
+        if ob.type == "MESH":
+            role = ob.get("ci_role")
+            ob.hide_render = role not in ("sea", "sea_far") or role in hide
+    px = _render(scene, path)
     _, fov_y = camera_scene.fields_of_view(scene, scene.camera.data)
     pitch = -math.asin(float(np.array(scene.camera.matrix_world)[2, 2]) * -1.0)
-    row = staging.sky_fraction(abs(pitch), fov_y) * px.shape[0]
-    h = int(round(row))
-    top_down = px[::-1]
-    lum = top_down[..., :3].mean(axis=2).mean(axis=1)
-    # Rows 2-4 below the horizon, further down the sea, and the sky above.
-    near, lower, above = lum[h + 2 : h + 5].mean(), lum[h + 8 : h + 14].mean(), lum[h - 6 : h - 2]
-    # No dark band: the grazing sea reflects the sky, as bright as the sky near it, and
-    # it continues the sea's rows below.
-    assert near > 0.5 * above.mean(), (near, lower, above)
-    assert abs(near - lower) <= 0.6 * max(near, lower), (near, lower, above)
+    h = int(round(staging.sky_fraction(abs(pitch), fov_y) * px.shape[0]))
+    lum = px[::-1][..., :3].mean(axis=2)  # top row first
+    near = lum[h + 2 : h + 5]
+    return (
+        near.mean(),
+        near.std(axis=1).mean(),
+        lum[h + 8 : h + 14].mean(),
+        lum[h - 5 : h - 2].mean(),
+    )
+
+
+def test_low_camera_sees_sea_up_to_the_horizon_in_a_render(clean_scene, tmp_path):
+    """From 8 degrees the rows just below the horizon are sea, not an empty band and not
+    the world's own ground: the grazing sea reflects the sky (Fresnel: bright, under the
+    sky's brightness), it glitters (the waves vary the reflection along the row, where
+    the world's mirrored sky below the horizon is smooth), and it continues the sea's
+    rows below. Hiding the far sea, or all of the sea, fails those checks."""
+    scene = clean_scene
+    island(scene, camera={"elevation": 8.0}, sky={"time_of_day": 12.0, "animate": False})
+
+    def sea_to_the_horizon(near, variation, lower, above):
+        return (
+            0.3 * above < near < 0.85 * above
+            and variation > 0.1 * above
+            and abs(near - lower) <= 0.6 * max(near, lower)
+        )
+
+    rows = _rows_at_the_horizon(scene, tmp_path / "low.exr")
+    assert sea_to_the_horizon(*rows), rows
+    for hide in (("sea_far",), ("sea", "sea_far")):
+        hidden = _rows_at_the_horizon(scene, tmp_path / "hidden.exr", hide)
+        assert hidden[3] == pytest.approx(rows[3], rel=0.02)  # the same sky
+        assert not sea_to_the_horizon(*hidden), (hide, hidden)
 
 
 def _render(scene, path, samples=1):
@@ -243,3 +266,92 @@ def test_cycles_of_the_default_engine_keeps_the_picture(clean_scene, tmp_path):
         noise,
     )
     assert abs(ours.mean() - blender.mean()) < 0.01  # no darker or brighter picture
+
+
+# ------------------------------------------------------------ the island is the subject
+
+
+def _coverage(scene, path, roles) -> np.ndarray:
+    """Where the objects whose role starts with one of ``roles`` cover the picture
+    (transparent film: alpha), top row first, as a bool image."""
+    for ob in scene.objects:
+        if ob.type == "MESH":
+            role = str(ob.get("ci_role", ""))
+            ob.hide_render = not role.startswith(roles)
+    scene.render.film_transparent = True
+    try:
+        px = _render(scene, path)
+    finally:
+        scene.render.film_transparent = False
+    return px[::-1, :, 3] > 0.5
+
+
+def test_gimbal_stands_in_front_of_the_island_not_in_its_sky(clean_scene, tmp_path):
+    """The default shot: no pixel of the gimbal (its rings and spheres, at any frame of
+    the loop) lies above the island's silhouette (land and plants) in its column, and
+    the gimbal is in the picture, off its centre line."""
+    scene = clean_scene
+    island(scene)
+    scene.render.resolution_x, scene.render.resolution_y = 160, 90
+    land = _coverage(scene, tmp_path / "land.exr", ("terrain", "scatter"))
+    rows = np.arange(land.shape[0])[:, None]
+    top = np.where(land.any(axis=0), np.where(land, rows, land.shape[0]).min(axis=0), -1)
+    assert (top >= 0).sum() > 0.3 * land.shape[1]  # the island spans the frame
+    seen = 0
+    for frame in (1, 61, 121, 181):
+        scene.frame_set(frame)
+        gim = _coverage(scene, tmp_path / f"gimbal{frame}.exr", ("gimbal",))
+        r, c = np.nonzero(gim)
+        seen += r.size
+        over = (top[c] >= 0) & (r < top[c])
+        assert not over.any(), (frame, int(over.sum()), r.size)
+        if r.size:
+            # Off the middle: a third of the way in from either side, roughly.
+            assert abs(c.mean() / land.shape[1] - 0.5) > 0.08, c.mean()
+    assert seen > 40
+
+
+@pytest.mark.parametrize("move", ["coast", "orbit"])
+def test_flights_keep_the_sun_up_over_their_whole_range(clean_scene, move):
+    """At the default settings every frame of a flight has the sun above the horizon
+    (the scene's own sun, through its drivers) and sunlight on the island."""
+    from chance_island_addon.core import sky as core_sky
+
+    scene = clean_scene
+    params, _ = island(scene, camera={"move": move})
+    sun = collections.find_object(scene, "sun")
+    fs, fe = scene.frame_start, scene.frame_end
+    assert (fs, fe) == staging.DEFAULT_FRAME_RANGE
+    for frame in range(fs, fe + 1):
+        t = core_sky.time_at_frame(params.sky, frame, fs)
+        assert core_sky.sun_elevation(t, params.sky.latitude) > 0.0, frame
+    for frame in (fs, (fs + fe) // 2, fe):
+        scene.frame_set(frame)
+        assert sun.matrix_world.col[2][2] > 0.0 and sun.data.energy > 0.0, frame
+
+
+def test_moon_is_half_a_degree_across(clean_scene, tmp_path):
+    """At midnight a camera with a 2 degree view at the moon sees a disc 0.5 degrees across
+    (a quarter of the frame's width), not the 2 degrees it had."""
+    scene = clean_scene
+    island(scene, sky={"time_of_day": 0.0, "animate": False})
+    moon = collections.find_object(scene, "moon")
+    towards = Vector(moon.matrix_world.col[2][:3]).normalized()
+    cam = bpy.data.objects.new("moon cam", bpy.data.cameras.new("moon cam"))
+    scene.collection.objects.link(cam)
+    cam.data.sensor_fit = "HORIZONTAL"
+    cam.data.angle = math.radians(2.0)
+    cam.data.clip_end = 1.0e6
+    cam.location = (0.0, 0.0, 1000.0)
+    cam.rotation_euler = towards.to_track_quat("-Z", "Y").to_euler()
+    scene.camera = cam
+    for ob in scene.objects:
+        if ob.type == "MESH":
+            ob.hide_render = True
+    scene.render.resolution_x = scene.render.resolution_y = 64
+    px = _render(scene, tmp_path / "moon.exr")[..., :3].mean(axis=2)
+    bright = px > 0.5 * px.max()
+    # The disc's diameter from its area, in degrees (64 pixels = 2 degrees).
+    diameter = 2.0 * math.sqrt(bright.sum() / math.pi) * (2.0 / 64)
+    assert diameter == pytest.approx(0.5, rel=0.2), diameter
+    assert px.max() > 5.0 * np.median(px)  # a disc on the night sky

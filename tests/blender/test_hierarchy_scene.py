@@ -90,7 +90,8 @@ def test_gimbal_motion_is_the_core_channels(clean_scene):
     _, params = build(clean_scene)
     scene = clean_scene
     maps = generate_terrain(params.terrain)
-    nodes = gimbal.gimbal_nodes(params.hierarchy, staging.island_bounds(maps), maps)
+    site = tuple(bpy.data.objects["CI Gimbal"].location)
+    nodes = gimbal.gimbal_nodes(params.hierarchy, staging.island_bounds(maps), maps, site)
     axes = set()
     for frame in (5, 100):
         scene.frame_set(frame)

@@ -1,0 +1,151 @@
+"""The wind sea on the evaluated sea mesh: its spectrum, its height against the wind, and
+the water's depth (shelf and lagoon), after the Ocean modifiers and CI Sea Waves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from chance_island_addon import api  # noqa: E402
+from chance_island_addon.core import water as core_water  # noqa: E402
+from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.core.terrain import generate_terrain  # noqa: E402
+from chance_island_addon.scene import collections  # noqa: E402
+from chance_island_addon.scene import water as water_scene  # noqa: E402
+from chance_island_addon.ui import props  # noqa: E402
+
+PATCH = 400.0
+
+
+def island(scene, terrain=None, **water):
+    values = {"terrain": {"size": 64, "seed": 3, **(terrain or {})}, "water": water}
+    params = IslandParams.from_values(values)
+    props.write_params(scene, params)
+    api.generate_island(scene, params)
+    return params
+
+
+def sea_state(scene, frame):
+    """Evaluated sea vertices at ``frame``: positions and the CI attributes, by name."""
+    scene.frame_set(frame)
+    sea = collections.find_object(scene, "sea")
+    ev = sea.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    me = ev.to_mesh()
+    out = {}
+    for name in ("position", "ci_rest", "ci_depth", "ci_shelter", "ci_wave_gain", "ci_spacing"):
+        data = me.attributes[name].data
+        vector = name in ("position", "ci_rest")
+        a = np.empty(len(data) * (3 if vector else 1), np.float32)
+        data.foreach_get("vector" if vector else "value", a)
+        out[name] = a.reshape(-1, 3) if vector else a
+    ev.to_mesh_clear()
+    return out
+
+
+def patch_heights(scene, params, frame, centre, open_sea=True):
+    """Sea heights on a regular ``PATCH`` m square about ``centre`` (x, y), resampled from
+    the sea grid's vertices (a tensor grid: separable interpolation) at its spacing there."""
+    s = sea_state(scene, frame)
+    n = params.water.resolution
+    axis = water_scene.sea_axis(n, params.terrain.extent).astype(float)
+    z = s["position"][:, 2].reshape(n, n)  # [iy, ix]
+    inside = np.abs(axis - centre[0]) <= PATCH / 2
+    spacing = float(np.diff(axis[inside]).max())
+    m = int(PATCH / spacing)
+    gx = centre[0] + (np.arange(m) - m / 2) * (PATCH / m)
+    gy = centre[1] + (np.arange(m) - m / 2) * (PATCH / m)
+    rows = np.array([np.interp(gx, axis, z[i]) for i in range(n)])  # [iy, m]
+    grid = np.array([np.interp(gy, axis, rows[:, j]) for j in range(m)]).T  # [my, mx]
+    if open_sea:
+        # The patch must be open sea at full wave gain (else it measures the coast).
+        gain = s["ci_wave_gain"].reshape(n, n)
+        sel = np.ix_(np.abs(axis - centre[1]) <= PATCH / 2, inside)
+        assert gain[sel].min() > 0.9, gain[sel].min()
+    return grid
+
+
+def test_wind_sea_spectrum_is_spread_and_its_height_follows_the_wind(clean_scene):
+    """A 400 m patch of open sea at two frames: no spectral bin holds more than 3 % of the
+    height variance and 90 % of it needs at least 5 % of the bins (three sine trains:
+    15 % and 2 %); 4 sigma follows the wind's significant height. The seed's sine sea
+    alone (no wind) fails the spectrum check."""
+    scene = clean_scene
+    # A small map in a fine grid: the patch is open sea, 4+ vertices per wavelength.
+    terrain = {"extent": 500.0}
+    centre = (700.0, 0.0)
+    params = island(scene, terrain, resolution=512)
+    for frame in (1, 90):
+        peak, spread = core_water.spectral_concentration(
+            patch_heights(scene, params, frame, centre)
+        )
+        assert peak <= 0.03 and spread >= 0.05, (frame, peak, spread)
+    heights = []
+    water = scene.chance_island.water
+    for wind in (5.0, 8.0, 13.0):
+        water.wind_speed = wind  # live
+        z = patch_heights(scene, params, 1, centre)
+        hs = 4.0 * float(z.std())
+        want = core_water.significant_height(wind, water.fetch, water.spectrum)
+        assert hs == pytest.approx(want, rel=0.4), (wind, hs, want)
+        heights.append(hs)
+    assert heights[0] < heights[1] < heights[2]
+    # Broken: the seed's three sine trains at their old height, no wind sea.
+    water.wind_speed = 0.0
+    water.wave_height = 0.8
+    z = patch_heights(scene, params, 1, centre, open_sea=False)
+    peak, spread = core_water.spectral_concentration(z)
+    assert peak > 0.03 or spread < 0.05, (peak, spread)
+
+
+def _enclosed_water(h: np.ndarray) -> np.ndarray:
+    """Water cells not connected to the map's border through water (a lagoon)."""
+    water = h < 0.0
+    reach = np.zeros_like(water)
+    reach[0], reach[-1], reach[:, 0], reach[:, -1] = water[0], water[-1], water[:, 0], water[:, -1]
+    while True:
+        grown = reach.copy()
+        grown[1:] |= reach[:-1]
+        grown[:-1] |= reach[1:]
+        grown[:, 1:] |= reach[:, :-1]
+        grown[:, :-1] |= reach[:, 1:]
+        grown &= water
+        if np.array_equal(grown, reach):
+            return water & ~reach
+        reach = grown
+
+
+def test_waves_are_lower_over_the_shelf_and_calm_in_the_lagoon(clean_scene):
+    """Wave amplitude (RMS over four frames) on the shelf (2-10 m deep, not enclosed) is
+    under 0.8 of the deep water's (over 30 m), and under 0.1 of it in an atoll's lagoon
+    (water the land encloses), where the grid is fine enough for the waves (depths from
+    the heightmap, not from the sea's own attributes)."""
+    scene = clean_scene
+    params = island(scene, {"lagoon": 0.5})
+    h = generate_terrain(params.terrain).heights
+    frames = [sea_state(scene, f) for f in (1, 30, 60, 90)]
+    z = np.stack([f["position"][:, 2] for f in frames])
+    rms = np.sqrt((z**2).mean(axis=0))
+    s = frames[0]
+    lam = core_water.peak_wavelength(params.water.wind_speed, params.water.fetch)
+    fine = s["ci_spacing"] < lam / 5
+    # The water over each vertex from the heightmap itself (nearest cell; off the map:
+    # open sea), and the lagoon: water the land encloses.
+    n, extent = h.shape[0], params.terrain.extent
+    rest = s["ci_rest"]
+    ix = np.round((rest[:, 0] + extent / 2) / extent * (n - 1)).astype(int)
+    iy = np.round((rest[:, 1] + extent / 2) / extent * (n - 1)).astype(int)
+    on_map = (ix >= 0) & (ix < n) & (iy >= 0) & (iy < n)
+    depth = np.full(on_map.shape, np.inf)
+    depth[on_map] = -h[iy[on_map], ix[on_map]]
+    enclosed = np.zeros_like(on_map)
+    enclosed[on_map] = _enclosed_water(h)[iy[on_map], ix[on_map]]
+    lagoon = fine & enclosed & (depth > 0.3)
+    deep = fine & (depth > 30.0)
+    shelf = fine & (depth > 2.0) & (depth < 10.0) & ~enclosed
+    assert lagoon.sum() > 10 and deep.sum() > 100 and shelf.sum() > 50
+    deep_rms = rms[deep].mean()
+    assert deep_rms > 0.2  # the open sea moves
+    assert rms[shelf].mean() < 0.8 * deep_rms, (rms[shelf].mean(), deep_rms)
+    assert rms[lagoon].mean() < 0.1 * deep_rms, (rms[lagoon].mean(), deep_rms)

@@ -1,0 +1,143 @@
+"""The wind sea's numbers (core.water) and where the gimbal stands (core.gimbal)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from chance_island_addon.core import gimbal, staging, terrain
+from chance_island_addon.core import water as w
+
+
+def test_wave_height_and_length_grow_with_the_wind():
+    winds = [2.0, 5.0, 8.0, 12.0, 20.0]
+    for spectrum, *_ in w.SPECTRA:
+        hs = [w.significant_height(u, 100.0, spectrum) for u in winds]
+        lam = [w.peak_wavelength(u, 100.0, spectrum) for u in winds]
+        assert np.all(np.diff(hs) > 0) and np.all(np.diff(lam) > 0), spectrum
+    # Fully developed sea: Hs = 0.21 U^2 / g (8.6 m at 20 m/s), peak 0.877 g / U.
+    assert w.significant_height(20.0, 1.0, "PIERSON_MOSKOWITZ") == pytest.approx(8.563, rel=1e-3)
+    assert w.peak_wavelength(10.0, 1.0, "PIERSON_MOSKOWITZ") == pytest.approx(83.27, rel=1e-3)
+    # A short fetch gives a lower, shorter sea; a long one is capped by the developed sea.
+    assert w.significant_height(10.0, 10.0) < w.significant_height(10.0, 100.0)
+    assert w.significant_height(10.0, 1e6) == w.significant_height(10.0, 1.0, "PHILLIPS")
+    assert w.significant_height(0.0, 100.0) == 0.0
+    assert w.significant_height(8.0, 100.0) == pytest.approx(1.292, rel=1e-3)  # the default
+
+
+def test_ocean_tiles_do_not_share_a_short_period():
+    tiles = w.ocean_tiles(8.0, 100.0)
+    a, b = (t["spatial_size"] for t in tiles)
+    assert a != b and math.lcm(a, b) > 20 * max(a, b)
+    assert sum(t["share"] for t in tiles) == pytest.approx(1.0)
+    assert tiles[0]["turn"] != tiles[1]["turn"]
+
+
+def test_whitecaps_cover_what_the_wind_says():
+    assert w.whitecap_coverage(0.0, 1.0) == 0.0
+    assert w.whitecap_coverage(8.0, 1.0) < w.whitecap_coverage(15.0, 1.0) < 0.3
+    # Gaussian heights: the share above the threshold is the coverage.
+    rng = np.random.default_rng(1)
+    z = rng.normal(0.0, 0.5, 400_000)  # Hs = 2 m
+    for cov in (0.005, 0.04, 0.2):
+        thr, sharp = w.whitecap_threshold(cov, 2.0)
+        assert (z > thr).mean() == pytest.approx(cov, rel=0.05)
+        assert sharp == pytest.approx(4.0)
+    assert w.whitecap_threshold(0.0, 2.0)[0] > 1e5  # none
+
+
+def test_spectral_concentration_tells_sine_trains_from_a_wind_sea():
+    x = np.arange(64) * 6.0
+    xx, yy = np.meshgrid(x, x)
+    sines = sum(
+        s * np.sin(2 * np.pi / length * (np.cos(a) * xx + np.sin(a) * yy))
+        for a, length, s in ((0.3, 96.0, 0.6), (-0.6, 64.0, 0.3), (1.9, 48.0, 0.15))
+    )
+    peak, spread = w.spectral_concentration(sines)
+    assert peak > 0.1 and spread < 0.03
+    noise = np.random.default_rng(0).normal(size=(64, 64))
+    peak, spread = w.spectral_concentration(noise)
+    assert peak < 0.01 and spread > 0.5
+    assert w.spectral_concentration(np.zeros((8, 8))) == (1.0, 0.0)
+
+
+def _atoll(n=96, extent=960.0):
+    """A ring reef (awash, 0.5 m deep) round a 12 m deep lagoon, in a 40 m deep sea, and
+    a beach shelving into the open sea on one side."""
+    c = (np.arange(n) + 0.5) * extent / n - extent / 2
+    xx, yy = np.meshgrid(c, c)
+    r = np.hypot(xx, yy)
+    h = np.full((n, n), -40.0)
+    h[r < 300] = -0.5  # reef flat, 60 m wide
+    h[r < 240] = -12.0  # lagoon
+    beach = (xx > 330) & (np.abs(yy) < 60)
+    h[beach] = np.clip(-(xx[beach] - 420) * 0.2, -40.0, 3.0)
+    return h, extent
+
+
+def test_shelter_is_low_in_a_lagoon_and_high_on_the_open_sea_and_its_beaches():
+    h, extent = _atoll()
+    axis = np.linspace(-700.0, 700.0, 141).astype(np.float32)
+    info = w.sea_vertex_maps(h, extent, axis)
+    xx, yy = np.meshgrid(axis, axis)
+    r = np.hypot(xx, yy).ravel()
+    lagoon = r < 200
+    open_sea = (r > 360) & (r < 450) & (np.abs(yy.ravel()) > 120)
+    assert info["shelter"][lagoon].max() < 0.05
+    assert info["shelter"][open_sea].min() > 0.95
+    assert info["depth"][lagoon].mean() == pytest.approx(12.0, abs=0.5)
+    # The beach's shallows (0-2 m deep, facing the open sea) stay exposed: waves break there.
+    shallows = (info["depth"] > 0.2) & (info["depth"] < 2.0) & (xx.ravel() > 400)
+    assert shallows.any() and info["shelter"][shallows].mean() > 0.5
+    # Beyond the map: its border's depth and deeper, fully open.
+    outside = (np.abs(xx.ravel()) > 600) & (np.abs(yy.ravel()) > 120)
+    assert np.all(info["depth"][outside] >= 40.0 + 0.1 * (600 - 480) - 1e-3)
+    assert np.all(info["shelter"][outside] > 0.99)
+    assert info["spacing"].min() == pytest.approx(10.0, rel=1e-3)
+
+
+def test_project_puts_the_look_point_in_the_middle():
+    pos = np.array([0.0, -100.0, 0.0])
+    rot = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # looks along +Y
+    x, y, d = gimbal.project(np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 10.0]]), pos, rot, 1.0, 0.5)
+    assert x[0] == pytest.approx(0) and y[0] == pytest.approx(0) and d[0] == pytest.approx(100)
+    assert x[1] == pytest.approx(0.1 / math.tan(0.5)) and y[1] == pytest.approx(
+        0.1 / math.tan(0.25)
+    )
+
+
+def test_gimbal_site_is_on_the_land_in_front_of_the_skyline():
+    maps = terrain.generate_terrain(terrain.TerrainParams(size=64, seed=3))
+    b = staging.island_bounds(maps)
+    fov_x, fov_y = 0.95, 0.56
+    f = staging.frame_island(b, fov_x, fov_y, 15.0, 0.0)
+    p = gimbal.HierarchyParams()
+    reach = gimbal.gimbal_reach(gimbal.gimbal_nodes(p, b, maps))
+    site = gimbal.gimbal_site(maps, b, reach, f.position, f.rotation, fov_x, fov_y)
+    assert site is not None
+    cx, cy, _ = gimbal.project(np.array([site]), f.position, f.rotation, fov_x, fov_y)
+    assert -0.9 < cy[0] < 0.9 and abs(abs(cx[0]) - 1 / 3) < 0.25
+    # It stands on land (its footprint's highest ground under it) ...
+    n, cell = maps.heights.shape[0], maps.cell_size
+    ix = int(round((site[0] + maps.params.extent / 2) / cell))
+    iy = int(round((site[1] + maps.params.extent / 2) / cell))
+    assert maps.land[iy, ix] > 0.5 and site[2] >= maps.heights[iy, ix] + reach
+    # ... and the island rises behind its top: some land projects above the gimbal's top.
+    iy_l, ix_l = np.nonzero(maps.land > 0.5)
+    pts = np.stack(
+        [
+            ix_l * cell - maps.params.extent / 2,
+            iy_l * cell - maps.params.extent / 2,
+            maps.heights[iy_l, ix_l],
+        ],
+        -1,
+    )
+    lx, ly, _ = gimbal.project(pts, f.position, f.rotation, fov_x, fov_y)
+    column = np.abs(lx - cx[0]) < 0.02
+    assert ly[column].max() > cy[0]
+    # Keeping away from a point (the lighthouse) moves it.
+    other = gimbal.gimbal_site(maps, b, reach, f.position, f.rotation, fov_x, fov_y, site[:2])
+    assert other is None or math.dist(other[:2], site[:2]) > 2 * reach
+    assert n == 64
