@@ -75,7 +75,18 @@ def build_lighting(scene: bpy.types.Scene, params: LightingParams, maps: Terrain
         if ob is None:
             continue
         attach(ob, group, sun, point, spot)
+    # Plants and rocks: instances of the scatter prototypes, lit per pixel (their
+    # materials read the prototype's properties; see CI Shading Models' Per Vertex).
+    for ob in _prototypes(scene):
+        attach(ob, group, sun, point, spot, per_vertex=False)
     apply_lighting(scene, params)
+
+
+def _prototypes(scene: bpy.types.Scene) -> list[bpy.types.Object]:
+    from .scatter import PROTO_ROLES
+
+    found = (collections.find_object(scene, role) for role in PROTO_ROLES.values())
+    return [ob for ob in found if ob is not None]
 
 
 def _ident(group: bpy.types.NodeTree, name: str) -> str:
@@ -88,8 +99,13 @@ def attach(
     sun: bpy.types.Object | None,
     point: bpy.types.Object | None,
     spot: bpy.types.Object | None,
-) -> bpy.types.NodesModifier:
+    per_vertex: bool = True,
+) -> bpy.types.NodesModifier | None:
     """Give ``ob`` the lighting modifier (last in its stack), wired to the three lights.
+
+    With ``per_vertex`` False (an instanced prototype: a per-vertex pass would light it
+    in its own space, not where each instance stands) only the per-pixel properties
+    below are written, and None is returned.
 
     The Gouraud modifier reads the light objects with Object Info; the light colours
     (``colour * strength * light_scale``) and the spot cone reach it through
@@ -100,9 +116,13 @@ def attach(
     day-night cycle drives the sun) updates both models without Python.
     """
     mod = ob.modifiers.get(MODIFIER)
-    if mod is None:
-        mod = ob.modifiers.new(MODIFIER, "NODES")
-    mod.node_group = group
+    if per_vertex:
+        if mod is None:
+            mod = ob.modifiers.new(MODIFIER, "NODES")
+        mod.node_group = group
+    elif mod is not None:
+        ob.modifiers.remove(mod)
+        mod = None
     lights = (
         ("Sun", "sun", sun, "SUN"),
         ("Point", "pt", point, "POINT"),
@@ -114,9 +134,11 @@ def attach(
         if prop not in ob or len(ob[prop]) != 4:
             ob[prop] = (0.0, 0.0, 1.0, 0.0)
     for name, short, light, kind in lights:
-        compat.set_modifier_input(mod, _ident(group, name), light)
-        colour = _ident(group, f"{name} Colour")
-        for path in (compat.modifier_input_path(mod, colour), f'["ci_{short}_c"]'):
+        paths = [f'["ci_{short}_c"]']
+        if mod is not None:
+            compat.set_modifier_input(mod, _ident(group, name), light)
+            paths.append(compat.modifier_input_path(mod, _ident(group, f"{name} Colour")))
+        for path in paths:
             for i in range(3):
                 if light is None:
                     continue
@@ -144,16 +166,17 @@ def attach(
                 ob, f'["{prop}"]', i, expression, [("m", light, f"matrix_world[{column}][{i}]")]
             )
     if spot is not None:
-        cone = compat.modifier_input_path(mod, _ident(group, "Spot Cone"))
         size = [("s", spot.data, "spot_size")]
         width = [("s", spot.data, "spot_size"), ("b", spot.data, "spot_blend")]
         # Cone terms: the modifier's Spot Cone (x, y), the shader's ci_pt_c.w, ci_sp_p.w.
-        for path, index, expression, variables in (
-            (cone, 0, "cos(s/2)", size),
-            (cone, 1, "(1-cos(s/2))*b", width),
+        cones = [
             ('["ci_pt_c"]', 3, "cos(s/2)", size),
             ('["ci_sp_p"]', 3, "(1-cos(s/2))*b", width),
-        ):
+        ]
+        if mod is not None:
+            cone = compat.modifier_input_path(mod, _ident(group, "Spot Cone"))
+            cones += [(cone, 0, "cos(s/2)", size), (cone, 1, "(1-cos(s/2))*b", width)]
+        for path, index, expression, variables in cones:
             set_driver(ob, path, index, expression, variables)
     return mod
 
@@ -163,10 +186,11 @@ def set_phong_constants(
 ) -> None:
     """The material terms of the Phong/Gouraud equations for one object (live)."""
     mod = ob.modifiers.get(MODIFIER)
-    if mod is None or mod.node_group is None:
-        return
     value = (float(ambient), float(specular), float(shininess))
-    compat.set_modifier_input(mod, _ident(mod.node_group, "Phong"), value)
+    if mod is not None and mod.node_group is not None:
+        compat.set_modifier_input(mod, _ident(mod.node_group, "Phong"), value)
+    if "ci_sun_l" not in ob:
+        return
     # The shader reads them from the 4th components (see attach()).
     for prop, v in zip(("ci_sun_l", "ci_sun_c", "ci_pt_p"), value, strict=True):
         arr = list(ob[prop])
@@ -221,6 +245,9 @@ def apply_lighting(scene: bpy.types.Scene, params: LightingParams) -> None:
                 params.specular if spec is None else spec,
                 params.shininess * shine,
             )
+    for ob in _prototypes(scene):
+        # Leaves and bark: dull, a faint sheen (the seed's specular, a tenth).
+        set_phong_constants(ob, params.ambient, 0.1 * params.specular, params.shininess)
     set_shading_model(scene, params.shading_model)
     terrain = collections.find_object(scene, "terrain")
     mat = terrain.active_material if terrain is not None else None

@@ -119,7 +119,8 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
 
 
 def apply_weather(scene: bpy.types.Scene, weather: Weather) -> None:
-    """Set the weather (live): the world's overcast amount and the terrain's wetness.
+    """Set the weather (live): the world's overcast amount, the terrain's wetness and
+    the rain on the sea.
 
     The sun's energy driver reads the overcast amount, so the sun dims with it (also in a
     saved .blend, with no Python); the world greys its sky and hides the stars and moon.
@@ -142,6 +143,13 @@ def apply_weather(scene: bpy.types.Scene, weather: Weather) -> None:
     mat = terrain.active_material if terrain is not None else None
     if mat is not None and mat.node_tree is not None and "wetness" in mat.node_tree.nodes:
         mat.node_tree.nodes["wetness"].outputs[0].default_value = weather.wetness
+        mat.node_tree.update_tag()
+    # Rain on the sea: drops pit the surface (rougher, a blurred sky in it) and the
+    # water under a dark sky reads darker (the CI Water material's "wet" value).
+    sea = collections.find_object(scene, "sea")
+    mat = sea.active_material if sea is not None else None
+    if mat is not None and mat.node_tree is not None and "wet" in mat.node_tree.nodes:
+        mat.node_tree.nodes["wet"].outputs[0].default_value = weather.overcast
         mat.node_tree.update_tag()
 
 

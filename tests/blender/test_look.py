@@ -588,3 +588,53 @@ def test_cli_look_flags():
     params = cli.island_params(args)
     assert params.sky.time_of_day == 7.5 and params.sky.day_length == 120
     assert params.lighting.shading_model == "GOURAUD"
+
+
+def test_phong_and_gouraud_change_the_default_scene(clean_scene, tmp_path):
+    """The default scene (seed 4, 64², 10 h) at 128x72: switching Phong <-> Gouraud
+    changes at least 5 % of the pixels (sea, land and plants are all lit by the chosen
+    model), and under either the sea reflects the sky (it is brighter towards the
+    horizon, where Fresnel grows, not one flat navy)."""
+    island(
+        clean_scene,
+        terrain={"seed": 4},
+        sky={"time_of_day": 10.0, "animate": False},
+    )
+    clean_scene.render.resolution_x, clean_scene.render.resolution_y = 128, 72
+    lit = clean_scene.chance_island.lighting
+    out = {}
+    for model in ("PHONG", "GOURAUD"):
+        lit.shading_model = model
+        out[model] = render(clean_scene, tmp_path / f"{model}.png", samples=16)[::-1, :, :3]
+    diff = np.abs(out["PHONG"] - out["GOURAUD"]).max(axis=2)
+    changed = float((diff > 4.0 / 255.0).mean())
+    assert changed >= 0.05, changed
+    # The sea's rows: the bottom quarter (near sea) against the rows just under the
+    # horizon (far sea, grazing view): the far sea reflects more sky.
+    sea = collections.find_object(clean_scene, "sea")
+    assert sea is not None
+    for model, px in out.items():
+        lum = px.mean(axis=2)
+        near = np.median(lum[-8:])
+        h = int(round(0.3 * lum.shape[0]))  # the default camera's horizon (sky = 0.3)
+        far = np.median(lum[h + 2 : h + 6])
+        assert far > 1.3 * near, (model, far, near)
+
+
+def test_rain_darkens_and_roughens_the_sea(clean_scene, tmp_path):
+    """At 11 h, 160x90, the rainy frame is clearly darker than the dry one (it was 0.86x
+    with the rain's sky and land alone), most of all on the sea, whose glints blur."""
+    island(clean_scene, sky={"time_of_day": 11.0, "animate": False})
+    api.apply_look(clean_scene)  # as render.py: pixels as a viewer sees them
+    clean_scene.render.resolution_x, clean_scene.render.resolution_y = 160, 90
+    dry = render(clean_scene, tmp_path / "dry.png", samples=4)[::-1, :, :3]
+    clean_scene.chance_island.rain.enabled = True  # live
+    wet = render(clean_scene, tmp_path / "wet.png", samples=4)[::-1, :, :3]
+    luma = np.array([0.2126, 0.7152, 0.0722])
+    ratio = (wet @ luma).mean() / (dry @ luma).mean()
+    assert ratio < 0.75, ratio
+    sea = slice(int(0.75 * wet.shape[0]), None)  # the near sea, below the island
+    sea_ratio = (wet[sea] @ luma).mean() / (dry[sea] @ luma).mean()
+    assert sea_ratio < 0.7, sea_ratio
+    mat = collections.find_object(clean_scene, "sea").active_material
+    assert mat.node_tree.nodes["wet"].outputs[0].default_value > 0.5
