@@ -2,7 +2,8 @@
 
 Usage::
 
-    .venv/bin/python scripts/bench.py [--json] [--quick] [--only scatter|process]
+    .venv/bin/python scripts/bench.py [--json] [--quick] [--only scatter|process|sea]
+        [--base PATH]
 
 Absolute times on shared machines vary by ±20 %: compare the ratios.
 """
@@ -458,6 +459,213 @@ def _bench_still_culling_and_engine(quick: bool) -> list[dict]:
     return rows
 
 
+_BUILD_RENDER_SCRIPT = """
+import json, sys, time
+sys.path.insert(0, {root!r})
+import bpy
+import chance_island_addon
+from chance_island_addon import api
+from chance_island_addon.core.island import IslandParams
+from chance_island_addon.scene.render_engine import apply_render
+chance_island_addon.register()
+bpy.ops.wm.read_homefile(use_empty=True)
+scene = bpy.context.scene
+params = IslandParams.from_values({{}})
+t0 = time.perf_counter()
+api.generate_island(scene, params)
+build = time.perf_counter() - t0
+api.apply_look(scene)
+apply_render(scene, params.render)
+scene.render.resolution_x, scene.render.resolution_y = {w}, {h}
+scene.render.resolution_percentage = 100
+scene.cycles.samples = {samples}
+scene.eevee.taa_render_samples = {samples}
+t0 = time.perf_counter()
+bpy.ops.render.render(write_still=False)
+print("CI_BENCH " + json.dumps({{"build": build, "render": time.perf_counter() - t0}}))
+"""
+
+
+def _build_and_render(root: str, quick: bool) -> dict:
+    """Scene build and default render (engine auto) of the add-on in ``root``, in a fresh
+    process (its own imports, node cache as the user has it)."""
+    w, h, samples = (160, 90, 4) if quick else (960, 540, 16)
+    script = _BUILD_RENDER_SCRIPT.format(root=root, w=w, h=h, samples=samples)
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True
+    ).stdout
+    line = next(x for x in out.splitlines() if x.startswith("CI_BENCH "))
+    return {**json.loads(line.split(" ", 1)[1]), "w": w, "h": h, "samples": samples}
+
+
+def bench_build_and_render(base: str | None, quick: bool, rounds: int = 2) -> list[dict]:
+    """Scene build and default render rows beside the same rows of another checkout
+    (``base``: e.g. the commit before a change), interleaved, best of ``rounds``."""
+    roots = {"this tree": ROOT, **({"base": base} if base else {})}
+    runs = {k: [] for k in roots}
+    for _ in range(rounds):
+        for label, root in roots.items():
+            runs[label].append(_build_and_render(root, quick))
+    best = {k: {m: min(r[m] for r in v) for m in ("build", "render")} for k, v in runs.items()}
+    r0 = runs["this tree"][0]
+    rows = []
+    for metric, work in (("build", "scene build (process)"), ("render", "default render")):
+        row = {
+            "work": work,
+            "size": 256,
+            "seconds": best["this tree"][metric],
+            "note": f"{r0['w']}x{r0['h']}, {r0['samples']} samples, engine auto"
+            if metric == "render"
+            else "generate_island at the defaults in a fresh process",
+        }
+        if base:
+            row["reference"] = f"base {os.path.basename(base.rstrip('/'))}"
+            row["reference_seconds"] = best["base"][metric]
+            ratio = row["seconds"] / row["reference_seconds"]
+            row["note"] += f"; {ratio:.2f}x the base ({row['reference_seconds']:.2f} s)"
+        rows.append(row)
+    return rows
+
+
+def _sines_group(n_waves: int, seed: int = 0):
+    """A geometry-nodes sea of ``n_waves`` sine trains drawn from a JSONSWAP-like
+    spread (the geometry-nodes equivalent of a spectral sea, for the cost comparison)."""
+    import bpy
+
+    rng = np.random.default_rng(seed)
+    g = bpy.data.node_groups.new("bench sines", "GeometryNodeTree")
+    g.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    g.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    nodes, links = g.nodes, g.links
+    gi, go = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    pos, xyz = nodes.new("GeometryNodeInputPosition"), nodes.new("ShaderNodeSeparateXYZ")
+    time_n = nodes.new("GeometryNodeInputSceneTime")
+    links.new(pos.outputs[0], xyz.inputs[0])
+    total = None
+    lam_p = 52.0
+    for _ in range(n_waves):
+        lam = lam_p * float(np.exp(rng.normal(0.0, 0.5)))
+        ang = float(rng.normal(0.0, 0.6))
+        k = 2 * np.pi / lam
+        amp = 0.3 * (lam / lam_p) ** 1.5 / np.sqrt(n_waves)
+        mx = nodes.new("ShaderNodeMath")
+        mx.operation = "MULTIPLY"
+        mx.inputs[1].default_value = k * np.cos(ang)
+        links.new(xyz.outputs[0], mx.inputs[0])
+        mxy = nodes.new("ShaderNodeMath")
+        mxy.operation = "MULTIPLY_ADD"
+        mxy.inputs[1].default_value = k * np.sin(ang)
+        links.new(xyz.outputs[1], mxy.inputs[0])
+        links.new(mx.outputs[0], mxy.inputs[2])
+        mt = nodes.new("ShaderNodeMath")
+        mt.operation = "MULTIPLY_ADD"
+        mt.inputs[1].default_value = -float(np.sqrt(9.81 * k))
+        links.new(time_n.outputs["Seconds"], mt.inputs[0])
+        links.new(mxy.outputs[0], mt.inputs[2])
+        sn = nodes.new("ShaderNodeMath")
+        sn.operation = "SINE"
+        links.new(mt.outputs[0], sn.inputs[0])
+        ma = nodes.new("ShaderNodeMath")
+        ma.operation = "MULTIPLY"
+        ma.inputs[1].default_value = float(amp)
+        links.new(sn.outputs[0], ma.inputs[0])
+        if total is None:
+            total = ma
+        else:
+            add = nodes.new("ShaderNodeMath")
+            add.operation = "ADD"
+            links.new(total.outputs[0], add.inputs[0])
+            links.new(ma.outputs[0], add.inputs[1])
+            total = add
+    comb = nodes.new("ShaderNodeCombineXYZ")
+    links.new(total.outputs[0], comb.inputs["Z"])
+    setp = nodes.new("GeometryNodeSetPosition")
+    links.new(gi.outputs[0], setp.inputs["Geometry"])
+    links.new(comb.outputs[0], setp.inputs["Offset"])
+    links.new(setp.outputs[0], go.inputs[0])
+    return g
+
+
+def bench_sea_models(quick: bool) -> list[dict]:
+    """The sea's wave model per frame on the default sea grid: the two Ocean modifiers
+    (with CI Sea Waves) against geometry-nodes sums of sine trains of the same grid, and
+    each one's spectrum on a 400 m patch (strongest bin, share of bins for 90 %)."""
+    import bpy
+
+    import chance_island_addon
+    from chance_island_addon import api
+    from chance_island_addon.core import water as core_water
+    from chance_island_addon.core.island import IslandParams
+    from chance_island_addon.scene import collections
+    from chance_island_addon.scene import water as water_scene
+
+    if not hasattr(bpy.types.Scene, "chance_island"):
+        chance_island_addon.register()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    params = IslandParams.from_values({"terrain": {"extent": 500.0}})
+    api.generate_island(scene, params)
+    sea = collections.find_object(scene, "sea")
+    n = params.water.resolution
+    axis = water_scene.sea_axis(n, params.terrain.extent).astype(float)
+    patch = np.abs(axis - 700.0) <= 200.0
+    rows_y = np.abs(axis) <= 200.0
+
+    def per_frame(frames) -> tuple[float, tuple[float, float]]:
+        t = []
+        z = None
+        for f in frames:
+            t0 = time.perf_counter()
+            scene.frame_set(f)
+            ev = sea.evaluated_get(bpy.context.evaluated_depsgraph_get())
+            co = np.empty(len(ev.data.vertices) * 3, np.float32)
+            ev.data.attributes["position"].data.foreach_get("vector", co)
+            t.append(time.perf_counter() - t0)
+            z = co.reshape(n, n, 3)[..., 2]
+        # The patch on the grid's own (nearly even) vertices there.
+        return float(np.median(t)), core_water.spectral_concentration(z[np.ix_(rows_y, patch)])
+
+    frames = list(range(2, 6 if quick else 12))
+    # Only the sea changes between frames here: the rest of the scene is still.
+    for ob in scene.objects:
+        if ob is not sea and ob.animation_data is not None:
+            ob.animation_data_clear()
+    ocean_t, ocean_spec = per_frame(frames)
+    saved = [(m.name, m.show_viewport) for m in sea.modifiers]
+    for m in sea.modifiers:
+        m.show_viewport = False
+    rows = []
+    for waves in (3, 64) if quick else (3, 64, 256):
+        group = _sines_group(waves)
+        mod = sea.modifiers.new("bench sines", "NODES")
+        mod.node_group = group
+        t, spec = per_frame(frames)
+        sea.modifiers.remove(mod)
+        bpy.data.node_groups.remove(group)
+        rows.append(
+            {
+                "work": f"sea: {waves} GN sines",
+                "size": n,
+                "seconds": t,
+                "note": f"per frame; spectrum: strongest bin {spec[0]:.3f}, 90 % in "
+                f"{spec[1]:.1%} of bins",
+            }
+        )
+    for name, shown in saved:
+        sea.modifiers[name].show_viewport = shown
+    rows.insert(
+        0,
+        {
+            "work": "sea: 2 Ocean + CI Sea Waves",
+            "size": n,
+            "seconds": ocean_t,
+            "note": f"per frame; spectrum: strongest bin {ocean_spec[0]:.3f}, 90 % in "
+            f"{ocean_spec[1]:.1%} of bins",
+        },
+    )
+    return rows
+
+
 TARGETS = {
     ("heightmap", 1024): 0.5,
     ("heightmap", 4096): 8.0,
@@ -474,9 +682,16 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
     parser.add_argument(
         "--only",
-        choices=("scatter", "process"),
+        choices=("scatter", "process", "sea"),
         help="only these rows: scatter = scene build, scatter build, culled/unculled render; "
-        "process = the whole 1024² island process against the grid process",
+        "process = the whole 1024² island process against the grid process; sea = the sea's "
+        "wave models per frame, scene build and default render (beside --base)",
+    )
+    parser.add_argument(
+        "--base",
+        metavar="PATH",
+        help="with --only sea: another checkout of the add-on (e.g. `git archive` of the "
+        "commit before a change) whose scene build and default render run beside ours",
     )
     args = parser.parse_args(argv)
     hm_sizes = [256, 512] if args.quick else [256, 512, 1024, 2048, 4096]
@@ -486,6 +701,8 @@ def main(argv: list[str]) -> int:
         rows = [bench_scene(), bench_scatter(), *bench_culling(args.quick)]
     elif args.only == "process":
         rows = bench_island_process(args.quick)
+    elif args.only == "sea":
+        rows = [*bench_sea_models(args.quick), *bench_build_and_render(args.base, args.quick)]
     else:
         rows = bench_heightmap(hm_sizes)
         peak_size = 512 if args.quick else 4096

@@ -70,6 +70,8 @@ the height variance, random seed). 7 / 4.3 is far from any small ratio, so the t
 common period is dozens of tiles."""
 REEF_PASS = 2.0
 """Water shallower than this (m) breaks the waves: what lies behind it is sheltered."""
+EDGE_TAPER = 0.3
+"""Outer share of the sea grid's half-width over which every wave fades out."""
 OFF_MAP_SLOPE = 0.1
 """Fall of the sea floor beyond the map's border (m per m out)."""
 SURF_RUN = 40.0
@@ -507,8 +509,9 @@ def sea_vertex_maps(
         beyond the map the depth of its border, deepening by :data:`OFF_MAP_SLOPE`),
         ``shelter`` (1 on the open sea, 0 in a lagoon or behind a reef, smooth across
         a few tens of metres), ``shore`` (m to the waterline, for the breaking lines)
-        and ``spacing`` (m between the vertex and its neighbours: the shortest wave
-        the grid carries well is about four).
+        and ``spacing`` (m between the vertex and its neighbours, the shortest wave the
+        grid carries well is about four; over the outer :data:`EDGE_TAPER` of the grid
+        divided by the distance left to its border, so all waves fade out there).
     """
     n = heights.shape[0]
     step = max(1, int(math.ceil(n / coarse)))
@@ -542,9 +545,9 @@ def sea_vertex_maps(
     beyond = np.maximum(np.maximum(-f, f - (m - 1)), 0.0) * cell
 
     def sample(a: np.ndarray) -> np.ndarray:
-        top = a[i0][:, i0] * (1 - t)[None, :] + a[i0][:, i0 + 1] * t[None, :]
-        bot = a[i0 + 1][:, i0] * (1 - t)[None, :] + a[i0 + 1][:, i0 + 1] * t[None, :]
-        return top * (1 - t)[:, None] + bot * t[:, None]
+        # Separable: along x for every coarse row, then along y.
+        rows = a[:, i0] * (1 - t)[None, :] + a[:, i0 + 1] * t[None, :]
+        return rows[i0] * (1 - t)[:, None] + rows[i0 + 1] * t[:, None]
 
     out_of_map = np.hypot(beyond[:, None], beyond[None, :])
     out = {
@@ -554,6 +557,11 @@ def sea_vertex_maps(
         "shore": sample(shore_c) + out_of_map,
     }
     d = np.gradient(np.asarray(axis, np.float64))
+    # Towards the grid's border the spacing counts as growing without bound (over its
+    # outer EDGE_TAPER), so long waves fade out too before the flat far sea.
+    reach = np.abs(np.asarray(axis, np.float64))
+    taper = np.clip((reach.max() - reach) / (EDGE_TAPER * reach.max()), 1e-3, 1.0)
+    d = d / taper
     out["spacing"] = np.maximum(d[:, None], d[None, :])
     return {k: v.astype(np.float32).ravel() for k, v in out.items()}
 

@@ -147,7 +147,7 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
         bounds = staging.island_bounds(maps)
         sphere = _unit_sphere()
         metal = material("metal")
-        _build_gimbal(scene, p, bounds, maps, sphere, metal, built)
+        _build_gimbal(scene, params, bounds, maps, sphere, metal, built)
         if p.orbit_light:
             _build_orbit_light(scene, p, bounds, sphere, built)
         if p.lighthouse:
@@ -156,42 +156,48 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
     sky.apply_lamp_drivers(scene, params.sky)
 
 
-def _camera_view(scene: bpy.types.Scene):
-    """The island camera's position, rotation and fields of view, or None."""
+def _still_view(scene: bpy.types.Scene, camera_params: staging.CameraParams, bounds):
+    """The default shot's position, rotation and fields of view: the island camera's
+    framing at the first frame (for a coast flight too: the gimbal keeps the place
+    composed for the still shot), or None without an island camera."""
     cam = collections.find_object(scene, "camera")
     if cam is None:
         return None
-    # A camera placed in this build has a stale matrix_world until the layer is evaluated.
-    scene.view_layers[0].update()
-    m = cam.matrix_world
-    rot = np.array([[m[i][j] for j in range(3)] for i in range(3)])
-    rot /= np.linalg.norm(rot, axis=0)
     fov_x, fov_y = camera.fields_of_view(scene, cam.data)
-    return np.array(m.translation), rot, fov_x, fov_y
+    p = camera_params
+    framing = staging.frame_island(
+        bounds, fov_x, fov_y, p.elevation, p.azimuth, sky=p.sky, orbit=p.move == "orbit"
+    )
+    return np.asarray(framing.position), np.asarray(framing.rotation), fov_x, fov_y
 
 
 def site_of_gimbal(
     scene: bpy.types.Scene,
-    p: gimbal.HierarchyParams,
+    params: IslandParams,
     bounds: staging.IslandBounds,
     maps: TerrainMaps,
 ) -> tuple[float, float, float] | None:
-    """Where the gimbal's root stands: :func:`..core.gimbal.gimbal_site` for the island
-    camera's shot (at the current frame), away from the lighthouse; None keeps it over
-    the mountains (no camera, or no land cell in front of the skyline)."""
-    view = _camera_view(scene)
+    """Where the gimbal's root stands: :func:`..core.gimbal.gimbal_site` for the still
+    shot of the island camera, away from the lighthouse; None keeps it over the
+    mountains (no camera, or no land cell in front of the skyline)."""
+    view = _still_view(scene, params.camera, bounds)
     if view is None:
         return None
     pos, rot, fov_x, fov_y = view
+    p = params.hierarchy
     reach = gimbal.gimbal_reach(gimbal.gimbal_nodes(p, bounds, maps))
-    foot, _ = gimbal.lighthouse_site(maps, bounds, pos)
-    avoid = foot[:2] if p.lighthouse else None
+    avoid = None
+    if p.lighthouse:
+        cam = collections.find_object(scene, "camera")
+        scene.view_layers[0].update()  # the lighthouse faces the camera where it is now
+        avoid = gimbal.lighthouse_site(maps, bounds, np.array(cam.matrix_world.translation))[0]
     return gimbal.gimbal_site(maps, bounds, reach, pos, rot, fov_x, fov_y, avoid)
 
 
-def _build_gimbal(scene, p, bounds, maps, sphere, metal, built) -> None:
+def _build_gimbal(scene, params, bounds, maps, sphere, metal, built) -> None:
+    p = params.hierarchy
     objects: dict[str, bpy.types.Object] = {}
-    nodes = gimbal.gimbal_nodes(p, bounds, maps, site_of_gimbal(scene, p, bounds, maps))
+    nodes = gimbal.gimbal_nodes(p, bounds, maps, site_of_gimbal(scene, params, bounds, maps))
     # Where the turning, pulsing gimbal can be over the loop (still-camera culling).
     centre, reach = nodes[0].location, gimbal.gimbal_reach(nodes)
     for node in nodes:

@@ -60,7 +60,8 @@ def _sea_mesh(resolution: int, maps: TerrainMaps) -> bpy.types.Mesh:
     extent = maps.params.extent
     name = f"{PREFIX}Sea"
     me = bpy.data.meshes.get(name)
-    key = f"{resolution} {extent} {zlib.crc32(np.ascontiguousarray(maps.heights).tobytes())}"
+    crc = zlib.crc32(np.ascontiguousarray(maps.heights).tobytes())
+    key = f"2 {resolution} {extent} {crc}"  # 2: the wave attributes of the wind sea
     if me is not None and me.get("ci_sea") == key:
         return me
     new = terrain_mesh.build_grid_mesh(f"{name} new", resolution)
@@ -205,8 +206,8 @@ def _drive_time(scene: bpy.types.Scene, ob: bpy.types.Object, name: str) -> None
         fc.modifiers.remove(m)
 
 
-_SCALES: dict[tuple, float] = {}
-"""Measured height of an Ocean tile at ``wave_scale`` 1, by its settings (see _ocean_scale)."""
+_SCALES: dict[tuple, list[float]] = {}
+"""Measured heights of the Ocean tiles at ``wave_scale`` 1, by their settings."""
 
 
 def _configure(ocean: bpy.types.Modifier, tile: dict, params: WaterParams, seed: int) -> None:
@@ -225,56 +226,57 @@ def _configure(ocean: bpy.types.Modifier, tile: dict, params: WaterParams, seed:
     ocean.resolution = ocean.viewport_resolution = 9
 
 
-def _ocean_scale(tile: dict, params: WaterParams, seed: int) -> float:
-    """Standard deviation (m) of one ocean tile's heights at ``wave_scale`` 1.
+def _ocean_scales(tiles: list[dict], params: WaterParams, seeds: list[int]) -> list[float]:
+    """Standard deviation (m) of each ocean tile's heights at ``wave_scale`` 1.
 
     Blender's Ocean amplitude is in its own units: a probe grid over exactly one tile
-    in a scratch scene measures it, so the sea's height can follow
+    per tile, in one scratch scene, measures it, so the sea's height can follow
     :func:`..core.water.significant_height`. Cached by the settings.
     """
     key = (
         params.spectrum,
         round(params.wind_speed, 4),
         round(params.fetch, 4),
-        tile["spatial_size"],
-        round(tile["wave_scale_min"], 4),
         round(params.choppiness, 4),
-        seed,
+        tuple((t["spatial_size"], round(t["wave_scale_min"], 4)) for t in tiles),
+        tuple(seeds),
     )
     if key in _SCALES:
         return _SCALES[key]
     n = 48
     probe = bpy.data.scenes.new(f"{PREFIX}ocean probe")
-    me = terrain_mesh.build_grid_mesh(f"{PREFIX}ocean probe", n)
-    axis = (np.arange(n) * (tile["spatial_size"] / n)).astype(np.float32)
-    xx, yy = np.meshgrid(axis, axis)
-    co = np.stack([xx, yy, np.zeros_like(xx)], axis=-1)
-    me.attributes["position"].data.foreach_set("vector", co.ravel())
-    ob = bpy.data.objects.new(f"{PREFIX}ocean probe", me)
-    probe.collection.objects.link(ob)
+    made = []
     try:
-        ocean = ob.modifiers.new("probe", "OCEAN")
-        ocean.geometry_mode = "DISPLACE"
-        _configure(ocean, tile, params, seed)
-        ocean.choppiness = 0.0
-        z = []
+        for tile, seed in zip(tiles, seeds, strict=True):
+            me = terrain_mesh.build_grid_mesh(f"{PREFIX}ocean probe", n)
+            axis = (np.arange(n) * (tile["spatial_size"] / n)).astype(np.float32)
+            xx, yy = np.meshgrid(axis, axis)
+            co = np.stack([xx, yy, np.zeros_like(xx)], axis=-1)
+            me.attributes["position"].data.foreach_set("vector", co.ravel())
+            ob = bpy.data.objects.new(f"{PREFIX}ocean probe", me)
+            made.append((ob, me))
+            probe.collection.objects.link(ob)
+            ocean = ob.modifiers.new("probe", "OCEAN")
+            ocean.geometry_mode = "DISPLACE"
+            _configure(ocean, tile, params, seed)
+            ocean.choppiness = 0.0
+            ocean.time = 0.0
         layer = probe.view_layers[0]
-        for t in (0.0, 7.3):
-            ocean.time = t
-            # A scratch scene's layer has a depsgraph once updated (only this probe in it).
-            layer.update()
-            depsgraph = layer.depsgraph
-            ev = ob.evaluated_get(depsgraph)
+        # A scratch scene's layer has a depsgraph once updated (only the probes in it).
+        layer.update()
+        values = []
+        for ob, _ in made:
+            ev = ob.evaluated_get(layer.depsgraph)
             pos = np.empty(n * n * 3, np.float32)
             ev.data.attributes["position"].data.foreach_get("vector", pos)
-            z.append(pos[2::3])
-        value = float(np.std(np.concatenate(z)))
+            values.append(float(np.std(pos[2::3])))
     finally:
-        bpy.data.objects.remove(ob)
-        bpy.data.meshes.remove(me)
+        for ob, me in made:
+            bpy.data.objects.remove(ob)
+            bpy.data.meshes.remove(me)
         bpy.data.scenes.remove(probe)
-    _SCALES[key] = value
-    return value
+    _SCALES[key] = values
+    return values
 
 
 def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
@@ -289,7 +291,9 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
     cap = core_water.whitecap_threshold(
         core_water.whitecap_coverage(params.wind_speed, params.whitecaps), hs
     )
-    for i, (name, tile) in enumerate(zip(OCEANS, tiles, strict=True)):
+    seeds = [seed * 2 + i for i in range(len(OCEANS))]
+    sigmas = _ocean_scales(tiles, params, seeds) if hs > 0.0 else [1.0] * len(OCEANS)
+    for name, tile, tile_seed, sigma in zip(OCEANS, tiles, seeds, sigmas, strict=True):
         ocean = ob.modifiers.get(name)
         if ocean is None:
             continue
@@ -297,9 +301,8 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         ocean.show_viewport = ocean.show_render = on
         if not on:
             continue
-        _configure(ocean, tile, params, seed * 2 + i)
+        _configure(ocean, tile, params, tile_seed)
         # Each tile carries its share of the variance of the wanted sea (Hs = 4 sigma).
-        sigma = _ocean_scale(tile, params, seed * 2 + i)
         ocean.wave_scale = (hs / 4.0) * math.sqrt(tile["share"]) / max(sigma, 1e-6)
     mod = ob.modifiers.get(MODIFIER)
     if mod is not None and mod.node_group is not None:

@@ -96,6 +96,9 @@ def test_shelter_is_low_in_a_lagoon_and_high_on_the_open_sea_and_its_beaches():
     assert np.all(info["depth"][outside] >= 40.0 + 0.1 * (600 - 480) - 1e-3)
     assert np.all(info["shelter"][outside] > 0.99)
     assert info["spacing"].min() == pytest.approx(10.0, rel=1e-3)
+    # Towards the grid's border every wave fades: the spacing there grows without bound.
+    side = info["spacing"].reshape(141, 141)[70]
+    assert side[70] == pytest.approx(10.0) and side[0] > 100 * side[70]
 
 
 def test_project_puts_the_look_point_in_the_middle():
