@@ -373,8 +373,10 @@ def gimbal_site(
     Returns
     -------
     tuple or None
-        The root's position, or None when no land cell qualifies (the caller keeps the
-        gimbal over the mountains).
+        The root's position. When no site hides the gimbal in front of the skyline (a
+        flat island seen from low), the site in the frame where it rises least over it;
+        None when no land cell is in the frame at all (the caller keeps the gimbal over
+        the mountains).
     """
     h = maps.heights
     n = h.shape[0]
@@ -415,18 +417,26 @@ def gimbal_site(
     lo = np.clip(((cx - rx + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
     hi = np.clip(((cx + rx + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
     margin = 0.02
-    for j in np.nonzero(valid)[0]:
+    in_frame = valid.copy()
+    # How far the gimbal's top rises over the land behind it (negative: it stands in front).
+    over = np.full(valid.shape, np.inf)
+    for j in np.nonzero(in_frame)[0]:
         span = top[lo[j] : hi[j] + 1]
         span = span[np.isfinite(span)]
-        # Land in these columns must rise above the gimbal's top (it stands in front).
-        if span.size and span.min() < cy[j] + ry[j] + margin:
-            valid[j] = False
+        over[j] = cy[j] + ry[j] + margin - span.min() if span.size else -1.0
+    valid = in_frame & (over <= 0.0)
     if avoid is not None:
         far = np.hypot(centres[:, 0] - avoid[0], centres[:, 1] - avoid[1]) > 2.0 * reach
         valid &= far
-    if not valid.any():
-        return None
+        in_frame &= far
     score = np.abs(np.abs(cx) - 1.0 / 3.0) + 0.5 * np.abs(cy + 1.0 / 3.0)
+    if not valid.any():
+        if not in_frame.any():
+            return None
+        # A flat island in a low shot hides no gimbal: stand where it rises least over
+        # the skyline (on the land, not hung in the sky).
+        score = over + 0.1 * score
+        valid = in_frame
     score = np.where(valid, score, np.inf)
     best = int(np.argmin(score))
     return tuple(float(v) for v in centres[best])

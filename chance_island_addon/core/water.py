@@ -49,6 +49,7 @@ __all__ = [
     "ocean_tiles",
     "whitecap_coverage",
     "whitecap_threshold",
+    "far_roughness",
     "sea_vertex_maps",
     "spectral_concentration",
 ]
@@ -70,7 +71,7 @@ the height variance, random seed). 7 / 4.3 is far from any small ratio, so the t
 common period is dozens of tiles."""
 REEF_PASS = 2.0
 """Water shallower than this (m) breaks the waves: what lies behind it is sheltered."""
-EDGE_TAPER = 0.3
+EDGE_TAPER = 0.35
 """Outer share of the sea grid's half-width over which every wave fades out."""
 OFF_MAP_SLOPE = 0.1
 """Fall of the sea floor beyond the map's border (m per m out)."""
@@ -440,6 +441,12 @@ def whitecap_threshold(coverage: float, height: float) -> tuple[float, float]:
     return 0.5 * (lo + hi) * sigma, 2.0 / sigma
 
 
+def far_roughness(wind: float) -> float:
+    """Roughness the far sea gains over the near (0.04): the waves too small to draw
+    there, steeper to the eye the more wind (``0.05 + 0.0003 U^2``: 0.07 at 8 m/s)."""
+    return 0.05 + 0.0003 * max(wind, 0.0) ** 2
+
+
 def _box_blur(a: np.ndarray, radius: int) -> np.ndarray:
     """Mean over a ``(2 radius + 1)^2`` box (edge values repeated), by cumulative sums."""
     if radius <= 0:
@@ -531,8 +538,12 @@ def sea_vertex_maps(
         grown[:, :-1] |= open_c[:, 1:]
         open_c = grown & (depth_c > 0.0)
     open_c = open_c.astype(np.float64)
-    shelter_c = np.clip(_box_blur(open_c, max(1, int(round(20.0 / cell)))), 0.0, 1.0)
-    shelter_c = np.where(depth_c > 0.0, shelter_c, 0.0)
+    # Blurred over the water only (normalised by the blurred water): the open sea stays
+    # 1 up to the beach, the blur softens only the edge between open and sheltered water.
+    radius = max(1, int(round(20.0 / cell)))
+    wet = (depth_c > 0.0).astype(np.float64)
+    shelter_c = _box_blur(open_c, radius) / np.maximum(_box_blur(wet, radius), 1e-6)
+    shelter_c = np.where(depth_c > 0.0, np.clip(shelter_c, 0.0, 1.0), 0.0)
     if coast_distance is not None:
         shore_c = np.maximum(-coast_distance[::step, ::step].astype(np.float64), 0.0)
     else:

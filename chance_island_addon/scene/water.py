@@ -327,4 +327,6 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         nt["shallow_depth"].outputs[0].default_value = params.shallow_depth
         nt["foam_strength"].outputs[0].default_value = params.foam
         nt["foam_depth"].outputs[0].default_value = params.foam_depth
+        # The far sea's roughness: the waves it no longer draws, more of them in a wind.
+        nt["rough_far"].inputs[1].default_value = core_water.far_roughness(params.wind_speed)
     ob.update_tag()

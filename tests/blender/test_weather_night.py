@@ -180,8 +180,11 @@ def test_moon_is_a_bright_small_disc(island):
     moon = core_sky.moon_vector(hour, sky.latitude, sky.sun_heading)
     assert moon[2] > 0.2  # up in the sky at midnight
     sky.time_of_day = hour
-    # Look straight at the moon: the camera's -Z along the moon's direction.
+    # Look straight at the moon: the camera's -Z along the moon's direction, through a
+    # long lens (the moon is 0.5 deg across: a few pixels of this small frame at 200 mm).
     cam.rotation_euler = core_sky.sun_euler(-moon)
+    lens = cam.data.lens
+    cam.data.lens = 200.0
     scene.render.resolution_x, scene.render.resolution_y = 96, 54
     try:
         img = _render(scene, tmp / "moon.png")
@@ -190,6 +193,7 @@ def test_moon_is_a_bright_small_disc(island):
     finally:
         scene.chance_island.rain.enabled = False
         cam.rotation_euler = old
+        cam.data.lens = lens
         sky.time_of_day = 18.4
         scene.render.resolution_x, scene.render.resolution_y = W, H
     lum = img @ LUMA
