@@ -147,11 +147,13 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
         bounds = staging.island_bounds(maps)
         sphere = _unit_sphere()
         metal = material("metal")
-        _build_gimbal(scene, params, bounds, maps, sphere, metal, built)
+        # One evaluation of the layer for both: the gimbal keeps clear of the lighthouse.
+        site = _lighthouse_site(scene, maps, bounds) if p.lighthouse else None
+        _build_gimbal(scene, params, bounds, maps, sphere, metal, built, site)
         if p.orbit_light:
             _build_orbit_light(scene, p, bounds, sphere, built)
         if p.lighthouse:
-            _build_lighthouse(scene, p, bounds, maps, sphere, metal, built)
+            _build_lighthouse(scene, p, bounds, maps, sphere, metal, built, site)
     _remove_stale(scene, built)
     sky.apply_lamp_drivers(scene, params.sky)
 
@@ -176,10 +178,12 @@ def site_of_gimbal(
     params: IslandParams,
     bounds: staging.IslandBounds,
     maps: TerrainMaps,
+    lighthouse: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[float, float, float] | None:
     """Where the gimbal's root stands: :func:`..core.gimbal.gimbal_site` for the still
-    shot of the island camera, away from the lighthouse; None keeps it over the
-    mountains (no camera, or no land cell in front of the skyline)."""
+    shot of the island camera, away from the lighthouse (its ``(foot, outward)``; None:
+    found here); None keeps it over the mountains (no camera, or no land cell in the
+    frame)."""
     view = _still_view(scene, params.camera, bounds)
     if view is None:
         return None
@@ -188,16 +192,15 @@ def site_of_gimbal(
     reach = gimbal.gimbal_reach(gimbal.gimbal_nodes(p, bounds, maps))
     avoid = None
     if p.lighthouse:
-        cam = collections.find_object(scene, "camera")
-        scene.view_layers[0].update()  # the lighthouse faces the camera where it is now
-        avoid = gimbal.lighthouse_site(maps, bounds, np.array(cam.matrix_world.translation))[0]
+        avoid = (lighthouse or _lighthouse_site(scene, maps, bounds))[0]
     return gimbal.gimbal_site(maps, bounds, reach, pos, rot, fov_x, fov_y, avoid)
 
 
-def _build_gimbal(scene, params, bounds, maps, sphere, metal, built) -> None:
+def _build_gimbal(scene, params, bounds, maps, sphere, metal, built, lighthouse) -> None:
     p = params.hierarchy
     objects: dict[str, bpy.types.Object] = {}
-    nodes = gimbal.gimbal_nodes(p, bounds, maps, site_of_gimbal(scene, params, bounds, maps))
+    site = site_of_gimbal(scene, params, bounds, maps, lighthouse)
+    nodes = gimbal.gimbal_nodes(p, bounds, maps, site)
     # Where the turning, pulsing gimbal can be over the loop (still-camera culling).
     centre, reach = nodes[0].location, gimbal.gimbal_reach(nodes)
     for node in nodes:
@@ -267,14 +270,20 @@ def _build_orbit_light(scene, p, bounds, sphere, built) -> None:
     lamp.scale = (1.0 / ball.scale[0],) * 3
 
 
-def _build_lighthouse(scene, p, bounds, maps, sphere, metal, built) -> None:
+def _lighthouse_site(scene, maps, bounds):
+    """The lighthouse's foot and outward direction (:func:`..core.gimbal.lighthouse_site`,
+    facing the island camera where it is now)."""
     cam = collections.find_object(scene, "camera")
     if cam is not None:
         # A camera placed in this build has a stale matrix_world until the view layer is
         # evaluated; without this the first build of a file faced another way.
         scene.view_layers[0].update()
     toward = np.array(cam.matrix_world.translation) if cam is not None else bounds.centre
-    foot, outward = gimbal.lighthouse_site(maps, bounds, toward)
+    return gimbal.lighthouse_site(maps, bounds, toward)
+
+
+def _build_lighthouse(scene, p, bounds, maps, sphere, metal, built, site) -> None:
+    foot, outward = site
     height = 0.05 * bounds.radius
     width = 0.012 * bounds.radius
     v, f = tower(height, width)
