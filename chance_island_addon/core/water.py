@@ -463,20 +463,25 @@ def _box_blur(a: np.ndarray, radius: int) -> np.ndarray:
     return out
 
 
+def _grow(mask: np.ndarray, within: np.ndarray) -> np.ndarray:
+    """``mask`` and its 4-neighbours, inside ``within``."""
+    grown = mask.copy()
+    grown[1:] |= mask[:-1]
+    grown[:-1] |= mask[1:]
+    grown[:, 1:] |= mask[:, :-1]
+    grown[:, :-1] |= mask[:, 1:]
+    return grown & within
+
+
 def _open_sea(depth: np.ndarray, passable: float) -> np.ndarray:
     """Water reachable from the map's border through water deeper than ``passable``."""
     ok = depth > passable
     reach = np.zeros_like(ok)
     reach[0, :], reach[-1, :], reach[:, 0], reach[:, -1] = ok[0], ok[-1], ok[:, 0], ok[:, -1]
-    # Dilate inside the passable water until nothing changes: a few hundred cheap steps
+    # Grow inside the passable water until nothing changes: a few hundred cheap steps
     # on the coarse grid (a winding channel takes as many steps as it is long).
     for _ in range(4 * max(depth.shape)):
-        grown = reach.copy()
-        grown[1:] |= reach[:-1]
-        grown[:-1] |= reach[1:]
-        grown[:, 1:] |= reach[:, :-1]
-        grown[:, :-1] |= reach[:, 1:]
-        grown &= ok
+        grown = _grow(reach, ok)
         if np.array_equal(grown, reach):
             break
         reach = grown
@@ -531,12 +536,7 @@ def sea_vertex_maps(
     # Waves run on from the open sea over a beach's shallows (a surf zone), not across a
     # reef flat wider than SURF_RUN into the lagoon behind it.
     for _ in range(max(1, int(round(SURF_RUN / cell)))):
-        grown = open_c.copy()
-        grown[1:] |= open_c[:-1]
-        grown[:-1] |= open_c[1:]
-        grown[:, 1:] |= open_c[:, :-1]
-        grown[:, :-1] |= open_c[:, 1:]
-        open_c = grown & (depth_c > 0.0)
+        open_c = _grow(open_c, depth_c > 0.0)
     open_c = open_c.astype(np.float64)
     # Blurred over the water only (normalised by the blurred water): the open sea stays
     # 1 up to the beach, the blur softens only the edge between open and sheltered water.
