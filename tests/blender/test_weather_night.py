@@ -181,10 +181,10 @@ def test_moon_is_a_bright_small_disc(island):
     assert moon[2] > 0.2  # up in the sky at midnight
     sky.time_of_day = hour
     # Look straight at the moon: the camera's -Z along the moon's direction, through a
-    # long lens (the moon is 0.5 deg across: a few pixels of this small frame at 200 mm).
+    # long lens (the moon is 0.5 deg across: a few pixels of this small frame at 120 mm).
     cam.rotation_euler = core_sky.sun_euler(-moon)
     lens = cam.data.lens
-    cam.data.lens = 200.0
+    cam.data.lens = 120.0
     scene.render.resolution_x, scene.render.resolution_y = 96, 54
     try:
         img = _render(scene, tmp / "moon.png")
