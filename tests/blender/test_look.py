@@ -243,29 +243,35 @@ def _sea_positions(scene, frame):
     sea = collections.find_object(scene, "sea")
     ev = sea.evaluated_get(bpy.context.evaluated_depsgraph_get())
     me = ev.to_mesh()
-    co = np.empty(len(me.vertices) * 3, np.float32)
-    me.attributes["position"].data.foreach_get("vector", co)
-    uv = np.empty(len(me.vertices) * 3, np.float32)
-    me.attributes["ci_uv_a"].data.foreach_get("vector", uv)
+    out = {}
+    for name, width in (("position", 3), ("ci_uv_a", 3), ("ci_rest", 3), ("ci_wave_gain", 1)):
+        a = np.empty(len(me.vertices) * width, np.float32)
+        a_data = me.attributes[name].data
+        a_data.foreach_get("vector" if width == 3 else "value", a)
+        out[name] = a.reshape(-1, width) if width == 3 else a
     ev.to_mesh_clear()
-    return co.reshape(-1, 3), uv.reshape(-1, 3)
+    return out
 
 
 def test_waves_move_and_match_reference(clean_scene):
-    params = island(clean_scene, water={"resolution": 24, "wave_height": 1.5})
+    # No wind: the sea is the seed's sine detail alone, at the wave gain of each vertex.
+    params = island(clean_scene, water={"resolution": 256, "wave_height": 1.5, "wind_speed": 0.0})
     fps = clean_scene.render.fps / clean_scene.render.fps_base
-    co1, uv1 = _sea_positions(clean_scene, 1)
-    co2, uv2 = _sea_positions(clean_scene, 25)
-    for frame, co in ((1, co1), (25, co2)):
-        expected = wave_height_at(
-            co[:, 0], co[:, 1], frame / fps, params.water.wave_height, params.water.wave_speed
+    s1 = _sea_positions(clean_scene, 1)
+    s2 = _sea_positions(clean_scene, 25)
+    for frame, s in ((1, s1), (25, s2)):
+        rest = s["ci_rest"]
+        expected = s["ci_wave_gain"] * wave_height_at(
+            rest[:, 0], rest[:, 1], frame / fps, params.water.wave_height, params.water.wave_speed
         )
-        np.testing.assert_allclose(co[:, 2], expected, atol=2e-3)
-    assert np.abs(co2[:, 2] - co1[:, 2]).mean() > 0.1
-    assert np.abs(uv2 - uv1).max() > 0.01  # the normal-map coordinates scroll
+        np.testing.assert_allclose(s["position"][:, 2], expected, atol=2e-3)
+    assert (s1["ci_wave_gain"] > 0.9).sum() > 20  # the open sea moves at full height
+    moving = s1["ci_wave_gain"] > 0.9
+    assert np.abs(s2["position"][moving, 2] - s1["position"][moving, 2]).mean() > 0.1
+    assert np.abs(s2["ci_uv_a"] - s1["ci_uv_a"]).max() > 0.01  # the normal maps scroll
     clean_scene.chance_island.water.wave_height = 0.0  # live
-    co3, _ = _sea_positions(clean_scene, 25)
-    assert np.abs(co3[:, 2]).max() < 1e-6
+    s3 = _sea_positions(clean_scene, 25)
+    assert np.abs(s3["position"][:, 2]).max() < 1e-6
 
 
 def _sea_from_above(scene, size, **water):
@@ -278,7 +284,7 @@ def _sea_from_above(scene, size, **water):
     params = island(
         scene,
         sky={"time_of_day": 11.0, "animate": False},
-        water={"resolution": 64, "wave_height": 0.0, **water},
+        water={"resolution": 64, "wave_height": 0.0, "wind_speed": 0.0, **water},
     )
     extent = _top_down(scene, size)
     for ob in scene.objects:
@@ -589,3 +595,53 @@ def test_cli_look_flags():
     params = cli.island_params(args)
     assert params.sky.time_of_day == 7.5 and params.sky.day_length == 120
     assert params.lighting.shading_model == "GOURAUD"
+
+
+def test_phong_and_gouraud_change_the_default_scene(clean_scene, tmp_path):
+    """The default scene (seed 4, 64², 10 h) at 128x72: switching Phong <-> Gouraud
+    changes at least 5 % of the pixels (sea, land and plants are all lit by the chosen
+    model), and under either the sea reflects the sky (it is brighter towards the
+    horizon, where Fresnel grows, not one flat navy)."""
+    island(
+        clean_scene,
+        terrain={"seed": 4},
+        sky={"time_of_day": 10.0, "animate": False},
+    )
+    clean_scene.render.resolution_x, clean_scene.render.resolution_y = 128, 72
+    lit = clean_scene.chance_island.lighting
+    out = {}
+    for model in ("PHONG", "GOURAUD"):
+        lit.shading_model = model
+        out[model] = render(clean_scene, tmp_path / f"{model}.png", samples=16)[::-1, :, :3]
+    diff = np.abs(out["PHONG"] - out["GOURAUD"]).max(axis=2)
+    changed = float((diff > 4.0 / 255.0).mean())
+    assert changed >= 0.05, changed
+    # The sea's rows: the bottom quarter (near sea) against the rows just under the
+    # horizon (far sea, grazing view): the far sea reflects more sky.
+    sea = collections.find_object(clean_scene, "sea")
+    assert sea is not None
+    for model, px in out.items():
+        lum = px.mean(axis=2)
+        near = np.median(lum[-8:])
+        h = int(round(0.3 * lum.shape[0]))  # the default camera's horizon (sky = 0.3)
+        far = np.median(lum[h + 2 : h + 6])
+        assert far > 1.3 * near, (model, far, near)
+
+
+def test_rain_darkens_and_roughens_the_sea(clean_scene, tmp_path):
+    """At 11 h, 160x90, the rainy frame is clearly darker than the dry one (it was 0.86x
+    with the rain's sky and land alone), most of all on the sea, whose glints blur."""
+    island(clean_scene, sky={"time_of_day": 11.0, "animate": False})
+    api.apply_look(clean_scene)  # as render.py: pixels as a viewer sees them
+    clean_scene.render.resolution_x, clean_scene.render.resolution_y = 160, 90
+    dry = render(clean_scene, tmp_path / "dry.png", samples=4)[::-1, :, :3]
+    clean_scene.chance_island.rain.enabled = True  # live
+    wet = render(clean_scene, tmp_path / "wet.png", samples=4)[::-1, :, :3]
+    luma = np.array([0.2126, 0.7152, 0.0722])
+    ratio = (wet @ luma).mean() / (dry @ luma).mean()
+    assert ratio < 0.75, ratio
+    sea = slice(int(0.75 * wet.shape[0]), None)  # the near sea, below the island
+    sea_ratio = (wet[sea] @ luma).mean() / (dry[sea] @ luma).mean()
+    assert sea_ratio < 0.7, sea_ratio
+    mat = collections.find_object(clean_scene, "sea").active_material
+    assert mat.node_tree.nodes["wet"].outputs[0].default_value > 0.5
