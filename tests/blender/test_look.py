@@ -21,7 +21,6 @@ from chance_island_addon import api, nodes  # noqa: E402
 from chance_island_addon.core import lighting as ref  # noqa: E402
 from chance_island_addon.core import sky as core_sky  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
-from chance_island_addon.core.splat import SplatThresholds  # noqa: E402
 from chance_island_addon.core.water import wave_height_at  # noqa: E402
 from chance_island_addon.scene import collections, lighting  # noqa: E402
 from chance_island_addon.ui import props  # noqa: E402
@@ -151,10 +150,12 @@ def _cells(maps_heights, size, mask):
 
 
 def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
-    # 128²: the carved relief keeps its faces at the talus angle, so only cliffs and the
-    # walls between gullies pass the rock band, and at 64² (16 m cells) none of them does.
+    # 128², seed 2: enough bare rock below the snow (steep faces and crests) to measure;
+    # at 64² (16 m cells) the carved relief has almost none.
     params = island(
-        clean_scene, terrain={"size": 128}, sky={"time_of_day": 12.0, "animate": False}
+        clean_scene,
+        terrain={"size": 128, "seed": 2},
+        sky={"time_of_day": 12.0, "animate": False},
     )
     from chance_island_addon.core.terrain import generate_terrain
 
@@ -165,13 +166,17 @@ def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
     h, slope, top = maps.heights, maps.slope, maps.heights.max()
     interior = np.zeros_like(h, bool)
     interior[2:-2, 2:-2] = True
+    # Rock is where the land cover puts it (steep faces and crests, not gullies): read the
+    # cover the material reads, the terrain mesh's `rock` attribute.
+    me = collections.find_object(clean_scene, "terrain").data
+    rock_cover = np.empty(h.size, np.float32)
+    me.attributes["rock"].data.foreach_get("value", rock_cover)
+    rock_cover = rock_cover.reshape(h.shape)
     groups = {
         "snow": interior & (h > 0.88 * top) & (slope < 0.8),
         "grass": interior & (h > 8) & (h < 0.4 * top) & (slope < 0.3),
         "sand": interior & (h > 0.05) & (h < 0.9) & (slope < 1.0),
-        # Faces beyond the material's rock band (the relief keeps slopes near the talus
-        # angle: cliffs and eroded faces, no 60° walls).
-        "rock": interior & (h < 0.6 * top) & (slope > SplatThresholds().rock_slope_high),
+        "rock": interior & (h < 0.75 * top) & (rock_cover > 0.9),
     }
     colour = {}
     for name, mask in groups.items():
