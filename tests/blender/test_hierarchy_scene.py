@@ -369,29 +369,37 @@ def _render(scene, path, seed: int = 0, samples: int = 2) -> np.ndarray:
     return render_cycles(scene, path, samples, seed)[..., :3]
 
 
+def _blocks(img: np.ndarray, k: int = 3) -> np.ndarray:
+    """Means over k×k pixel blocks: sampling noise averages out, a tree's pixels do not."""
+    h, w = img.shape[0] // k * k, img.shape[1] // k * k
+    return img[:h, :w].reshape(h // k, k, w // k, k, -1).mean(axis=(1, 3))
+
+
 def test_render_with_culling_matches_render_without(clean_scene, tmp_path):
     scene = clean_scene
     scene.render.resolution_x, scene.render.resolution_y = 96, 54
     on = _partial_view(scene)
     assert on.instances_culled > 0 and on.objects_culled
     scene.frame_set(2)
-    a = _render(scene, os.path.join(tmp_path, "on.png"), samples=48)
+    # Compared on 3x3 block means: at 48 samples the per-pixel noise of the lit terrain is
+    # as large as the scatter's effect (0.034 against 0.039), on blocks it is a quarter.
+    a = _blocks(_render(scene, os.path.join(tmp_path, "on.png"), samples=48))
     # The noise floor: the same scene with another sampling seed. (A rebuilt scene is
     # not bit-exact at 2 samples either: the BVH changes the paths.)
     noise = np.abs(
-        a - _render(scene, os.path.join(tmp_path, "on2.png"), seed=1, samples=48)
+        a - _blocks(_render(scene, os.path.join(tmp_path, "on2.png"), seed=1, samples=48))
     ).mean()
     assert noise > 0
     off = _partial_view(scene, camera={"culling": False})
     assert off.instances_kept > on.instances_kept
     scene.frame_set(2)
-    b = _render(scene, os.path.join(tmp_path, "off.png"), samples=48)
+    b = _blocks(_render(scene, os.path.join(tmp_path, "off.png"), samples=48))
     diff = np.abs(a - b).mean()
     assert diff <= 1.2 * noise
     # ... while the scatter itself is clearly in the picture: without it the image changes.
     build(scene, camera={"move": "coast"}, scatter={"enabled": False}, sky=dict(NOON))
     scene.frame_set(2)
-    c = _render(scene, os.path.join(tmp_path, "none.png"), samples=48)
+    c = _blocks(_render(scene, os.path.join(tmp_path, "none.png"), samples=48))
     effect = np.abs(a - c).mean()
     assert effect > 1.5 * noise and effect > 2.5 * diff
 
