@@ -8,8 +8,8 @@ the mesh attributes ``rock``, ``scree`` and ``forest``) and the scatter (trees o
   and cliffs) and on crests (ground standing above its surroundings within
   :data:`CREST_RADIUS` metres, on the upper half of the relief), but not in the gullies,
   which keep their soil;
-- **scree** on the slopes just below rock (within :data:`SCREE_REACH` metres of it, lower
-  than it, steeper than 15°);
+- **scree** on the slopes just below rock faces (within :data:`SCREE_REACH` metres of
+  them, lower than them, steeper than 15°);
 - **forest** below the treeline: ``treeline`` of the highest peak on gentle ground, lower
   on steep, exposed ground (down by ``treeline_drop`` of the peak at 45°), never on rock,
   never steeper than ``forest_slope``.
@@ -70,7 +70,7 @@ class CoverParams:
         maximum=90.0,
     )
     rock_slope: float = param(
-        44.0,
+        40.0,
         "Rock Slope",
         "Ground this steep and steeper is bare rock, degrees",
         minimum=0.0,
@@ -145,12 +145,16 @@ def land_cover(
     if high is not None:
         tpi = ((h[high] - box_mean(h[high], radius)) / top).astype(np.float32)
         crest[high] = _smooth(tpi, 0.03, 0.08) * _smooth(rel[high], 0.35, 0.55)
-    rock = np.maximum(steep, crest) * land
+    soil = 1.0
     if flow is not None:
-        rock = rock * (1.0 - 0.85 * _smooth(np.asarray(flow, np.float32), 2.6, 3.4))
-    # Scree: the ground below rock, within reach, on a slope that holds loose stones.
+        soil = 1.0 - 0.85 * _smooth(np.asarray(flow, np.float32), 2.6, 3.4)
+    rock = np.maximum(steep, crest) * land * soil
+    # Scree: the ground below rock faces, within reach, on a slope that holds loose stones.
+    # Only faces shed it: a crest standing on gentle ground does not, and taking crests as
+    # sources would spread aprons down the whole upper half of a carved range, whose
+    # summits are crests (at 256², 55-80 % of the ground from 0.2 to 0.5 of the peak).
     reach = max(1, int(round(SCREE_REACH / cell_size)))
-    rocky = rock > 0.5
+    rocky = steep * land * soil > 0.5
     near = dilate(rocky, reach)
     below = np.zeros(h.shape, bool)
     box = bounding_box(rocky, reach)
@@ -159,7 +163,7 @@ def land_cover(
         rock_height = box_mean(np.where(r_box, h_box, 0.0), reach) / np.maximum(
             box_mean(r_box, reach), 1e-9
         )
-        below[box] = near[box] & ~r_box & (h_box < rock_height)
+        below[box] = near[box] & ~(rock[box] > 0.5) & (h_box < rock_height)
     scree = below * _smooth(deg, 15.0, 25.0) * (1.0 - rock) * land
     treeline = p.treeline - p.treeline_drop * _smooth(deg, 15.0, 45.0)
     forest = (

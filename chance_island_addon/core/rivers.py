@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from .params import param, validate_fields
-from .raster import bounding_box, dilate, shift
+from .raster import dilate, shift
 
 __all__ = [
     "LAKE_GRID",
@@ -57,7 +57,7 @@ class RiverParams:
         True, "Rivers", "Water in the channels that drain to the sea", cli="rivers"
     )
     catchment: float = param(
-        0.006,
+        0.02,
         "Catchment",
         "Share of the island's land a channel must drain to carry a river (lower: more rivers)",
         minimum=0.0005,
@@ -413,21 +413,15 @@ def river_maps(
         threshold = max(p.catchment * land.sum() * cell_size**2, 4 * cell_size**2)
         channel = land & ~lake & (flow >= np.float32(math.log10(threshold)))
         # Keep the channels that reach the sea or a lake (which reaches the sea itself).
-        # Joined across gaps of two cells (a drainage map resampled from a coarser grid
-        # breaks a diagonal course into dots).
-        ids = labels(dilate(channel, 2) & ~sea)
+        # The terrain's drainage is its own, full-resolution D8 routing (max-pooled where
+        # the map is coarser than the carving), so every course is 8-connected down to
+        # its mouth: no gaps to bridge or close, and a closing would only fill the corners
+        # of bends and confluences and widen the rivers there.
+        ids = labels(channel)
         if ids.max() >= 0:
             kept = np.zeros(int(ids.max()) + 1, bool)
             kept[ids[_touching(ids >= 0, sea | lake)]] = True
             channel &= kept[np.maximum(ids, 0)] & (ids >= 0)
-            # Close those gaps (a closing: grow by two cells, shrink back by two), so the
-            # water runs on unbroken.
-            box = bounding_box(channel, 4)
-            if box is not None:
-                part = channel[box]
-                # (Padded: beyond the map is open ground, so nothing grows out to it.)
-                closed = ~dilate(~dilate(np.pad(part, 2), 2), 2)[2:-2, 2:-2]
-                channel[box] = (part | closed) & land[box] & ~lake[box]
         level, covered = _river_levels(h, flow, channel, threshold, cell_size, p)
         # On the sea the river meets it at the sea level (and ends there).
         river = covered & ~lake & ~(sea & ~dilate(channel, 1))

@@ -33,6 +33,7 @@ __all__ = [
     "MAX_CANDIDATES",
     "scatter_points",
     "sample_grid",
+    "sample_grid_max",
     "wetness",
     "prototype_index",
     "standin_index",
@@ -234,21 +235,37 @@ def standin_index(kind: np.ndarray) -> np.ndarray:
     return (len(KINDS) * VARIANTS + np.asarray(kind)).astype(np.int32)
 
 
-def sample_grid(maps: TerrainMaps, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Bilinear sample of a ``[iy, ix]`` map at world points ``xy`` ``(n, 2)``."""
-    n = grid.shape[0]
+def _cell_corners(maps: TerrainMaps, n: int, xy: np.ndarray):
+    """Lower-left grid cell ``(i0, j0)`` of world points ``xy`` and their fractions in it."""
     u = (xy[:, 0] + maps.params.extent / 2) / maps.cell_size
     v = (xy[:, 1] + maps.params.extent / 2) / maps.cell_size
     i0 = np.clip(np.floor(u).astype(int), 0, n - 2)
     j0 = np.clip(np.floor(v).astype(int), 0, n - 2)
-    fu = np.clip(u - i0, 0.0, 1.0)
-    fv = np.clip(v - j0, 0.0, 1.0)
+    return i0, j0, np.clip(u - i0, 0.0, 1.0), np.clip(v - j0, 0.0, 1.0)
+
+
+def sample_grid(maps: TerrainMaps, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Bilinear sample of a ``[iy, ix]`` map at world points ``xy`` ``(n, 2)``."""
+    i0, j0, fu, fv = _cell_corners(maps, grid.shape[0], xy)
     g = grid
     return (
         g[j0, i0] * (1 - fu) * (1 - fv)
         + g[j0, i0 + 1] * fu * (1 - fv)
         + g[j0 + 1, i0] * (1 - fu) * fv
         + g[j0 + 1, i0 + 1] * fu * fv
+    )
+
+
+def sample_grid_max(maps: TerrainMaps, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Largest of the four ``[iy, ix]`` grid points around each world point ``xy`` ``(n, 2)``.
+
+    For keep-off rules: a point on a terrain face with any wet corner counts as wet, where
+    the bilinear sample would let it stand half a cell from the water's edge.
+    """
+    i0, j0, _, _ = _cell_corners(maps, grid.shape[0], xy)
+    g = grid
+    return np.maximum(
+        np.maximum(g[j0, i0], g[j0, i0 + 1]), np.maximum(g[j0 + 1, i0], g[j0 + 1, i0 + 1])
     )
 
 
@@ -432,7 +449,9 @@ def scatter_points(
             "grove": _groves(np.random.default_rng(groves[k]), extent, xy, 60.0),
         }
         if "forest" in cover:
-            m["forest"] = sample_grid(maps, cover["forest"], xy)
+            # The least forested corner of the face: a bilinear sample would let trees
+            # half a cell past the treeline, metres higher on steep carved slopes.
+            m["forest"] = -sample_grid_max(maps, -cover["forest"], xy)
         if stone_all is not None:
             m["stone"] = sample_grid(maps, stone_all, xy)
         lo, hi = rule.size
@@ -442,8 +461,10 @@ def scatter_points(
         accept = _masks(kind, m, beach)
         if kind in TREES and "wet" in cover:
             # Trees keep off the wet banks (meadow, shrubs and grass grow there), so the
-            # crowns never roof a river over.
-            accept = accept * (1.0 - _band(sample_grid(maps, cover["wet"], xy), 0.2, 0.5))
+            # crowns never roof a river over: judged by the wettest corner of the face a
+            # tree stands on, since a crown spans more than the half cell between a
+            # bilinear sample and the water (cells are 4-8 m at 128²-256²).
+            accept = accept * (1.0 - _band(sample_grid_max(maps, cover["wet"], xy), 0.2, 0.5))
         ok = (slope <= math.tan(math.radians(min(rule.max_slope, 89.0)))) & (z > p.clearance)
         keep = ok & (draw < accept)
         n = int(keep.sum())

@@ -272,11 +272,15 @@ def test_dilate_matches_a_direct_window_at_any_radius():
         np.testing.assert_array_equal(dilate(mask, r), grown)
 
 
-def test_gaps_in_a_dotted_channel_are_closed():
-    # A drainage map resampled from a coarser grid: every third cell of the floor low.
-    h, flow = valley()
-    flow = flow.copy()
-    flow[16, 6:28:3] = 0.0
-    r = river_maps(h, flow, CELL, VALLEY)
-    assert r.channel[16, 4:31].all()
-    assert r.channel.sum() == 27  # closed along the course, not widened
+def test_channels_are_the_drainage_above_the_threshold_unwidened():
+    # The terrain's drainage is its own, full-resolution routing: every course above the
+    # threshold is 8-connected down to the sea, so the channel is exactly those cells (a
+    # closing, as the dotted drainage of a coarser grid once needed, filled the corners
+    # of bends and confluences: 646 cells here instead of 524).
+    m = terrain_maps(size=256, seed=1)
+    land = m.heights > 0
+    threshold = RiverParams().catchment * land.sum() * m.cell_size**2
+    above = land & (m.flow >= np.float32(np.log10(threshold)))
+    r = river_maps(m.heights, m.flow, m.cell_size, RiverParams())
+    assert r.channel.any()
+    np.testing.assert_array_equal(r.channel, above)
