@@ -252,9 +252,13 @@ def test_scatter_keeps_rivers_clear_and_rocks_on_rock():
     rocks = pts.kind == KINDS.index("rock")
     stone = np.maximum(c.rock, c.scree)[ij[:, 1], ij[:, 0]]
     assert stone[rocks].mean() > 3 * stone[~rocks].mean()
-    # No tree on a wet bank: the crowns would roof the river over.
+    # No tree on a wet bank: the crowns would roof the river over. Not even on a face with
+    # one wet corner (a bilinear sample lets trees stand half a cell from the water).
     trees = np.isin(pts.kind, [KINDS.index(k) for k in ("palm", "broadleaf", "conifer")])
     assert r.wet[ij[trees, 1], ij[trees, 0]].max() < 0.5
+    i0, j0 = np.floor((pts.positions[trees, :2] + m.params.extent / 2) / m.cell_size).astype(int).T
+    corners = [r.wet[j0 + dj, i0 + di] for dj in (0, 1) for di in (0, 1)]
+    assert np.max(corners) < 0.5
     assert (r.wet[ij[~trees, 1], ij[~trees, 0]] > 0.5).any()  # shrubs and grass may
 
 
@@ -276,7 +280,7 @@ def test_channels_are_the_drainage_above_the_threshold_unwidened():
     # The terrain's drainage is its own, full-resolution routing: every course above the
     # threshold is 8-connected down to the sea, so the channel is exactly those cells (a
     # closing, as the dotted drainage of a coarser grid once needed, filled the corners
-    # of bends and confluences: 646 cells here instead of 524).
+    # of bends and confluences: 220 cells here instead of 206).
     m = terrain_maps(size=256, seed=1)
     land = m.heights > 0
     threshold = RiverParams().catchment * land.sum() * m.cell_size**2
