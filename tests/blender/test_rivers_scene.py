@@ -104,13 +104,34 @@ def test_a_closed_basin_holds_a_flat_lake_at_its_spill_level(clean_scene):
 SIZE = 180
 
 
-def top_down_render(scene, tmp_path, name):
-    """The island from straight above at noon: terrain and water only, Cycles 4 samples."""
-    terrain = collections.find_object(scene, "terrain")
+def land_window(maps, margin=4):
+    """Square window of grid cells ``(y0, x0, span)`` holding the land, a margin around it.
+
+    The top-down render frames this, not the whole extent: the carved terrain's valleys
+    are one cell wide, and over the whole extent a pixel is wider than a cell (5.6 m
+    against 3.9 m at 256²), so a valley's colour would be averaged with its slopes.
+    """
+    n = maps.heights.shape[0]
+    iy, ix = np.nonzero(maps.heights > 0)
+    span = int(max(iy.max() - iy.min(), ix.max() - ix.min())) + 2 * margin
+    span = min(span, n - 1)
+    y0 = int(np.clip((iy.min() + iy.max() - span) // 2, 0, n - 1 - span))
+    x0 = int(np.clip((ix.min() + ix.max() - span) // 2, 0, n - 1 - span))
+    return y0, x0, span
+
+
+def top_down_render(scene, tmp_path, name, maps, window):
+    """The window from straight above at noon: terrain and water only, Cycles 4 samples."""
+    extent, cell = maps.params.extent, maps.cell_size
+    y0, x0, span = window
     cam = scene.camera
     cam.data.type = "ORTHO"
-    cam.data.ortho_scale = terrain["ci_extent"]
-    cam.location = (0, 0, 500)
+    cam.data.ortho_scale = span * cell
+    cam.location = (
+        -extent / 2 + (x0 + span / 2) * cell,
+        -extent / 2 + (y0 + span / 2) * cell,
+        500,
+    )
     cam.rotation_euler = (0, 0, 0)
     cam.data.clip_end = 2000
     for ob in scene.objects:
@@ -125,12 +146,13 @@ def top_down_render(scene, tmp_path, name):
     return image_pixels(scene.render.filepath)[..., :3]
 
 
-def pixels_at(rgb, mask):
-    n = mask.shape[0]
+def pixels_at(rgb, mask, window):
+    y0, x0, span = window
     iy, ix = np.nonzero(mask)
-    rows = np.clip(np.round(iy / (n - 1) * (SIZE - 1)).astype(int), 0, SIZE - 1)
-    cols = np.clip(np.round(ix / (n - 1) * (SIZE - 1)).astype(int), 0, SIZE - 1)
-    return rgb[rows, cols]
+    rows = np.round((iy - y0) / span * (SIZE - 1)).astype(int)
+    cols = np.round((ix - x0) / span * (SIZE - 1)).astype(int)
+    inside = (rows >= 0) & (rows < SIZE) & (cols >= 0) & (cols < SIZE)
+    return rgb[rows[inside], cols[inside]]
 
 
 def share(px, channel):
@@ -147,27 +169,28 @@ def test_render_shows_blue_rivers_wet_banks_green_valleys_and_rock_on_steep_grou
         water={"enabled": False},
         rivers={"catchment": 0.02},  # the larger rivers only: dry valleys stay to compare
     )
-    rgb = top_down_render(clean_scene, tmp_path, "island")
+    window = land_window(maps)
+    rgb = top_down_render(clean_scene, tmp_path, "island", maps, window)
     r, cover = rivers.waters(maps, params)
     land = maps.heights > 1.0
     dry = land & (r.wet == 0)
     # Rivers: the widest channels are bluer than their banks.
     wide = r.channel & (maps.flow >= np.percentile(maps.flow[r.channel], 50))
     banks = land & ~r.water & (r.wet > 0.2)
-    river_px, bank_px = pixels_at(rgb, wide), pixels_at(rgb, banks)
+    river_px, bank_px = pixels_at(rgb, wide, window), pixels_at(rgb, banks, window)
     assert len(river_px) > 10 and len(bank_px) > 30
     assert share(river_px, 2) > share(bank_px, 2) + 0.04, (share(river_px, 2), share(bank_px, 2))
     # Banks are wet: darker than dry ground of the same cover.
     grassy = (cover.rock < 0.1) & (cover.scree < 0.1)
-    dry_px = pixels_at(rgb, dry & grassy & (maps.flow < 2.2))
-    bank_grass = pixels_at(rgb, banks & grassy)
+    dry_px = pixels_at(rgb, dry & grassy & (maps.flow < 2.2), window)
+    bank_grass = pixels_at(rgb, banks & grassy, window)
     assert bank_grass.mean() < 0.85 * dry_px.mean(), (bank_grass.mean(), dry_px.mean())
     # Valleys (high drainage, still dry) greener than the open slopes between them.
     # (The banks' wetness darkens, it does not change the hue the shares measure.)
     inland = land & ~r.water & (r.wet < 0.5) & grassy
     inland &= (maps.sediment < 0.15) & (maps.coast_distance > 60.0)
-    valley = pixels_at(rgb, inland & (maps.flow > 3.0))
-    slope_px = pixels_at(rgb, inland & (maps.flow < 2.0))
+    valley = pixels_at(rgb, inland & (maps.flow > 3.0), window)
+    slope_px = pixels_at(rgb, inland & (maps.flow < 2.0), window)
     assert len(valley) > 10
     assert share(valley, 1) > share(slope_px, 1) + 0.015, (share(valley, 1), share(slope_px, 1))
     # Rock share rises with slope: steep ground is grey (low saturation), gentle is green.
@@ -176,7 +199,7 @@ def test_render_shows_blue_rivers_wet_banks_green_valleys_and_rock_on_steep_grou
     def saturation(px):
         return float(((px.max(axis=1) - px.min(axis=1)) / np.maximum(px.max(axis=1), 1e-6)).mean())
 
-    gentle = pixels_at(rgb, dry & (deg < 15) & (maps.heights > 5))
-    steep = pixels_at(rgb, dry & (deg > 45))
+    gentle = pixels_at(rgb, dry & (deg < 15) & (maps.heights > 5), window)
+    steep = pixels_at(rgb, dry & (deg > 45), window)
     assert len(steep) > 30
     assert saturation(steep) < saturation(gentle) - 0.15, (saturation(steep), saturation(gentle))
