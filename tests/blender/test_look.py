@@ -21,7 +21,7 @@ from chance_island_addon import api, nodes  # noqa: E402
 from chance_island_addon.core import lighting as ref  # noqa: E402
 from chance_island_addon.core import sky as core_sky  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
-from chance_island_addon.core.splat import SplatThresholds  # noqa: E402
+from chance_island_addon.core.landcover import CoverParams  # noqa: E402
 from chance_island_addon.core.water import wave_height_at  # noqa: E402
 from chance_island_addon.scene import collections, lighting  # noqa: E402
 from chance_island_addon.ui import props  # noqa: E402
@@ -169,9 +169,13 @@ def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
         "snow": interior & (h > 0.88 * top) & (slope < 0.8),
         "grass": interior & (h > 8) & (h < 0.4 * top) & (slope < 0.3),
         "sand": interior & (h > 0.05) & (h < 0.9) & (slope < 1.0),
-        # Faces beyond the material's rock band (the relief keeps slopes near the talus
-        # angle: cliffs and eroded faces, no 60° walls).
-        "rock": interior & (h < 0.6 * top) & (slope > SplatThresholds().rock_slope_high),
+        # Land faces the land cover makes mostly rock (steeper than its Rock Slope: the
+        # relief keeps slopes near the talus angle, so at 128² the faces steeper than the
+        # old 0.95 band were all under the sea, at the foot of the shore).
+        "rock": interior
+        & (h > 1.0)
+        & (h < 0.6 * top)
+        & (slope > np.tan(np.radians(CoverParams().rock_slope))),
     }
     colour = {}
     for name, mask in groups.items():
