@@ -550,9 +550,10 @@ scene.render.resolution_x, scene.render.resolution_y = {w}, {h}
 scene.render.resolution_percentage = 100
 scene.cycles.samples = {samples}
 scene.eevee.taa_render_samples = {samples}
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 bpy.ops.render.render(write_still=False)
-print("CI_BENCH " + json.dumps({{"build": build, "render": time.perf_counter() - t0}}))
+render, render_cpu = time.perf_counter() - t0, time.process_time() - c0
+print("CI_BENCH " + json.dumps({{"build": build, "render": render, "render_cpu": render_cpu}}))
 """
 
 
@@ -576,7 +577,8 @@ def bench_build_and_render(base: str | None, quick: bool, rounds: int = 2) -> li
     for _ in range(rounds):
         for label, root in roots.items():
             runs[label].append(_build_and_render(root, quick))
-    best = {k: {m: min(r[m] for r in v) for m in ("build", "render")} for k, v in runs.items()}
+    metrics = ("build", "render", "render_cpu")
+    best = {k: {m: min(r[m] for r in v) for m in metrics} for k, v in runs.items()}
     r0 = runs["this tree"][0]
     rows = []
     for metric, work in (("build", "scene build (process)"), ("render", "default render")):
@@ -593,6 +595,11 @@ def bench_build_and_render(base: str | None, quick: bool, rounds: int = 2) -> li
             row["reference_seconds"] = best["base"][metric]
             ratio = row["seconds"] / row["reference_seconds"]
             row["note"] += f"; {ratio:.2f}x the base ({row['reference_seconds']:.2f} s)"
+            if metric == "render":
+                # CPU seconds of the render's own threads: what a shared, loaded machine
+                # disturbs least (wall time there varies by +-30 %).
+                cpu, cpu_ref = best["this tree"]["render_cpu"], best["base"]["render_cpu"]
+                row["note"] += f"; CPU {cpu:.1f} s against {cpu_ref:.1f} s ({cpu / cpu_ref:.2f}x)"
         rows.append(row)
     return rows
 
