@@ -19,8 +19,9 @@ import dataclasses
 
 import numpy as np
 
+from ..raster import bounding_box
 from .derived import coast_distance, slope
-from .erosion import _box, blur, diffuse, solve_steady_state, talus, thermal_erosion
+from .erosion import blur, diffuse, solve_steady_state, talus, thermal_erosion
 from .grid import RELIEF_SIZE, resample_linear
 from .params import ProgressFn, TerrainParams
 from .relief import Relief
@@ -131,7 +132,7 @@ def carve(
         rng = np.random.default_rng([seed, size])
         out = np.zeros((size, size), dtype=np.float32)
         area = np.zeros((size, size), dtype=np.float64)
-        box = _box(land, 2)
+        box = bounding_box(land, 2)
         if box is None:
             h = out
             continue
@@ -215,7 +216,7 @@ def carve(
     # between neighbouring flow paths collapse. On the land's box, like the levels.
     cell = p.extent / h.shape[0]
     sediment = np.zeros_like(h)
-    box = _box(land, 2)
+    box = bounding_box(land, 2)
     if box is not None:
         rounded = diffuse(h[box], land[box], _FINAL_DIFFUSION)
         h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, _COLLAPSE_PASSES)

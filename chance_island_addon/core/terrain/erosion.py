@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from ..raster import bounding_box
 from .flow import FlowStack, accumulate, fill_levels, route
 from .grid import NEIGHBOURS, box_sum
 
@@ -40,19 +41,6 @@ M_EXPONENT = 0.5
 _MIN_SLOPE = 2e-3  # every cell drops at least this much per metre: nothing is flat
 _DIST = np.array([math.hypot(dy, dx) for dy, dx in NEIGHBOURS], dtype=np.float32)
 _COLLAPSE_MARGIN = 5.0  # degrees above the talus angle where faces collapse
-
-
-def _box(mask: np.ndarray, pad: int) -> tuple[slice, slice] | None:
-    """The bounding box of ``mask`` grown by ``pad`` cells (clipped), or None if empty."""
-    rows = np.flatnonzero(mask.any(axis=1))
-    if rows.size == 0:
-        return None
-    cols = np.flatnonzero(mask.any(axis=0))
-    ny, nx = mask.shape
-    return (
-        slice(max(0, rows[0] - pad), min(ny, rows[-1] + pad + 1)),
-        slice(max(0, cols[0] - pad), min(nx, cols[-1] + pad + 1)),
-    )
 
 
 def fill_depressions(h: np.ndarray, outlet: np.ndarray) -> np.ndarray:
@@ -73,7 +61,7 @@ def fill_depressions(h: np.ndarray, outlet: np.ndarray) -> np.ndarray:
     numpy.ndarray
         Filled heights (float32); equal to ``h`` wherever ``h`` already drains.
     """
-    box = _box(~outlet, 1)
+    box = bounding_box(~outlet, 1)
     if box is None:
         return h.astype(np.float32, copy=True)
     out = h.astype(np.float32, copy=True)
@@ -303,7 +291,7 @@ def thermal_erosion(
         The relaxed heights (float32).
     """
     h = h.astype(np.float32, copy=True)
-    box = _box(mask, 2)
+    box = bounding_box(mask, 2)
     if box is None:
         return h
     if box != (slice(0, h.shape[0]), slice(0, h.shape[1])):

@@ -22,10 +22,10 @@ import math
 
 import numpy as np
 
+from ..raster import bounding_box
 from . import memory
 from .carve import carve, resample_to
 from .derived import coast_distance, slope
-from .erosion import _box
 from .grid import (
     BASE_SIZE,
     MOUNTAIN_SIZE,
@@ -124,7 +124,7 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
         land, direction = zoom(land, direction, p.coast_jitter, rng)
         f = edge_falloff(land.shape[0], p.margin)
         for _ in range(p.zoom_growth_passes):
-            if land.shape[0] > RELIEF_SIZE and (box := _box(land, 1)) is not None:
+            if land.shape[0] > RELIEF_SIZE and (box := bounding_box(land, 1)) is not None:
                 # Finer levels only add coast detail: grow within the land's bounding
                 # box (water further out has no land neighbour and cannot turn).
                 by, bx = box
