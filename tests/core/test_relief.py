@@ -15,7 +15,12 @@ import pytest
 from terrain_maps import maps
 
 from chance_island_addon.core.terrain import TerrainMaps, TerrainParams, generate_terrain
-from chance_island_addon.core.terrain.erosion import fill_depressions, thermal_erosion
+from chance_island_addon.core.terrain.erosion import (
+    fill_depressions,
+    incise,
+    integrate_steady_state,
+    thermal_erosion,
+)
 from chance_island_addon.core.terrain.flow import accumulate, basins, receivers, route
 from chance_island_addon.core.terrain.grid import box_sum
 from chance_island_addon.core.terrain.measures import (
@@ -76,10 +81,10 @@ def test_uplands_are_carved_by_valleys(size: int) -> None:
     c = measure_carving(m.heights)
     # matplotlib's real DEM: 0.39 / 0.43 / PSD beta 3.0; fastscapelib on this island
     # 0.33 / 0.37 (issue figures). A smooth cone or tent gives 0.0-0.2 / 0.0-0.2 / >4.
-    assert c.valley_fraction >= 0.27
+    assert c.valley_fraction >= 0.3
     assert c.channel_concavity >= 0.3
     assert c.sinuosity >= 1.5
-    assert 2.2 <= c.psd_beta <= 3.8
+    assert 2.2 <= c.psd_beta <= 3.4
     r = measure_relief(m.heights, m.cell_size)
     assert 5.0 <= r.slope_median <= 30.0 and r.slope_p95 < 60.0
     assert r.coast_slope_median < 15.0 and r.coast_steep_fraction < 0.25
@@ -256,8 +261,10 @@ def _main_valleys(m: TerrainMaps, share: float = 0.01) -> np.ndarray:
 
 def test_valleys_do_not_depend_on_the_size() -> None:
     # The coarse levels carve the large valleys; finer maps only add gullies. Compared
-    # at 256²: heights alike, and the main valleys of the 256² map run where the finer
-    # maps have theirs (within two cells).
+    # at 256²: heights alike once each map's own gullies are averaged out (3x3 cells of
+    # 256², 12 m: the finest level cuts gullies of its own cell size into the talus
+    # faces, so cell by cell the maps differ more: r = 0.968 and 0.962), and the main
+    # valleys of the 256² map run where the finer maps have theirs (within two cells).
     a = maps(size=256, seed=CARVING_SEEDS[1024])
     land = a.heights > 0
     main = _main_valleys(a)
@@ -266,7 +273,8 @@ def test_valleys_do_not_depend_on_the_size() -> None:
         f = b.params.size // 256
         hb = b.heights.reshape(256, f, 256, f).mean(axis=(1, 3))
         both = land & (hb > 0)
-        assert np.corrcoef(a.heights[both], hb[both])[0, 1] > 0.97
+        sa, sb = box_sum(a.heights, 1), box_sum(hb.astype(np.float32), 1)
+        assert np.corrcoef(sa[both], sb[both])[0, 1] > 0.97
         theirs = _main_valleys(b, 0.005).reshape(256, f, 256, f).any(axis=(1, 3))
         near = box_sum(theirs.astype(np.float32), 2) > 0
         assert near[main].mean() > 0.8
@@ -382,6 +390,48 @@ def test_jittered_receivers_spread_flow_on_a_plane() -> None:
     inner = ~outlet.ravel()
     assert len(np.unique((plain - np.arange(n * n))[inner])) == 1
     assert len(np.unique((mixed - np.arange(n * n))[inner])) == 2
+
+
+def test_incision_cuts_gullies_keeps_crests_and_makes_no_pits() -> None:
+    # A rough face falling to the sea along one edge: one implicit stream-power step.
+    rng = np.random.default_rng(5)
+    n = 40
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    h = 0.7 * xx + 0.5 * rng.random((n, n)).astype(np.float32)
+    outlet = np.zeros((n, n), dtype=bool)
+    outlet[:, 0] = True
+    h[outlet] = 0.0
+    stack = route(h, outlet)
+    area = accumulate(stack, np.ones((n, n), dtype=np.float32))
+    cut = incise(h, stack, area, gully_area=4.0, head_area=20.0)
+    small = (area <= 20.0) & ~outlet
+    assert small.sum() > 500 and (area > 100.0).sum() > 20
+    np.testing.assert_array_equal(cut[small], h[small])  # crests and spurs stay
+    big = area > 100.0
+    assert float(np.median((h - cut)[big])) > 2.0  # the channels sink
+    # Nothing ends below its receiver: the step makes no pits.
+    r = stack.receiver
+    assert (cut.ravel() >= cut.ravel()[r] - 1e-4).all()
+    # Only the allowed cells cut.
+    none = incise(h, stack, area, 4.0, 20.0, np.zeros((n, n), dtype=np.float32))
+    np.testing.assert_array_equal(none, h)
+
+
+def test_hillslope_cap_makes_channels_concave() -> None:
+    # With a high uplift every cell of the steady state sits at the talus slope (a
+    # plane); the hillslope cap makes channels draining more than A_h gentler.
+    n = 48
+    h = np.tile(np.arange(n, dtype=np.float32), (n, 1))
+    outlet = np.zeros((n, n), dtype=bool)
+    outlet[:, 0] = True
+    stack = route(h, outlet)
+    area = accumulate(stack, np.ones((n, n), dtype=np.float32))
+    base = np.zeros((n, n), dtype=np.float32)
+    up = np.full((n, n), 100.0, dtype=np.float32)
+    plane = integrate_steady_state(stack, base, up, area, 1.0, 1.0, 0.7)
+    capped = integrate_steady_state(stack, base, up, area, 1.0, 1.0, 0.7, hill_area=4.0)
+    np.testing.assert_allclose(plane[:, 1:], np.tile(0.7 * np.arange(1, n), (n, 1)), rtol=1e-5)
+    assert (capped <= plane + 1e-5).all() and capped[:, -1].max() < 0.5 * plane[:, -1].min()
 
 
 def test_thermal_erosion_holds_the_talus_angle() -> None:

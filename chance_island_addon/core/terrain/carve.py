@@ -16,12 +16,22 @@ coarser ones.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from ..raster import bounding_box
 from .derived import coast_distance, slope
-from .erosion import blur, diffuse, solve_steady_state, talus, thermal_erosion
+from .erosion import (
+    blur,
+    cut_gullies,
+    diffuse,
+    integrate_steady_state,
+    solve_steady_state,
+    talus,
+    thermal_erosion,
+)
+from .flow import accumulate, route
 from .grid import RELIEF_SIZE, resample_linear
 from .params import ProgressFn, TerrainParams
 from .relief import Relief
@@ -36,8 +46,23 @@ _ROUGH_RADIUS = 3  # its correlation radius in cells
 _ROUGH_UPTO = 512  # levels up to this size are roughened
 _ROUGH_ALL = False
 _DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: one at the end)
-_FINAL_DIFFUSION = 3  # creep passes on the finest level
-_COLLAPSE_PASSES = 4  # talus collapse passes on the finest level (the steady state obeys it)
+_FINAL_DIFFUSION = 1  # creep passes on the finest level
+_COLLAPSE_PASSES = 4  # talus collapse passes on the finest level per 512 cells of its side
+# The finest level's valleys: channels draining (extent / _VALLEY_FROM)² to
+# (extent / _VALLEY_TO)² sink from the steady state by up to _VALLEY_DEPTH of its
+# difference from the hillslope-capped steady state (hillslopes drain
+# (extent / _HILL_CELLS)²); their walls collapse to the talus angle in _VALLEY_COLLAPSE
+# passes.
+_HILL_CELLS = 160
+_VALLEY_FROM = 180
+_VALLEY_TO = 60
+_VALLEY_DEPTH = 0.4
+_VALLEY_COLLAPSE = 8
+# Then gullies: _GULLY_PASSES passes of a transient incision on the faces at the talus
+# slope, heads at _GULLY_HEAD cells of drainage, F = 1 at _GULLY_AREA cells more.
+_GULLY_PASSES = 5
+_GULLY_HEAD = 24
+_GULLY_AREA = 4
 _AREA0_CELLS = 256  # hillsides below a cell of a map this size are as steep as its channel heads
 _CALIBRATION_DIVISOR = 3  # the calibration's sweeps: a third of the coarsest level's
 _COARSE_DIVISOR = 4  # the 128 and 256 levels run this fraction of the coarsest's sweeps
@@ -208,6 +233,8 @@ def carve(
             None,
             (bump if _ROUGH_ALL and bump is not None else None),
         )
+        if size == sizes[-1]:
+            hb, ab = _valleys_and_gullies(hb, up, sub, r, cell, k, steep, area0, jitter, p)
         out[box] = hb
         area[box] = ab
         h = out
@@ -219,9 +246,82 @@ def carve(
     box = bounding_box(land, 2)
     if box is not None:
         rounded = diffuse(h[box], land[box], _FINAL_DIFFUSION)
-        h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, _COLLAPSE_PASSES)
+        # The same slope-trimming reach in metres at every size.
+        passes = _COLLAPSE_PASSES * max(1, h.shape[0] // 512)
+        h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, passes)
         sediment[box] = alluvium(h[box], area[box], cell)
     return CarveResult(excess=h, area=area, sediment=sediment, land=land, coast_cells=d_cells)
+
+
+def _valleys_and_gullies(
+    h: np.ndarray,
+    up: np.ndarray,
+    land: np.ndarray,
+    rain: np.ndarray,
+    cell: float,
+    k: float,
+    steep: float,
+    area0: float,
+    jitter: np.ndarray,
+    p: TerrainParams,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Deepen the finest level's valleys and cut gullies into its talus faces.
+
+    The steady state holds most of the upland at the talus slope: planar faces between
+    the channels (no valley, no gully, too smooth a spectrum), which are also what carries
+    the peaks. Two steps carve them without lowering the crests:
+
+    1. Valleys: the steady state again on the same drainage tree, with every channel
+       draining more than a hillslope no steeper than a talus face draining one (Stock &
+       Dietrich's colluvial valleys). Channels (by drainage area) sink part of the way
+       to it; crests and spurs, which drain little, keep their height. The walls the
+       channels leave steeper than the talus angle collapse to it (V-shaped valleys).
+    2. Gullies: a few passes of an implicit stream-power step without uplift
+       (:func:`.erosion.cut_gullies`) on the faces that sit at the talus slope, each
+       routed anew so the deeper rills capture their neighbours.
+
+    Returns
+    -------
+    tuple
+        Heights and the drainage area (m²) of the last routing, on ``h``'s grid.
+    """
+    outlet = ~land
+    outlet[0, :] = outlet[-1, :] = True
+    outlet[:, 0] = outlet[:, -1] = True
+    weight = rain.astype(np.float32) * np.float32(cell * cell)
+    stack = route(h, outlet, jitter)
+    area = accumulate(stack, weight)
+    hill = integrate_steady_state(
+        stack,
+        np.zeros(h.shape, dtype=np.float32),
+        up,
+        area,
+        cell,
+        k,
+        steep,
+        area0,
+        hill_area=(p.extent / _HILL_CELLS) ** 2,
+    )
+    # 0 below the valleys' drainage, 1 above it, log-linear between (monotone along the
+    # flow, so no cell sinks below its receiver).
+    lo, hi = 2.0 * math.log(p.extent / _VALLEY_FROM), 2.0 * math.log(p.extent / _VALLEY_TO)
+    w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
+    w *= np.float32(_VALLEY_DEPTH)
+    h = h - w * (h - hill)
+    h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE)
+    # Faces at the talus slope: where the steady state's own slope would exceed it.
+    faces = up / (k * np.sqrt(area + area0)) >= 0.999 * steep
+    return cut_gullies(
+        h,
+        land,
+        rain,
+        cell,
+        _GULLY_AREA * cell * cell,
+        _GULLY_HEAD * cell * cell,
+        _GULLY_PASSES,
+        jitter,
+        faces.astype(np.float32),
+    )
 
 
 _FLOOR_AREA = 1e3  # m² of drainage where a valley floor starts to hold alluvium

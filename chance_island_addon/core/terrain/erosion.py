@@ -29,8 +29,10 @@ from .flow import FlowStack, accumulate, fill_levels, route
 from .grid import NEIGHBOURS, box_sum
 
 __all__ = [
+    "cut_gullies",
     "diffuse",
     "fill_depressions",
+    "incise",
     "integrate_steady_state",
     "solve_steady_state",
     "thermal_erosion",
@@ -79,11 +81,14 @@ def integrate_steady_state(
     talus_slope: float,
     area0: float = 0.0,
     min_slope: float = _MIN_SLOPE,
+    hill_area: float = 0.0,
 ) -> np.ndarray:
     """Heights of the stream-power steady state on a fixed drainage tree.
 
     ``S_i = min(U_i / (K (A_i + A_0)^m), talus)`` (at least a small drainage slope) integrated
     from the roots (which keep their ``base`` height) up the tree, one level at a time.
+    With ``hill_area`` ``A_h`` the cap is ``talus · min(1, (A_h / (A_i + A_0))^m)``: no channel
+    draining more than a hillslope is steeper than a talus face draining ``A_h``.
 
     Parameters
     ----------
@@ -107,6 +112,10 @@ def integrate_steady_state(
     min_slope:
         Least slope of every cell (rise over run), so nothing is flat and every cell
         drains to its receiver.
+    hill_area:
+        ``A_h`` in m² (0: no such cap). Stock & Dietrich's (2003) colluvial valleys: above
+        the hillslope scale the slope falls with the drainage area even where the uplift
+        would hold it at the talus slope.
 
     Returns
     -------
@@ -118,7 +127,10 @@ def integrate_steady_state(
     a += area0
     s = uplift.ravel()[order].astype(np.float64)
     s /= erodibility * a**M_EXPONENT
-    np.minimum(s, talus_slope, out=s)
+    if hill_area > 0.0:
+        np.minimum(s, talus_slope * np.sqrt(np.minimum(hill_area / a, 1.0)), out=s)
+    else:
+        np.minimum(s, talus_slope, out=s)
     np.maximum(s, min_slope, out=s)
     s *= stack.distance[order]
     s *= cell
@@ -130,6 +142,114 @@ def integrate_steady_state(
     out = np.empty(hs.size, dtype=np.float32)
     out[order] = hs
     return out.reshape(stack.shape)
+
+
+def incise(
+    h: np.ndarray,
+    stack: FlowStack,
+    area: np.ndarray,
+    gully_area: float,
+    head_area: float = 0.0,
+    where: np.ndarray | None = None,
+) -> np.ndarray:
+    """One implicit stream-power step without uplift: channels cut into the faces.
+
+    Braun & Willett's (2013) implicit step ``h_i' = (h_i + F_i h_r') / (1 + F_i)`` with
+    ``F_i = ((A_i - A_c)^+ / A_g)^m / d_i`` (``d_i`` the step to the receiver in cells),
+    solved from the sea up the tree. A cell sinks towards its receiver's new height by
+    ``F / (1 + F)`` of its height above it: cells draining much more than ``A_c + A_g``
+    follow their receivers down (gullies), cells draining less than ``A_c`` (crests, spurs)
+    keep their height, and no cell ends below its receiver (no new pits).
+
+    Parameters
+    ----------
+    h:
+        Heights in metres, the grid's shape.
+    stack:
+        The flow stack of ``h``.
+    area:
+        Drainage area in m², the grid's shape.
+    gully_area:
+        ``A_g`` in m²: the drainage above ``A_c`` where ``F`` is 1.
+    head_area:
+        ``A_c`` in m²: the least drainage that cuts (a gully's head).
+    where:
+        Optional bool (or 0..1) cells that cut; the others keep their height.
+
+    Returns
+    -------
+    numpy.ndarray
+        Float32 heights, the grid's shape.
+    """
+    order = stack.order
+    f = np.maximum(area.ravel()[order] - head_area, 0.0)
+    f /= gully_area
+    np.sqrt(f, out=f)  # M_EXPONENT = 0.5
+    f /= stack.distance[order]
+    f[: stack.bounds[1]] = 0.0  # the roots keep their height
+    if where is not None:
+        f *= where.ravel()[order]
+    hs = h.ravel()[order].astype(np.float64)
+    g = 1.0 / (1.0 + f)
+    hs *= g
+    f *= g
+    b, rp = stack.bounds, stack.recpos
+    for k in range(1, len(b) - 1):
+        lo, hi = b[k], b[k + 1]
+        hs[lo:hi] += f[lo:hi] * hs[rp[lo:hi]]
+    out = np.empty(hs.size, dtype=np.float32)
+    out[order] = hs
+    return out.reshape(stack.shape)
+
+
+def cut_gullies(
+    h: np.ndarray,
+    land: np.ndarray,
+    rain: np.ndarray,
+    cell: float,
+    gully_area: float,
+    head_area: float,
+    passes: int,
+    jitter: np.ndarray | None = None,
+    where: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Route, accumulate and :func:`incise` ``passes`` times (a short transient).
+
+    Each pass routes the surface the last one left, so a gully that cut deeper captures
+    its neighbours' water and grows, as rills do on a fresh face.
+
+    Parameters
+    ----------
+    h:
+        Start heights (metres, 0 at the coast).
+    land:
+        Bool cells that may cut; everything else (and the border) is the sea.
+    rain:
+        Rain per cell (1 = the mean).
+    cell:
+        Metres between neighbouring cells.
+    gully_area, head_area, where:
+        See :func:`incise`.
+    passes:
+        Route-and-incise passes (at least one).
+    jitter:
+        Optional uint8 per-cell bytes that randomise ties between receivers.
+
+    Returns
+    -------
+    tuple
+        Float32 heights and float64 drainage area in m² of the last routing.
+    """
+    outlet = ~land
+    outlet[0, :] = outlet[-1, :] = True
+    outlet[:, 0] = outlet[:, -1] = True
+    weight = rain.astype(np.float32) * np.float32(cell * cell)
+    area = weight.astype(np.float64)
+    for _ in range(max(1, passes)):
+        stack = route(h, outlet, jitter)
+        area = accumulate(stack, weight)
+        h = incise(h, stack, area, gully_area, head_area, where)
+    return h, area
 
 
 def diffuse(h: np.ndarray, land: np.ndarray, passes: int, rate: float = 0.2) -> np.ndarray:
