@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "59fdfd32504d60812424a7bdbe9a7682f171e1f13f519e498a9ee26537240fb1"
+GOLDEN_64_SEED_7 = "08f89dae0a531c1b7dae39fd0c5ffe9ae0b29feceec97893a7b9abdad48a9dde"
 
 
 def heights_hash(m: TerrainMaps) -> str:

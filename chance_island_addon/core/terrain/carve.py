@@ -31,7 +31,7 @@ from .erosion import (
     talus,
     thermal_erosion,
 )
-from .flow import accumulate, route
+from .flow import FlowStack
 from .grid import RELIEF_SIZE, resample_linear
 from .params import ProgressFn, TerrainParams
 from .relief import Relief
@@ -47,20 +47,21 @@ _ROUGH_UPTO = 512  # levels up to this size are roughened
 _ROUGH_ALL = False
 _DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: one at the end)
 _FINAL_DIFFUSION = 1  # creep passes on the finest level
-_COLLAPSE_PASSES = 4  # talus collapse passes on the finest level per 512 cells of its side
-# The finest level's valleys: channels draining (extent / _VALLEY_FROM)² to
-# (extent / _VALLEY_TO)² sink from the steady state by up to _VALLEY_DEPTH of its
-# difference from the hillslope-capped steady state (hillslopes drain
-# (extent / _HILL_CELLS)²); their walls collapse to the talus angle in _VALLEY_COLLAPSE
-# passes.
+_COLLAPSE_PASSES = 4  # talus collapse passes on the finest level per 512 cells (up to 1024)
+# The finest level's valleys: channels draining (extent / _VALLEY_FROM)² (or
+# _VALLEY_CELLS cells) to (_VALLEY_FROM / _VALLEY_TO)² times that sink from the steady
+# state by up to _VALLEY_DEPTH of its difference from the hillslope-capped steady state
+# (hillslopes drain (extent / _HILL_CELLS)²); their walls collapse to the talus angle in
+# _VALLEY_COLLAPSE passes.
 _HILL_CELLS = 160
 _VALLEY_FROM = 180
 _VALLEY_TO = 60
+_VALLEY_CELLS = 8  # and at least this many cells of the level (coarse maps: fewer, wider)
 _VALLEY_DEPTH = 0.4
 _VALLEY_COLLAPSE = 8
 # Then gullies: _GULLY_PASSES passes of a transient incision on the faces at the talus
 # slope, heads at _GULLY_HEAD cells of drainage, F = 1 at _GULLY_AREA cells more.
-_GULLY_PASSES = 5
+_GULLY_PASSES = 4
 _GULLY_HEAD = 24
 _GULLY_AREA = 4
 _AREA0_CELLS = 256  # hillsides below a cell of a map this size are as steep as its channel heads
@@ -200,7 +201,7 @@ def carve(
             # Calibrate: the steady state is linear in 1/K, so solve once with K = 1 and
             # choose K so the highest uplift (1 on a full range) reaches the height scale
             # (at erosion strength 1; a stronger one wears the island lower).
-            hb, _, _ = solve_steady_state(
+            hb, _, _, _ = solve_steady_state(
                 start,
                 up,
                 sub,
@@ -218,7 +219,7 @@ def carve(
             target = p.height_scale * max(float(up.max()), 1e-3) / p.erosion_strength
             k = max(top, 1e-6) / target
             start = hb * np.float32(1.0 / k)
-        hb, ab, k = solve_steady_state(
+        hb, ab, k, stack = solve_steady_state(
             start,
             up,
             sub,
@@ -234,7 +235,10 @@ def carve(
             (bump if _ROUGH_ALL and bump is not None else None),
         )
         if size == sizes[-1]:
-            hb, ab = _valleys_and_gullies(hb, up, sub, r, cell, k, steep, area0, jitter, p)
+            # hb was integrated on that stack (finer than the relief grid, without creep).
+            hb, ab = _valleys_and_gullies(
+                hb, stack, ab, up, sub, r, cell, k, steep, area0, jitter, p
+            )
         out[box] = hb
         area[box] = ab
         h = out
@@ -246,8 +250,9 @@ def carve(
     box = bounding_box(land, 2)
     if box is not None:
         rounded = diffuse(h[box], land[box], _FINAL_DIFFUSION)
-        # The same slope-trimming reach in metres at every size.
-        passes = _COLLAPSE_PASSES * max(1, h.shape[0] // 512)
+        # The same slope-trimming reach in metres up to 1024² (the gullies' walls are
+        # cells wide: finer maps need more passes); beyond, the cost grows too fast.
+        passes = _COLLAPSE_PASSES * min(max(1, h.shape[0] // 512), 2)
         h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, passes)
         sediment[box] = alluvium(h[box], area[box], cell)
     return CarveResult(excess=h, area=area, sediment=sediment, land=land, coast_cells=d_cells)
@@ -255,6 +260,8 @@ def carve(
 
 def _valleys_and_gullies(
     h: np.ndarray,
+    stack: FlowStack,
+    area: np.ndarray,
     up: np.ndarray,
     land: np.ndarray,
     rain: np.ndarray,
@@ -285,12 +292,6 @@ def _valleys_and_gullies(
     tuple
         Heights and the drainage area (m²) of the last routing, on ``h``'s grid.
     """
-    outlet = ~land
-    outlet[0, :] = outlet[-1, :] = True
-    outlet[:, 0] = outlet[:, -1] = True
-    weight = rain.astype(np.float32) * np.float32(cell * cell)
-    stack = route(h, outlet, jitter)
-    area = accumulate(stack, weight)
     hill = integrate_steady_state(
         stack,
         np.zeros(h.shape, dtype=np.float32),
@@ -304,7 +305,8 @@ def _valleys_and_gullies(
     )
     # 0 below the valleys' drainage, 1 above it, log-linear between (monotone along the
     # flow, so no cell sinks below its receiver).
-    lo, hi = 2.0 * math.log(p.extent / _VALLEY_FROM), 2.0 * math.log(p.extent / _VALLEY_TO)
+    lo = 2.0 * max(math.log(p.extent / _VALLEY_FROM), math.log(_VALLEY_CELLS**0.5 * cell))
+    hi = lo + 2.0 * math.log(_VALLEY_FROM / _VALLEY_TO)
     w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
     w *= np.float32(_VALLEY_DEPTH)
     h = h - w * (h - hill)

@@ -289,7 +289,7 @@ def solve_steady_state(
     target: float | None = None,
     rough: np.ndarray | None = None,
     min_slope: float = _MIN_SLOPE,
-) -> tuple[np.ndarray, np.ndarray, float]:
+) -> tuple[np.ndarray, np.ndarray, float, FlowStack]:
     """Route, accumulate, integrate the steady state; ``sweeps`` times.
 
     Parameters
@@ -327,8 +327,8 @@ def solve_steady_state(
     Returns
     -------
     tuple
-        Float32 heights (0 off land), float64 drainage area in m² (the grid's shape)
-        and the ``K`` of the last sweep.
+        Float32 heights (0 off land), float64 drainage area in m² (the grid's shape),
+        the ``K`` of the last sweep and the flow stack the last sweep integrated on.
     """
     outlet = ~land
     outlet[0, :] = outlet[-1, :] = True
@@ -350,7 +350,7 @@ def solve_steady_state(
         h = diffuse(h, ~outlet, diffusion)
         if target is not None and (top := float(h.max())) > 0.0:
             erodibility *= top / target
-    return h, area, erodibility
+    return h, area, erodibility, stack
 
 
 def blur(a: np.ndarray, r: int) -> np.ndarray:
