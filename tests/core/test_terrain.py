@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "08f89dae0a531c1b7dae39fd0c5ffe9ae0b29feceec97893a7b9abdad48a9dde"
+GOLDEN_64_SEED_7 = "a3e5ef975e6402b701bf72bec3081151bb9680855eaa023c587a14fc30be9d88"
 
 
 def heights_hash(m: TerrainMaps) -> str:

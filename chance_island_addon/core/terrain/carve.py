@@ -292,25 +292,28 @@ def _valleys_and_gullies(
     tuple
         Heights and the drainage area (m²) of the last routing, on ``h``'s grid.
     """
-    hill = integrate_steady_state(
-        stack,
-        np.zeros(h.shape, dtype=np.float32),
-        up,
-        area,
-        cell,
-        k,
-        steep,
-        area0,
-        hill_area=(p.extent / _HILL_CELLS) ** 2,
-    )
-    # 0 below the valleys' drainage, 1 above it, log-linear between (monotone along the
-    # flow, so no cell sinks below its receiver).
-    lo = 2.0 * max(math.log(p.extent / _VALLEY_FROM), math.log(_VALLEY_CELLS**0.5 * cell))
-    hi = lo + 2.0 * math.log(_VALLEY_FROM / _VALLEY_TO)
-    w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
-    w *= np.float32(_VALLEY_DEPTH)
-    h = h - w * (h - hill)
-    h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE)
+    # Valleys only on levels finer than the relief grid: at its 4 m cells the collapsed
+    # walls would make every valley a one-cell slot between rock faces.
+    if p.extent / cell > 1.5 * RELIEF_SIZE:
+        hill = integrate_steady_state(
+            stack,
+            np.zeros(h.shape, dtype=np.float32),
+            up,
+            area,
+            cell,
+            k,
+            steep,
+            area0,
+            hill_area=(p.extent / _HILL_CELLS) ** 2,
+        )
+        # 0 below the valleys' drainage, 1 above it, log-linear between (monotone along
+        # the flow, so no cell sinks below its receiver).
+        lo = 2.0 * max(math.log(p.extent / _VALLEY_FROM), math.log(_VALLEY_CELLS**0.5 * cell))
+        hi = lo + 2.0 * math.log(_VALLEY_FROM / _VALLEY_TO)
+        w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
+        w *= np.float32(_VALLEY_DEPTH)
+        h = h - w * (h - hill)
+        h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE)
     # Faces at the talus slope: where the steady state's own slope would exceed it.
     faces = up / (k * np.sqrt(area + area0)) >= 0.999 * steep
     return cut_gullies(
