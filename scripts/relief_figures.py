@@ -4,15 +4,15 @@ Usage::
 
     .venv/bin/python scripts/relief_figures.py --table
     .venv/bin/python scripts/relief_figures.py --hillshade docs/relief_hillshade.jpg \\
-        [--old-root DIR]
+        [--old-root DIR [--old-label TEXT]]
 
 ``--table`` prints, for the default island at 512² and 1024² on a few seeds and for each
 preset, the carving measures (valley fraction, channel concavity, contour sinuosity at
 30/50/70 %, PSD slope) and the relief measures (slopes, coast, depressions), then the same
 for matplotlib's real Jacksboro DEM. ``--hillshade`` draws the default island (seed 1,
-512²) lit from the north-west at 45°, heights ×3; with ``--old-root`` (a checkout of an
-older version of the add-on) that version's island beside it. matplotlib is needed (a
-development dependency, never a runtime one).
+512², its uplands) lit from the north-west at 45°, heights ×3; with ``--old-root`` (a
+checkout of an older version of the add-on) that version's island beside it. matplotlib is
+needed (a development dependency, never a runtime one).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def table() -> None:
         "slope median | slope p95 | coast median | coast > 35° | in depressions | peak |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for size, seeds in ((512, (1, 2, 3, 4)), (1024, (1, 2))):
+    for size, seeds in ((512, (1, 2, 3, 4)), (1024, (1, 2, 3))):
         for seed in seeds:
             m = generate_terrain(TerrainParams(size=size, seed=seed))
             print(_row(f"Default {size}² seed {seed}", m.heights, m.cell_size), flush=True)
@@ -99,22 +99,29 @@ def _shade(h, cell: float):
     )
 
 
-def hillshade(out: str, old_root: str | None) -> None:
-    """Write the hillshade figure (JPEG) of the default island, seed 1, 512²."""
+def hillshade(out: str, old_root: str | None, old_label: str) -> None:
+    """Write the hillshade figure (JPEG) of the default island's uplands, seed 1, 512²."""
     import matplotlib
+    import numpy as np
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     panels = [("Chance Island now (seed 1, 512², default)", ROOT)]
     if old_root:
-        panels.insert(0, ("before: tents eroded 24 steps on 128²/256²", old_root))
+        panels.insert(0, (old_label, old_root))
     fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 6.2))
     axes = [axes] if len(panels) == 1 else list(axes)
     for ax, (title, root) in zip(axes, panels, strict=True):
         t = _terrain(root)
         m = t.generate_terrain(t.TerrainParams(size=512, seed=1))
-        ax.imshow(_shade(m.heights, m.cell_size), cmap="gray")
+        # The uplands (above 20 % of the top) and a margin: the faces, valleys and gullies.
+        ys, xs = np.nonzero(m.heights > 0.2 * m.heights.max())
+        box = (
+            slice(max(ys.min() - 8, 0), ys.max() + 9),
+            slice(max(xs.min() - 8, 0), xs.max() + 9),
+        )
+        ax.imshow(_shade(m.heights, m.cell_size)[box], cmap="gray")
         ax.set_title(title)
         ax.axis("off")
     fig.tight_layout()
@@ -128,11 +135,14 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--table", action="store_true", help="print the measures table")
     parser.add_argument("--hillshade", metavar="OUT", help="write the hillshade JPEG")
     parser.add_argument("--old-root", help="an older checkout to draw beside this one")
+    parser.add_argument(
+        "--old-label", default="before", help="the title of the older checkout's panel"
+    )
     args = parser.parse_args(argv)
     if args.table:
         table()
     if args.hillshade:
-        hillshade(args.hillshade, args.old_root)
+        hillshade(args.hillshade, args.old_root, args.old_label)
     return 0
 
 

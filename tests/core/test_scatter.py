@@ -60,9 +60,9 @@ def test_nothing_steeper_than_its_kind_allows(maps, pts):
 
 
 def test_denser_and_greener_along_gullies():
-    # Seed 3: the carved seed-1 and seed-2 islands at 128² have too little gentle, dry
-    # lowland (15 and 26 cells) to compare; seed 3 has 91 dry and 98 wet such cells.
-    maps = terrain_maps(size=128, seed=3)
+    # Seed 2: the carved seed-1 island at 128² has too little gentle, dry lowland (19
+    # cells) to compare; seed 2 has 47 dry and 86 wet such cells.
+    maps = terrain_maps(size=128, seed=2)
     pts = scatter.scatter_points(maps, scatter.ScatterParams(), 1)
     n = maps.params.size
     wet = scatter.wetness(maps.flow, maps.sediment)

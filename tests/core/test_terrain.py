@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "a3e5ef975e6402b701bf72bec3081151bb9680855eaa023c587a14fc30be9d88"
+GOLDEN_64_SEED_7 = "731e10bcede73154e55f818f3734666749ccdb1d1c0fbcda36e7bd78a47571ba"
 
 
 def heights_hash(m: TerrainMaps) -> str:

@@ -46,7 +46,8 @@ _ROUGH_RADIUS = 3  # its correlation radius in cells
 _ROUGH_UPTO = 512  # levels up to this size are roughened
 _ROUGH_ALL = False
 _DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: one at the end)
-_FINAL_DIFFUSION = 1  # creep passes on the finest level
+_FINAL_DIFFUSION = 3  # creep passes on the finest level
+_FINAL_DIFFUSION_CUT = 1  # when it is finer than the relief grid (valleys and gullies cut)
 _COLLAPSE_PASSES = 4  # talus collapse passes on the finest level per 512 cells (up to 1024)
 # The finest level's valleys: channels draining (extent / _VALLEY_FROM)² (or
 # _VALLEY_CELLS cells) to (_VALLEY_FROM / _VALLEY_TO)² times that sink from the steady
@@ -234,7 +235,7 @@ def carve(
             None,
             (bump if _ROUGH_ALL and bump is not None else None),
         )
-        if size == sizes[-1]:
+        if size == sizes[-1] and size > RELIEF_SIZE:
             # hb was integrated on that stack (finer than the relief grid, without creep).
             hb, ab = _valleys_and_gullies(
                 hb, stack, ab, up, sub, r, cell, k, steep, area0, jitter, p
@@ -249,7 +250,8 @@ def carve(
     sediment = np.zeros_like(h)
     box = bounding_box(land, 2)
     if box is not None:
-        rounded = diffuse(h[box], land[box], _FINAL_DIFFUSION)
+        cut = h.shape[0] > RELIEF_SIZE
+        rounded = diffuse(h[box], land[box], _FINAL_DIFFUSION_CUT if cut else _FINAL_DIFFUSION)
         # The same slope-trimming reach in metres up to 1024² (the gullies' walls are
         # cells wide: finer maps need more passes); beyond, the cost grows too fast.
         passes = _COLLAPSE_PASSES * min(max(1, h.shape[0] // 512), 2)
@@ -292,28 +294,25 @@ def _valleys_and_gullies(
     tuple
         Heights and the drainage area (m²) of the last routing, on ``h``'s grid.
     """
-    # Valleys only on levels finer than the relief grid: at its 4 m cells the collapsed
-    # walls would make every valley a one-cell slot between rock faces.
-    if p.extent / cell > 1.5 * RELIEF_SIZE:
-        hill = integrate_steady_state(
-            stack,
-            np.zeros(h.shape, dtype=np.float32),
-            up,
-            area,
-            cell,
-            k,
-            steep,
-            area0,
-            hill_area=(p.extent / _HILL_CELLS) ** 2,
-        )
-        # 0 below the valleys' drainage, 1 above it, log-linear between (monotone along
-        # the flow, so no cell sinks below its receiver).
-        lo = 2.0 * max(math.log(p.extent / _VALLEY_FROM), math.log(_VALLEY_CELLS**0.5 * cell))
-        hi = lo + 2.0 * math.log(_VALLEY_FROM / _VALLEY_TO)
-        w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
-        w *= np.float32(_VALLEY_DEPTH)
-        h = h - w * (h - hill)
-        h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE)
+    hill = integrate_steady_state(
+        stack,
+        np.zeros(h.shape, dtype=np.float32),
+        up,
+        area,
+        cell,
+        k,
+        steep,
+        area0,
+        hill_area=(p.extent / _HILL_CELLS) ** 2,
+    )
+    # 0 below the valleys' drainage, 1 above it, log-linear between (monotone along
+    # the flow, so no cell sinks below its receiver).
+    lo = 2.0 * max(math.log(p.extent / _VALLEY_FROM), math.log(_VALLEY_CELLS**0.5 * cell))
+    hi = lo + 2.0 * math.log(_VALLEY_FROM / _VALLEY_TO)
+    w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
+    w *= np.float32(_VALLEY_DEPTH)
+    h = h - w * (h - hill)
+    h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE)
     # Faces at the talus slope: where the steady state's own slope would exceed it.
     faces = up / (k * np.sqrt(area + area0)) >= 0.999 * steep
     return cut_gullies(
