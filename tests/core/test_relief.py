@@ -263,7 +263,7 @@ def test_valleys_do_not_depend_on_the_size() -> None:
     # The coarse levels carve the large valleys; finer maps only add gullies. Compared
     # at 256²: heights alike once each map's own gullies are averaged out (3x3 cells of
     # 256², 12 m: the finest level cuts gullies of its own cell size into the talus
-    # faces, so cell by cell the maps differ more: r = 0.968 and 0.962), and the main
+    # faces, so cell by cell the maps differ more: r = 0.971 and 0.966), and the main
     # valleys of the 256² map run where the finer maps have theirs (within two cells).
     a = maps(size=256, seed=CARVING_SEEDS[1024])
     land = a.heights > 0

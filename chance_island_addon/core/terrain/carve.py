@@ -47,7 +47,7 @@ _ROUGH_UPTO = 512  # levels up to this size are roughened
 _ROUGH_ALL = False
 _DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: one at the end)
 _FINAL_DIFFUSION = 3  # creep passes on the finest level
-_FINAL_DIFFUSION_CUT = 1  # when it is finer than the relief grid (valleys and gullies cut)
+_FINAL_DIFFUSION_CUT = 1  # when valleys and gullies were cut there (see ``cut`` in carve)
 _COLLAPSE_PASSES = 4  # talus collapse passes on the finest level per 512 cells (up to 1024)
 # The finest level's valleys: channels draining (extent / _VALLEY_FROM)² (or
 # _VALLEY_CELLS cells) to (_VALLEY_FROM / _VALLEY_TO)² times that sink from the steady
@@ -144,6 +144,10 @@ def carve(
     area0 = (p.extent / _AREA0_CELLS) ** 2
     target = None
     h = None
+    # Valleys and gullies on the finest level when it is finer than the relief grid; not on
+    # a volcano's cone (cut at its low talus angle, the gullies' walls reached 40-60° and the
+    # cone no longer read as one).
+    cut = sizes[-1] > RELIEF_SIZE and p.crater == 0.0
     k = 1.0
     for i, size in enumerate(sizes):
         if progress is not None:
@@ -235,7 +239,7 @@ def carve(
             None,
             (bump if _ROUGH_ALL and bump is not None else None),
         )
-        if size == sizes[-1] and size > RELIEF_SIZE:
+        if size == sizes[-1] and cut:
             # hb was integrated on that stack (finer than the relief grid, without creep).
             hb, ab = _valleys_and_gullies(
                 hb, stack, ab, up, sub, r, cell, k, steep, area0, jitter, p
@@ -250,11 +254,10 @@ def carve(
     sediment = np.zeros_like(h)
     box = bounding_box(land, 2)
     if box is not None:
-        cut = h.shape[0] > RELIEF_SIZE
         rounded = diffuse(h[box], land[box], _FINAL_DIFFUSION_CUT if cut else _FINAL_DIFFUSION)
         # The same slope-trimming reach in metres up to 1024² (the gullies' walls are
         # cells wide: finer maps need more passes); beyond, the cost grows too fast.
-        passes = _COLLAPSE_PASSES * min(max(1, h.shape[0] // 512), 2)
+        passes = _COLLAPSE_PASSES * (min(max(1, h.shape[0] // 512), 2) if cut else 1)
         h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, passes)
         sediment[box] = alluvium(h[box], area[box], cell)
     return CarveResult(excess=h, area=area, sediment=sediment, land=land, coast_cells=d_cells)
