@@ -6,7 +6,10 @@ zoom stack up to the map's own resolution. Each level starts from the previous l
 heights upsampled, takes the uplift resampled onto its own coast (zero at the shore,
 rising over the lowland ramp) with a little noise of its own cell size, and runs a few
 sweeps: the large valleys are those of the coarse levels (the same seed gives the same
-valleys at every size), and each level adds the gullies of its own cell size.
+valleys at every size), and each level adds the gullies of its own cell size. On a finest
+level finer than the relief grid (not on a crater cone) the faces the steady state holds at
+the talus slope are then cut into: channels sink towards a hillslope-capped steady state
+(valleys) and a short transient incision cuts gullies (:func:`_valleys_and_gullies`).
 
 Random numbers come from generators made from one seed drawn from the island's
 generator at a fixed point, one per level, so adding finer levels never changes the
