@@ -4,15 +4,20 @@ Pure numpy, linear in the cells. One set of rules, shared by the terrain materia
 the mesh attributes ``rock``, ``scree`` and ``forest``) and the scatter (trees only where
 ``forest`` is), so the ground under the trees and the trees agree:
 
-- **rock** where the ground is too steep to hold soil (``rock_slope`` and steeper: faces
-  and cliffs) and on crests (ground standing above its surroundings within
-  :data:`CREST_RADIUS` metres, on the upper half of the relief), but not in the gullies,
-  which keep their soil;
-- **scree** on the slopes just below rock faces (within :data:`SCREE_REACH` metres of
-  them, lower than them, steeper than 15°);
+- **rock** where the ground is too steep to hold soil (``rock_slope`` and steeper, on the
+  hillside scale :data:`HILLSIDE_SCALE`: faces and cliffs) and on crests (ground standing
+  above its surroundings within :data:`CREST_RADIUS` metres, on the upper half of the
+  relief), but not in the gullies, which keep their soil;
+- **scree** on the slopes just below rock faces (faces at least :data:`FACE_SIZE` metres
+  across; within :data:`SCREE_REACH` metres of them, lower than them, steeper than 15°);
 - **forest** below the treeline: ``treeline`` of the highest peak on gentle ground, lower
   on steep, exposed ground (down by ``treeline_drop`` of the peak at 45°), never on rock,
   never steeper than ``forest_slope``.
+
+Slopes are taken on the hillside scale (heights averaged over about
+:data:`HILLSIDE_SCALE` metres): on a fine map the walls of a gully one or two cells wide are
+steep cell by cell, and would otherwise strip the soil from a hillside that holds a forest
+(maps of 256² and coarser read their own slope).
 
 Nothing here depends on the height alone over a whole mountain, so no cover makes
 horizontal bands across it: each boundary follows slope, crests and the terrain's own
@@ -27,6 +32,7 @@ import numpy as np
 
 from .params import param, validate_fields
 from .raster import bounding_box, box_mean, dilate
+from .terrain.derived import slope as slope_of
 
 __all__ = [
     "CoverParams",
@@ -34,6 +40,8 @@ __all__ = [
     "land_cover",
     "waters_and_cover",
     "CREST_RADIUS",
+    "FACE_SIZE",
+    "HILLSIDE_SCALE",
     "SCREE_REACH",
 ]
 
@@ -42,6 +50,12 @@ CREST_RADIUS = 24.0
 
 SCREE_REACH = 30.0
 """Metres below rock that scree reaches."""
+
+FACE_SIZE = 12.0
+"""Metres across a rock face must be to shed scree (the walls of one gully do not)."""
+
+HILLSIDE_SCALE = 6.0
+"""Metres over which the cover reads the slope (a 256² map's cells are 3.9 m: one cell)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,14 +77,14 @@ class CoverParams:
         maximum=1.0,
     )
     forest_slope: float = param(
-        40.0,
+        46.0,
         "Forest Slope",
         "Steepest ground a forest grows on, degrees",
         minimum=0.0,
         maximum=90.0,
     )
     rock_slope: float = param(
-        40.0,
+        46.0,
         "Rock Slope",
         "Ground this steep and steeper is bare rock, degrees",
         minimum=0.0,
@@ -117,7 +131,9 @@ def land_cover(
     heights:
         float ``(n, n)`` metres, sea at ``<= 0``.
     slope:
-        Rise over run, same shape.
+        Rise over run, same shape; on maps with cells finer than half
+        :data:`HILLSIDE_SCALE` the cover reads the slope of the heights averaged over that
+        scale instead.
     cell_size:
         Metres between cells.
     p:
@@ -136,6 +152,9 @@ def land_cover(
     land = h > 0.0
     top = max(float(h.max()), 1e-6)
     rel = h / np.float32(top)
+    hillside = int(HILLSIDE_SCALE // (2.0 * cell_size))
+    if hillside:
+        slope = slope_of(box_mean(h, hillside).astype(np.float32), cell_size)
     deg = np.degrees(np.arctan(np.asarray(slope, dtype=np.float32)))
     steep = _smooth(deg, p.rock_slope - 4.0, p.rock_slope + 4.0)
     # Crest: higher than the mean of its surroundings by a share of the relief, up high.
@@ -154,7 +173,9 @@ def land_cover(
     # sources would spread aprons down the whole upper half of a carved range, whose
     # summits are crests (at 256², 55-80 % of the ground from 0.2 to 0.5 of the peak).
     reach = max(1, int(round(SCREE_REACH / cell_size)))
-    rocky = steep * land * soil > 0.5
+    face = int(round(FACE_SIZE / (2.0 * cell_size)))
+    rocky = steep * land * soil
+    rocky = (box_mean(rocky, face) if face else rocky) > 0.5
     near = dilate(rocky, reach)
     below = np.zeros(h.shape, bool)
     box = bounding_box(rocky, reach)

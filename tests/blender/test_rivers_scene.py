@@ -203,3 +203,9 @@ def test_render_shows_blue_rivers_wet_banks_green_valleys_and_rock_on_steep_grou
     steep = pixels_at(rgb, dry & (deg > 45), window)
     assert len(steep) > 30
     assert saturation(steep) < saturation(gentle) - 0.15, (saturation(steep), saturation(gentle))
+    # The forest's ground is the dark floor under its canopy, open grass is lighter.
+    open_ground = inland & (maps.flow < 2.2)
+    under_trees = pixels_at(rgb, open_ground & (cover.forest > 0.9), window)
+    open_grass = pixels_at(rgb, open_ground & (cover.forest < 0.1), window)
+    assert len(under_trees) > 30 and len(open_grass) > 30
+    assert under_trees.mean() < 0.75 * open_grass.mean(), (under_trees.mean(), open_grass.mean())

@@ -184,17 +184,32 @@ def _cover(size=128, seed=1, **kw):
 
 def test_rock_share_rises_with_slope_and_forest_stops_at_the_treeline():
     m, c = _cover()
+    p = CoverParams()
     land = m.heights > 0
     deg = np.degrees(np.arctan(m.slope))
-    shares = [c.rock[land & (deg >= lo) & (deg < lo + 10)].mean() for lo in (0, 20, 40)]
-    assert shares[0] < 0.05 < shares[1] < shares[2] and shares[2] > 0.5
+    shares = [c.rock[land & (deg >= lo) & (deg < lo + 10)].mean() for lo in (0, 20)]
+    assert shares[0] < 0.05 < shares[1]  # bare crests on moderate ground
+    # Faces: a plane whose columns steepen from 0 to 70 degrees is rock from rock_slope on.
+    ramp = np.tan(np.radians(np.linspace(0.0, 70.0, 71, dtype=np.float32)))
+    faces = land_cover(np.full((8, 71), 30.0, np.float32), np.tile(ramp, (8, 1)), 8.0, p)
+    rock_by_degree = faces.rock[4]
+    assert np.all(np.diff(rock_by_degree) >= 0.0)
+    assert rock_by_degree[: int(p.rock_slope) - 5].max() == 0.0
+    assert rock_by_degree[int(p.rock_slope) + 5 :].min() == 1.0
     rel = m.heights / m.heights.max()
-    assert c.forest[rel > 0.7].max() == 0.0  # above the treeline on any ground
-    assert c.forest[deg > 40].max() == 0.0  # too steep for a forest
+    assert c.forest[rel > p.treeline].max() == 0.0  # above the treeline on any ground
+    assert c.forest[deg > p.forest_slope].max() == 0.0  # too steep for a forest
     assert c.forest[land & (rel < 0.3) & (deg < 15)].mean() > 0.9
-    # Scree lies below rock and never on it.
-    assert (c.scree > 0.1).any()
-    assert c.scree[c.rock > 0.5].max() == 0.0
+    # Scree lies below a rock face and never on it: a 25 degree slope under a 60 degree
+    # face 40 m high, 4 m cells.
+    cell, n = 4.0, 60
+    grade = np.where(np.arange(n) < 40, np.tan(np.radians(25.0)), np.tan(np.radians(60.0)))
+    h = np.tile(np.cumsum(grade * cell)[:, None], (1, 24)).astype(np.float32)
+    cliff = land_cover(h, np.tile(grade[:, None], (1, 24)).astype(np.float32), cell, p)
+    assert cliff.rock[45:55].min() == 1.0
+    assert cliff.scree[33:40].min() > 0.9  # within reach below the face
+    assert cliff.scree[:25].max() == 0.0  # beyond the reach
+    assert cliff.scree[cliff.rock > 0.5].max() == 0.0
 
 
 def test_gullies_keep_their_soil():
@@ -288,3 +303,39 @@ def test_channels_are_the_drainage_above_the_threshold_unwidened():
     r = river_maps(m.heights, m.flow, m.cell_size, RiverParams())
     assert r.channel.any()
     np.testing.assert_array_equal(r.channel, above)
+
+
+def test_cover_reads_slopes_on_the_hillside_scale():
+    # A 20 degree hillside at 1 m cells with a gully 2 cells wide and 3 m deep cut down
+    # it (its walls are 56 degrees cell by cell) and a 60 degree face 20 m across: the
+    # face is rock, the gully's walls keep their soil as a 4 m map of the hill would.
+    from chance_island_addon.core.landcover import HILLSIDE_SCALE
+    from chance_island_addon.core.terrain.derived import slope
+
+    cell, n = 1.0, 96
+    y = np.arange(n, dtype=np.float32)[:, None] * cell
+    h = np.tile(20.0 + y * np.float32(np.tan(np.radians(20.0))), (1, n))
+    h[:, 30:32] -= 3.0  # the gully
+    face = slice(60, 80)
+    h[:, face] += (np.arange(20, dtype=np.float32) * np.tan(np.radians(60.0)))[None, :]
+    h[:, 80:] += 20 * np.tan(np.radians(60.0))
+    c = land_cover(h, slope(h, cell), cell, CoverParams())
+    assert HILLSIDE_SCALE >= 4 * cell
+    assert c.rock[10:80, 30:32].max() < 0.05  # the gully walls
+    assert c.rock[10:80, 64:76].min() > 0.95  # the face
+    assert c.rock[10:80, 5:25].max() == 0.0  # the hillside
+
+
+def test_only_faces_of_some_size_shed_scree():
+    # A 25 degree slope, 4 m cells, with a 60 degree step two cells high part way up: rock,
+    # but too small a face to shed an apron of scree below it.
+    from chance_island_addon.core.landcover import FACE_SIZE
+
+    cell, n = 4.0, 60
+    grade = np.where((np.arange(n) >= 40) & (np.arange(n) < 42), 60.0, 25.0)
+    grade = np.tan(np.radians(grade))
+    h = np.tile(np.cumsum(grade * cell)[:, None], (1, 24)).astype(np.float32)
+    c = land_cover(h, np.tile(grade[:, None], (1, 24)).astype(np.float32), cell, CoverParams())
+    assert 2 * cell < FACE_SIZE
+    assert c.rock[40:42].min() == 1.0
+    assert c.scree.max() == 0.0
