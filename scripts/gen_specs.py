@@ -283,6 +283,8 @@ def _waves() -> dict:
         GRAVITY,
         NORMAL_SCROLL,
         NORMAL_TURN,
+        SWELL_DEEP,
+        SWELL_FULL,
         WAVES,
     )
 
@@ -316,8 +318,10 @@ def _waves() -> dict:
     rest = attr("rest", "ci_rest", "FLOAT_VECTOR", (-1600, 100))
     depth = attr("depth", "ci_depth", "FLOAT", (-1600, -100))
     shelter = attr("shelter", "ci_shelter", "FLOAT", (-1600, -250))
-    shore = attr("shore", "ci_shore", "FLOAT", (-1600, -400))
     spacing = attr("spacing", "ci_spacing", "FLOAT", (-1600, -550))
+    edge = attr("edge", "ci_edge", "FLOAT", (-1600, -650))
+    phase_attr = attr("phase", "ci_phase", "FLOAT", (-1600, -1250))
+    window = attr("window", "ci_swell", "FLOAT", (-1600, -1100))
     kp = (gi, "Peak Wavenumber")
     hs = (gi, "Sea Height")
     # Gain: depth (tanh(k d / 2) and the breaker limit 0.78 d / Hs), shelter, grid.
@@ -344,8 +348,37 @@ def _waves() -> dict:
         label="grid: full at 4 vertices per wavelength, none at 2.5",
     )
     link(*rel, "g_grid", "Value")
+    fade = math_("fade", "MULTIPLY", ("g_grid", "Result"), edge, (-850, -550), "far fade")
     g_ds = math_("g_ds", "MULTIPLY", g_dep, shelter, (-700, -200))
-    gain = math_("gain", "MULTIPLY", g_ds, ("g_grid", "Result"), (-550, -200), "wave gain")
+    gain = math_("gain", "MULTIPLY", g_ds, fade, (-550, -200), "wave gain")
+
+    # The refracted swell (core.water.sea_phase): over water shallower than a third of
+    # the peak wavelength it takes over from the Ocean's sea, sin(phase - omega t) at
+    # the Ocean's standard deviation, shorter and turned along the depth contours.
+    node(
+        "sw_depth",
+        "ShaderNodeMapRange",
+        {"interpolation_type": "SMOOTHSTEP"},
+        {
+            "From Min": round(2 * math.pi * SWELL_DEEP, 6),
+            "From Max": round(2 * math.pi * SWELL_FULL, 6),
+        },
+        (-1000, -1100),
+        f"swell: none deeper than {SWELL_DEEP} L, all shallower than {SWELL_FULL} L",
+    )
+    link(*kd, "sw_depth", "Value")
+    sw_w = math_("sw_w", "MULTIPLY", ("sw_depth", "Result"), window, (-850, -1100), "swell share")
+    g_k = math_("g_k", "MULTIPLY", kp, None, (-1300, -800), inputs={"1": GRAVITY})
+    omega = math_("omega", "SQRT", g_k, None, (-1150, -800), "omega = sqrt(g k)")
+    wt = math_("wt", "MULTIPLY", omega, ("time", "Seconds"), (-1000, -800))
+    phase = math_("sw_phase", "SUBTRACT", phase_attr, wt, (-850, -1250), "phase - omega t")
+    sw_sin = math_("sw_sin", "SINE", phase, None, (-700, -1250))
+    sw_amp = math_("sw_amp", "MULTIPLY", hs, sw_w, (-700, -1100), inputs=None, label="Hs x share")
+    sw_z = math_("sw_z", "MULTIPLY", sw_sin, sw_amp, (-550, -1200), "swell height (sqrt 2 / 4 Hs)")
+    sw_z2 = math_("sw_z2", "MULTIPLY", sw_z, None, (-400, -1200), inputs={"1": 0.353553})
+    node("swell", "ShaderNodeCombineXYZ", loc=(-250, -1200))
+    link(*sw_z2, "swell", "Z")
+    keep = math_("sw_keep", "SUBTRACT", None, sw_w, (-700, -950), "Ocean's share", {"0": 1.0})
 
     # The seed's sine detail at the rest position, moving with the scene time.
     node("xyz", "ShaderNodeSeparateXYZ", loc=(-1300, 700))
@@ -401,8 +434,18 @@ def _waves() -> dict:
     node("disp", "ShaderNodeVectorMath", {"operation": "SUBTRACT"}, loc=(-1300, 300))
     link("pos", "Position", "disp", 0)
     link(*rest, "disp", 1)
+    node(
+        "ocean_kept",
+        "ShaderNodeVectorMath",
+        {"operation": "MULTIPLY_ADD"},
+        loc=(150, 400),
+        label="ocean x its share + swell",
+    )
+    link("disp", "Vector", "ocean_kept", 0)
+    link(*keep, "ocean_kept", 1)
+    link("swell", "Vector", "ocean_kept", 2)
     node("disp_all", "ShaderNodeVectorMath", {"operation": "ADD"}, loc=(300, 400))
-    link("disp", "Vector", "disp_all", 0)
+    link("ocean_kept", "Vector", "disp_all", 0)
     link("detail", "Vector", "disp_all", 1)
     node(
         "scaled",
@@ -415,14 +458,9 @@ def _waves() -> dict:
     link(*gain, "scaled", 1)
     link(*rest, "scaled", 2)
 
-    # Breaking lines: crests running in to the shore (phase k shore + omega t) where the
-    # water is shallower than 1.6 Hs, on the open sea side of any reef.
-    g_k = math_("g_k", "MULTIPLY", kp, None, (-1300, -800), inputs={"1": GRAVITY})
-    omega = math_("omega", "SQRT", g_k, None, (-1150, -800), "omega = sqrt(g k)")
-    wt = math_("wt", "MULTIPLY", omega, ("time", "Seconds"), (-1000, -800))
-    phase = math_("b_phase", "MULTIPLY_ADD", kp, shore, (-850, -800), "k shore + omega t")
-    link(*wt, "b_phase", 2)
-    crest = math_("b_sin", "SINE", phase, None, (-700, -800))
+    # Breaking lines: the refracted swell's crests where the water is shallower than
+    # 1.6 Hs, on the open sea side of any reef.
+    crest = sw_sin
     node(
         "b_band",
         "ShaderNodeMapRange",
@@ -464,10 +502,11 @@ def _waves() -> dict:
         "(z - threshold) / width",
         clamp=True,
     )
-    cap = math_("cap", "MULTIPLY", cap_n, gain, (-400, 250), "whitecaps")
+    cap_g = math_("cap_g", "MULTIPLY", cap_n, gain, (-550, 250))
+    cap = math_("cap", "MULTIPLY", cap_g, keep, (-400, 250), "whitecaps (of the Ocean's crests)")
 
     geo = (gi, "Geometry")
-    stores = [("ci_wave_gain", gain), ("ci_break", brk_f), ("ci_cap", cap)]
+    stores = [("ci_wave_gain", gain), ("ci_break", brk_f), ("ci_cap", cap), ("ci_fade", fade)]
     for j, (name, value) in enumerate(stores):
         key = f"store_{name}"
         node(
@@ -542,13 +581,16 @@ def _waves() -> dict:
     return {
         "format": 1,
         "name": "CI Sea Waves",
-        "version": 2,
+        "version": 3,
         "tree_type": "GeometryNodeTree",
         "description": (
-            "Sea waves after the two Ocean modifiers: their displacement from ci_rest times "
+            "Sea waves after the two Ocean modifiers: their displacement from ci_rest, over "
+            "shallow water giving way to a refracted swell sin(ci_phase - omega t) (the "
+            "eikonal phase of core.water.sea_phase, inside the ci_swell window), times "
             "the gain of depth (tanh(k d / 2), breaker limit 0.78 d / Hs), shelter "
-            "(ci_shelter) and grid spacing (ci_spacing), plus the sine detail of "
-            "core.water.WAVES; stores ci_wave_gain, the breaking-foam lines ci_break, the "
+            "(ci_shelter), grid spacing (ci_spacing) and the grid's edge (ci_edge), plus the "
+            "sine detail of core.water.WAVES; stores ci_wave_gain, the far fade ci_fade, "
+            "the breaking-foam lines ci_break (on the swell's crests), the "
             "whitecaps ci_cap (crests over the Whitecap Height) and the "
             "scrolling normal-map coordinates ci_uv_a / ci_uv_b. Generated by "
             "scripts/gen_specs.py"

@@ -42,6 +42,8 @@ __all__ = [
     "OCEAN_TILES",
     "SPECTRA",
     "REEF_PASS",
+    "SWELL_DEEP",
+    "SWELL_FULL",
     "wave_height_at",
     "far_sea_rings",
     "significant_height",
@@ -52,6 +54,9 @@ __all__ = [
     "far_roughness",
     "sea_vertex_maps",
     "spectral_concentration",
+    "local_wavenumber",
+    "refracted_phase",
+    "sea_phase",
 ]
 
 GRAVITY = 9.81
@@ -77,6 +82,14 @@ OFF_MAP_SLOPE = 0.1
 """Fall of the sea floor beyond the map's border (m per m out)."""
 SURF_RUN = 40.0
 """Metres waves run on from water deeper than :data:`REEF_PASS` over shallower water."""
+SWELL_DEEP = 0.35
+"""Depth (in deep-water peak wavelengths) from which the refracted swell starts to take
+over from the Ocean's sea ..."""
+SWELL_FULL = 0.1
+"""... and the depth (in peak wavelengths) where it is all of it: the waves feel the
+bottom, shorten and turn along the depth contours (:func:`sea_phase`)."""
+MIN_DEPTH = 0.2
+"""Shallowest water (m) the dispersion relation is solved for (waves have broken there)."""
 BREAKER_INDEX = 0.78
 """Largest wave height over depth before a wave breaks (solitary-wave limit)."""
 
@@ -521,9 +534,9 @@ def sea_vertex_maps(
         beyond the map the depth of its border, deepening by :data:`OFF_MAP_SLOPE`),
         ``shelter`` (1 on the open sea, 0 in a lagoon or behind a reef, smooth across
         a few tens of metres), ``shore`` (m to the waterline, for the breaking lines)
-        and ``spacing`` (m between the vertex and its neighbours, the shortest wave the
-        grid carries well is about four; over the outer :data:`EDGE_TAPER` of the grid
-        divided by the distance left to its border, so all waves fade out there).
+        ``spacing`` (m between the vertex and its neighbours, the shortest wave the
+        grid carries well is about four) and ``edge`` (1 inside, falling smoothly to 0
+        over the outer :data:`EDGE_TAPER` of the grid: every wave fades out there).
     """
     n = heights.shape[0]
     step = max(1, int(math.ceil(n / coarse)))
@@ -568,12 +581,13 @@ def sea_vertex_maps(
         "shore": sample(shore_c) + out_of_map,
     }
     d = np.gradient(np.asarray(axis, np.float64))
-    # Towards the grid's border the spacing counts as growing without bound (over its
-    # outer EDGE_TAPER), so long waves fade out too before the flat far sea.
-    reach = np.abs(np.asarray(axis, np.float64))
-    taper = np.clip((reach.max() - reach) / (EDGE_TAPER * reach.max()), 1e-3, 1.0)
-    d = d / taper
     out["spacing"] = np.maximum(d[:, None], d[None, :])
+    # Towards the grid's border every wave fades out (smoothly over its outer
+    # EDGE_TAPER, so no line shows where the displaced grid meets the flat far sea).
+    reach = np.abs(np.asarray(axis, np.float64))
+    taper = np.clip((reach.max() - reach) / (EDGE_TAPER * reach.max()), 0.0, 1.0)
+    taper = taper * taper * (3.0 - 2.0 * taper)
+    out["edge"] = np.minimum(taper[:, None], taper[None, :])
     return {k: v.astype(np.float32).ravel() for k, v in out.items()}
 
 
@@ -600,3 +614,220 @@ def spectral_concentration(z: np.ndarray) -> tuple[float, float]:
         return 1.0, 0.0
     cum = np.cumsum(power) / total
     return float(power[0] / total), float((np.searchsorted(cum, 0.9) + 1) / power.size)
+
+
+# ------------------------------------------------------------- waves over the shelf
+
+
+def local_wavenumber(depth: np.ndarray, deep_wavenumber: float) -> np.ndarray:
+    """Wavenumber (rad/m) of a wave of deep-water wavenumber ``k0`` in water ``depth`` deep.
+
+    The linear dispersion relation ``omega^2 = g k tanh(k h)`` with the frequency kept
+    (``omega^2 = g k0``): ``k tanh(k h) = k0``. Eckart's explicit guess
+    ``k0 / sqrt(tanh(k0 h))`` and three Newton steps (exact to 1e-6 relative).
+
+    Parameters
+    ----------
+    depth:
+        Water depth, m (clipped to :data:`MIN_DEPTH`: the waves have broken by then).
+    deep_wavenumber:
+        ``k0 = 2 pi / L0``, rad/m, positive.
+    """
+    h = np.maximum(np.asarray(depth, np.float64), MIN_DEPTH)
+    k0 = float(deep_wavenumber)
+    k = k0 / np.sqrt(np.tanh(k0 * h))
+    for _ in range(3):
+        t = np.tanh(k * h)
+        k = k - (k * t - k0) / (t + k * h * (1.0 - t * t))
+    return k
+
+
+def _godunov(a, b, f, ha, hb):
+    """Upwind update of ``|grad u| = f`` from the smaller neighbours ``a`` (spacing ``ha``)
+    and ``b`` (``hb``) on each axis: the 2D solution where both are upwind, else 1D."""
+    one = np.minimum(a + f * ha, b + f * hb)
+    wa, wb = 1.0 / (ha * ha), 1.0 / (hb * hb)
+    s = wa + wb
+    # Infinite neighbours (unreached, land) give inf - inf here: the 1D update decides.
+    with np.errstate(invalid="ignore"):
+        m = (a * wa + b * wb) / s
+        disc = m * m - (a * a * wa + b * b * wb - f * f) / s
+        two = m + np.sqrt(np.maximum(disc, 0.0))
+        ok = (disc >= 0.0) & (two >= np.maximum(a, b)) & np.isfinite(a) & np.isfinite(b)
+    return np.where(ok, np.minimum(two, one), one)
+
+
+def _sweep(phi, slow, hy, hx, frozen, order):
+    """One Gauss-Seidel pass of fast sweeping in one of the four diagonal orders.
+
+    ``phi`` is padded (a ring of infinity round the grid), flat; ``order`` lists, per
+    anti-diagonal in sweep order, the flat indices of its cells: a cell's two upwind
+    neighbours lie on the diagonal before it, so each diagonal is one vectorised update
+    and the pass is exactly the sequential one.
+    """
+    width = phi.size // (slow.shape[0] + 2)
+    for idx, cell, hy_d, hx_d in order:
+        a = np.minimum(phi[idx - width], phi[idx + width])
+        b = np.minimum(phi[idx - 1], phi[idx + 1])
+        new = _godunov(a, b, slow.flat[cell], hy_d, hx_d)
+        old = phi[idx]
+        phi[idx] = np.where(frozen.flat[cell], old, np.minimum(old, new))
+
+
+def _diagonals(m: int, n: int, hy: np.ndarray, hx: np.ndarray) -> list:
+    """The four sweep orders of an ``m x n`` grid for :func:`_sweep`."""
+    iy, ix = np.mgrid[0:m, 0:n]
+    orders = []
+    for sy in (1, -1):
+        for sx in (1, -1):
+            ry = iy if sy > 0 else m - 1 - iy
+            rx = ix if sx > 0 else n - 1 - ix
+            diag = (ry + rx).ravel()
+            sort = np.argsort(diag, kind="stable")
+            bounds = np.searchsorted(diag[sort], np.arange(m + n))
+            order = []
+            for k in range(m + n - 1):
+                cell = sort[bounds[k] : bounds[k + 1]]
+                cy, cx = cell // n, cell % n
+                order.append(((cy + 1) * (n + 2) + cx + 1, cell, hy[cy], hx[cx]))
+            orders.append(order)
+    return orders
+
+
+def refracted_phase(
+    depth: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    deep_wavenumber: float,
+    direction: float,
+    max_wavenumber: np.ndarray | float = np.inf,
+    iterations: int = 6,
+) -> np.ndarray:
+    """Phase (radians) of a wave train coming in from the open sea and refracting over the
+    sea floor: the eikonal ``|grad phi| = k(h)`` (:func:`local_wavenumber`).
+
+    A plane wave ``phi = k0 (d . x)`` enters through the grid's sides that face the
+    oncoming waves; from there the phase is its first arrival (fast sweeping, Godunov's
+    upwind scheme, exact for plane waves in any direction on the tensor grid). Over
+    shoaling water ``k`` grows, so the wavelength shrinks and the crests turn to run
+    along the depth contours (Snell's law); behind an island the waves wrap round it.
+    Land (depth 0) blocks them; its cells get the plane wave's phase.
+
+    Parameters
+    ----------
+    depth:
+        Water depth ``[iy, ix]`` on the tensor grid ``(x[ix], y[iy])``, m (0: land).
+    x, y:
+        Increasing grid coordinates, m (any spacing).
+    deep_wavenumber:
+        ``k0``, rad/m.
+    direction:
+        Direction the waves travel towards, radians anticlockwise from +X.
+    max_wavenumber:
+        Largest wavenumber drawn (scalar or per cell): the grid's own limit, so a
+        shortening wave never aliases.
+    iterations:
+        Most rounds of four sweeps (stops early once nothing changes).
+    """
+    depth = np.asarray(depth, np.float64)
+    x = np.asarray(x, np.float64)
+    y = np.asarray(y, np.float64)
+    dx, dy = math.cos(direction), math.sin(direction)
+    plane = deep_wavenumber * (dx * x[None, :] + dy * y[:, None])
+    k = np.minimum(local_wavenumber(depth, deep_wavenumber), max_wavenumber)
+    land = depth <= 0.0
+    phi = np.full(depth.shape, np.inf)
+    source = np.zeros(depth.shape, bool)
+    # Sides the waves come in through: their inward normal along the travel direction.
+    if dx > 1e-6:
+        source[:, 0] = True
+    if dx < -1e-6:
+        source[:, -1] = True
+    if dy > 1e-6:
+        source[0, :] = True
+    if dy < -1e-6:
+        source[-1, :] = True
+    source &= ~land
+    phi[source] = plane[source]
+    frozen = source | land
+    hx, hy = np.gradient(x), np.gradient(y)
+    m, n = depth.shape
+    padded = np.full((m + 2, n + 2), np.inf)
+    padded[1:-1, 1:-1] = phi
+    flat = padded.ravel()
+    orders = _diagonals(m, n, hy, hx)
+    for _ in range(iterations):
+        before = flat.copy()
+        for order in orders:
+            _sweep(flat, k, hy, hx, frozen, order)
+        done = np.isfinite(flat)
+        if np.array_equal(done, np.isfinite(before)) and np.all(
+            np.abs(flat[done] - before[done]) < 1e-3
+        ):
+            break
+    phi = padded[1:-1, 1:-1]
+    return np.where(np.isfinite(phi), phi, plane)
+
+
+SWELL_WINDOW = 0.6
+"""Half-width (map extents) of the square the refracted phase is solved on; the swell
+fades out over its outer :data:`SWELL_TAPER` (beyond it, deep water: the Ocean's sea)."""
+SWELL_TAPER = 0.15
+SWELL_CELLS = 96
+"""Most cells per side of the grid the phase is solved on (the phase is smooth: the
+sea grid's vertices interpolate it)."""
+
+
+def sea_phase(
+    depth: np.ndarray, axis: np.ndarray, extent: float, wavelength: float, direction: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The refracted swell's phase at every sea-grid vertex, and where the swell may show.
+
+    :func:`refracted_phase` on the sea grid's own vertices within :data:`SWELL_WINDOW`
+    map extents of the centre (every few, at most :data:`SWELL_CELLS` per side),
+    interpolated back along each axis; no wave shorter than four grid spacings.
+
+    Parameters
+    ----------
+    depth:
+        Water depth at the sea-grid vertices, ``len(axis)**2`` values (``sea_vertex_maps``).
+    axis:
+        The sea grid's coordinates along one side, m.
+    extent:
+        Side of the map, m.
+    wavelength:
+        Deep-water wavelength of the swell (the wind sea's peak), m.
+    direction:
+        Direction the waves travel towards, radians anticlockwise from +X.
+
+    Returns
+    -------
+    (phase, window)
+        Float32 arrays of ``len(axis)**2`` values: radians (the plane wave's outside the
+        window) and the window's weight (1 inside, 0 outside, smooth between).
+    """
+    axis = np.asarray(axis, np.float64)
+    n = axis.size
+    d = np.asarray(depth, np.float64).reshape(n, n)
+    k0 = 2.0 * math.pi / wavelength
+    half = SWELL_WINDOW * extent
+    inside = np.nonzero(np.abs(axis) <= half)[0]
+    plane = k0 * (math.cos(direction) * axis[None, :] + math.sin(direction) * axis[:, None])
+    phase = plane.copy()
+    window = np.zeros((n, n))
+    if inside.size >= 4:
+        stride = max(1, int(math.ceil(inside.size / SWELL_CELLS)))
+        sub = inside[::stride]
+        if sub[-1] != inside[-1]:
+            sub = np.append(sub, inside[-1])
+        spacing = np.gradient(axis)[sub]
+        cap = 2.0 * math.pi / (4.0 * np.maximum(spacing[:, None], spacing[None, :]))
+        phi = refracted_phase(d[np.ix_(sub, sub)], axis[sub], axis[sub], k0, direction, cap)
+        lo, hi = inside[0], inside[-1] + 1
+        xs = axis[lo:hi]
+        rows = np.array([np.interp(xs, axis[sub], r) for r in phi])  # [len(sub), len(xs)]
+        phase[lo:hi, lo:hi] = np.array([np.interp(xs, axis[sub], c) for c in rows.T]).T
+        edge = np.clip((half - np.abs(axis)) / (SWELL_TAPER * half), 0.0, 1.0)
+        edge = edge * edge * (3.0 - 2.0 * edge)
+        window = edge[:, None] * edge[None, :]
+    return phase.astype(np.float32).ravel(), window.astype(np.float32).ravel()

@@ -61,7 +61,7 @@ def _sea_mesh(resolution: int, maps: TerrainMaps) -> bpy.types.Mesh:
     name = f"{PREFIX}Sea"
     me = bpy.data.meshes.get(name)
     crc = zlib.crc32(np.ascontiguousarray(maps.heights).tobytes())
-    key = f"2 {resolution} {extent} {crc}"  # 2: the wave attributes of the wind sea
+    key = f"3 {resolution} {extent} {crc}"  # 3: the refracted swell's attributes
     if me is not None and me.get("ci_sea") == key:
         return me
     new = terrain_mesh.build_grid_mesh(f"{name} new", resolution)
@@ -72,7 +72,7 @@ def _sea_mesh(resolution: int, maps: TerrainMaps) -> bpy.types.Mesh:
     # What the waves know of the water under each vertex (CI Sea Waves reads them).
     _set_point(new, "ci_rest", "FLOAT_VECTOR", co)
     info = core_water.sea_vertex_maps(maps.heights, extent, axis, maps.coast_distance)
-    for attr in ("depth", "shelter", "shore", "spacing"):
+    for attr in ("depth", "shelter", "spacing", "edge"):
         _set_point(new, f"ci_{attr}", "FLOAT", info[attr])
     new.update()
     if me is not None:
@@ -279,6 +279,31 @@ def _ocean_scales(tiles: list[dict], params: WaterParams, seeds: list[int]) -> l
     return values
 
 
+def _swell_phase(ob: bpy.types.Object, wavelength: float, direction: float) -> None:
+    """Write the refracted swell's phase (``ci_phase``) and window (``ci_swell``) on the
+    sea mesh, from its own depth attribute; only when the wave or the mesh changed
+    (:func:`..core.water.sea_phase` takes about 0.07 s at the default 384^2)."""
+    me = ob.data
+    depth_attr = me.attributes.get("ci_depth")
+    if depth_attr is None:
+        return
+    key = f"{me.get('ci_sea', '')} {wavelength:.3f} {direction:.4f}"
+    if me.get("ci_phase_key") == key and me.attributes.get("ci_phase") is not None:
+        return
+    count = len(me.vertices)
+    n = int(round(math.sqrt(count)))
+    depth = np.empty(count, np.float32)
+    depth_attr.data.foreach_get("value", depth)
+    axis = sea_axis(n, float(ob.get("ci_extent", 1000.0)))
+    phase, window = core_water.sea_phase(
+        depth, axis, float(ob.get("ci_extent", 1000.0)), wavelength, direction
+    )
+    _set_point(me, "ci_phase", "FLOAT", phase)
+    _set_point(me, "ci_swell", "FLOAT", window)
+    me["ci_phase_key"] = key
+    me.update()
+
+
 def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
     """Push the live water settings into the oceans, the modifier and the material."""
     ob = collections.find_object(scene, ROLE)
@@ -304,6 +329,10 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         _configure(ocean, tile, params, tile_seed)
         # Each tile carries its share of the variance of the wanted sea (Hs = 4 sigma).
         ocean.wave_scale = (hs / 4.0) * math.sqrt(tile["share"]) / max(sigma, 1e-6)
+    # Not shorter than the shortest detail wave: the grid must carry those too.
+    lam = max(lam, min(w[1] for w in core_water.WAVES))
+    if hs > 0.0:
+        _swell_phase(ob, lam, math.radians(params.wind_direction))
     mod = ob.modifiers.get(MODIFIER)
     if mod is not None and mod.node_group is not None:
         g = mod.node_group
@@ -311,8 +340,7 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
             ("Wave Height", params.wave_height),
             ("Wave Speed", params.wave_speed),
             ("Ripple Speed", params.ripple_speed),
-            # Not shorter than the shortest detail wave: the grid must carry those too.
-            ("Peak Wavenumber", 2.0 * math.pi / max(lam, min(w[1] for w in core_water.WAVES))),
+            ("Peak Wavenumber", 2.0 * math.pi / lam),
             ("Sea Height", hs),
             ("Whitecap Height", cap[0]),
             ("Whitecap Sharpness", cap[1]),

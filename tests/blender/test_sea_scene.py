@@ -149,3 +149,111 @@ def test_waves_are_lower_over_the_shelf_and_calm_in_the_lagoon(clean_scene):
     assert deep_rms > 0.2  # the open sea moves
     assert rms[shelf].mean() < 0.8 * deep_rms, (rms[shelf].mean(), deep_rms)
     assert rms[lagoon].mean() < 0.1 * deep_rms, (rms[lagoon].mean(), deep_rms)
+
+
+def _demodulated(scene, sea, n, omega, periods=4, count=16):
+    """The sea heights' complex amplitude at the angular frequency ``omega`` (rad/s): a
+    Hann-windowed sum of ``count`` evaluated frames over ``periods`` periods, ``[iy, ix]``
+    on the grid. A wave ``a sin(phi(x) - omega t)`` gives ``a e^(i phi)`` times a
+    constant, whatever its wavelength or direction."""
+    fps = scene.render.fps / scene.render.fps_base
+    period = 2.0 * np.pi / omega
+    z = np.zeros(n * n, complex)
+    for i in range(count):
+        frame = 1 + int(round(i * periods * period * fps / count))
+        scene.frame_set(frame)
+        ev = sea.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        me = ev.to_mesh()
+        pos = np.empty(n * n * 3, np.float32)
+        me.attributes["position"].data.foreach_get("vector", pos)
+        ev.to_mesh_clear()
+        weight = np.sin(np.pi * (i + 0.5) / count) ** 2
+        z += weight * pos[2::3] * np.exp(1j * omega * frame / fps)
+    return z.reshape(n, n)
+
+
+def _wave_vectors(z, axis):
+    """Local wavenumber vectors (kx, ky) of a complex field on the tensor grid, from the
+    phase differences to both neighbours along each axis (exact for a plane wave at any
+    grid spacing, where a finite difference of the field is not)."""
+    kx, ky = np.zeros(z.shape), np.zeros(z.shape)
+    step = np.diff(axis)
+    fx = np.angle(z[:, 1:] * np.conj(z[:, :-1]))
+    fy = np.angle(z[1:, :] * np.conj(z[:-1, :]))
+    kx[:, 1:-1] = (fx[:, 1:] + fx[:, :-1]) / (step[1:] + step[:-1])[None, :]
+    ky[1:-1, :] = (fy[1:] + fy[:-1]) / (step[1:] + step[:-1])[:, None]
+    return kx, ky
+
+
+def test_waves_shorten_and_turn_along_the_depth_contours_near_the_shore(clean_scene):
+    """Over shoaling water the swell that takes over from the Ocean's sea near the coast
+    keeps its frequency and shortens (omega^2 = g k tanh(k h)) and its crests turn
+    towards the depth contours (refraction). Measured on the evaluated sea at the swell's
+    frequency (the Ocean's own waves, which cannot refract, are switched off: what is
+    measured is what the depth does to the waves): near the shore (0.5-4 m deep) the
+    waves are at least 1.2x the wavenumber of those in 10-16 m of water (1.37 measured),
+    and their crests lie closer to the contours (the share of the wave's slope across
+    the contours: 0.55) than the crests of the deeper water would there (0.46), by 0.05.
+    The same sea with the swell's phase a plane wave (no dispersion, no refraction)
+    fails both (1.00; 0.46 against 0.46)."""
+    scene = clean_scene
+    params = island(scene)
+    h = generate_terrain(params.terrain).heights
+    sea = collections.find_object(scene, "sea")
+    for name in water_scene.OCEANS:
+        sea.modifiers[name].show_viewport = False
+    n, extent = params.water.resolution, params.terrain.extent
+    axis = water_scene.sea_axis(n, extent).astype(float)
+    lam = max(
+        core_water.peak_wavelength(params.water.wind_speed, params.water.fetch),
+        min(w[1] for w in core_water.WAVES),
+    )
+    k0 = 2.0 * np.pi / lam
+    omega = np.sqrt(core_water.GRAVITY * k0)
+    # Depth and its gradient from the heightmap (nearest cell), not the sea's attributes.
+    m = h.shape[0]
+    xx, yy = np.meshgrid(axis, axis)
+    ix = np.round((xx + extent / 2) / extent * (m - 1)).astype(int)
+    iy = np.round((yy + extent / 2) / extent * (m - 1)).astype(int)
+    on_map = (ix >= 0) & (ix < m) & (iy >= 0) & (iy < m)
+    ix, iy = np.clip(ix, 0, m - 1), np.clip(iy, 0, m - 1)
+    depth = np.where(on_map, -h[iy, ix], np.inf)
+    cells = np.linspace(-extent / 2, extent / 2, m)
+    gy, gx = np.gradient(-h, cells, cells)
+    gx, gy = gx[iy, ix], gy[iy, ix]
+    norm = np.hypot(gx, gy) + 1e-12
+    ux, uy = gx / norm, gy / norm
+    near = on_map & (depth > 0.5) & (depth < 4.0) & ~_enclosed_water(h)[iy, ix]
+    deeper = on_map & (depth > 10.0) & (depth < 16.0)
+    assert near.sum() > 300 and deeper.sum() > 300
+
+    def measure():
+        z = _demodulated(scene, sea, n, omega)
+        kx, ky = _wave_vectors(z, axis)
+        k = np.hypot(kx, ky)
+        weight = np.abs(z) ** 2
+        mean = lambda v, sel: float((v * weight)[sel].sum() / weight[sel].sum())  # noqa: E731
+        ratio = mean(k, near) / mean(k, deeper)
+        across = ((kx * ux + ky * uy) / np.maximum(k, 1e-12)) ** 2
+        # The deeper water's wave direction (principal axis of its wave vectors).
+        tensor = np.array(
+            [
+                [mean(kx * kx, deeper), mean(kx * ky, deeper)],
+                [mean(kx * ky, deeper), mean(ky * ky, deeper)],
+            ]
+        )
+        d = np.linalg.eigh(tensor)[1][:, 1]
+        reference = (d[0] * ux + d[1] * uy) ** 2
+        return ratio, float(across[near].mean()), float(reference[near].mean())
+
+    ratio, across, reference = measure()
+    assert ratio >= 1.2, ratio  # 1.37 measured
+    assert across >= reference + 0.05, (across, reference)  # 0.55 against 0.46
+    # Broken: the swell's phase a plane wave along the wind.
+    me = sea.data
+    wind = np.radians(params.water.wind_direction)
+    plane = k0 * (np.cos(wind) * xx + np.sin(wind) * yy)
+    me.attributes["ci_phase"].data.foreach_set("value", plane.astype(np.float32).ravel())
+    me.update()
+    ratio, across, reference = measure()
+    assert ratio < 1.2 and across < reference + 0.05, (ratio, across, reference)

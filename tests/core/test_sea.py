@@ -96,9 +96,10 @@ def test_shelter_is_low_in_a_lagoon_and_high_on_the_open_sea_and_its_beaches():
     assert np.all(info["depth"][outside] >= 40.0 + 0.1 * (600 - 480) - 1e-3)
     assert np.all(info["shelter"][outside] > 0.99)
     assert info["spacing"].min() == pytest.approx(10.0, rel=1e-3)
-    # Towards the grid's border every wave fades: the spacing there grows without bound.
-    side = info["spacing"].reshape(141, 141)[70]
-    assert side[70] == pytest.approx(10.0) and side[0] > 100 * side[70]
+    # Towards the grid's border every wave fades, smoothly (no step a camera would see).
+    edge = info["edge"].reshape(141, 141)[70]
+    assert edge[70] == 1.0 and edge[0] == 0.0
+    assert np.all(np.diff(edge[:71]) >= 0.0) and np.abs(np.diff(edge)).max() < 0.1
 
 
 def test_project_puts_the_look_point_in_the_middle():
@@ -144,3 +145,56 @@ def test_gimbal_site_is_on_the_land_in_front_of_the_skyline():
     other = gimbal.gimbal_site(maps, b, reach, f.position, f.rotation, fov_x, fov_y, site[:2])
     assert other is None or math.dist(other[:2], site[:2]) > 2 * reach
     assert n == 64
+
+
+def test_waves_keep_their_frequency_and_shorten_in_shallow_water():
+    k0 = 2 * math.pi / 52.0
+    depth = np.array([1000.0, 20.0, 5.0, 1.0])
+    k = w.local_wavenumber(depth, k0)
+    # k tanh(k h) = k0 holds, deep water is deep, shallow water is sqrt(g h) fast.
+    np.testing.assert_allclose(k * np.tanh(k * depth), k0, rtol=1e-6)
+    assert k[0] == pytest.approx(k0) and np.all(np.diff(k) > 0)
+    omega = math.sqrt(w.GRAVITY * k0)
+    assert omega / k[3] == pytest.approx(math.sqrt(w.GRAVITY * 1.0), rel=0.05)
+    np.testing.assert_allclose(k, [0.120830, 0.122634, 0.172942, 0.354764], rtol=1e-5)
+
+
+def test_refracted_phase_is_a_plane_wave_in_deep_water_and_turns_over_a_slope():
+    x = np.arange(64) * 10.0
+    k0 = 2 * math.pi / 60.0
+    a = math.radians(30.0)
+    deep = w.refracted_phase(np.full((64, 64), 500.0), x, x, k0, a)
+    plane = k0 * (math.cos(a) * x[None, :] + math.sin(a) * x[:, None])
+    np.testing.assert_allclose(deep, plane, atol=1e-6)
+    # A beach shoaling along +x (depth 30 m to 1 m): waves coming in at 60 deg from its
+    # normal shorten and turn towards it (Snell: sin(theta) k is constant along y).
+    a = math.radians(60.0)
+    slope = np.repeat(np.linspace(30.0, 1.0, 64)[None, :], 64, axis=0)
+    phi = w.refracted_phase(slope, x, x, k0, a)
+    gy, gx = np.gradient(phi, x, x)
+    k = w.local_wavenumber(slope, k0)
+    mid = slice(20, 44)
+    np.testing.assert_allclose(np.hypot(gx, gy)[mid, 4:-4], k[mid, 4:-4], rtol=0.05)
+    np.testing.assert_allclose(gy[28:44, 4:40], k0 * math.sin(a), rtol=0.05)  # Snell
+    turn = np.degrees(np.arctan2(gy, gx))[32]
+    assert turn[2] > 55.0 and turn[-3] < 25.0  # from 60 deg offshore to < 25 at 1 m
+    # Land blocks: its cells keep the plane wave's phase, the water behind is reached.
+    wall = np.full((64, 64), 40.0)
+    wall[20:44, 30:34] = 0.0
+    phi = w.refracted_phase(wall, x, x, k0, 0.0)
+    assert np.all(np.isfinite(phi)) and phi[32, 40] > k0 * x[40] + 0.1  # wrapped: later
+
+
+def test_sea_phase_fills_the_window_and_fades_out():
+    h, extent = _atoll()
+    axis = np.linspace(-1500.0, 1500.0, 151).astype(np.float32)
+    info = w.sea_vertex_maps(h, extent, axis)
+    phase, window = w.sea_phase(info["depth"], axis, extent, 60.0, 0.0)
+    window = window.reshape(151, 151)
+    assert window[75, 75] == 1.0 and window[0, 0] == 0.0 and window[75, 0] == 0.0
+    # Outside the window the plane wave; over the deep sea inside it, the same wave.
+    k0 = 2 * math.pi / 60.0
+    phase = phase.reshape(151, 151)
+    assert phase[75, 0] == pytest.approx(k0 * axis[0], rel=1e-5)
+    inside = np.abs(axis) < 0.5 * w.SWELL_WINDOW * extent
+    assert np.isfinite(phase).all() and np.abs(np.diff(phase[75, inside])).max() < 2.0
