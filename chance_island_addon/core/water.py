@@ -52,6 +52,7 @@ __all__ = [
     "whitecap_coverage",
     "whitecap_threshold",
     "far_roughness",
+    "fade_roughness",
     "sea_vertex_maps",
     "spectral_concentration",
     "local_wavenumber",
@@ -458,6 +459,14 @@ def far_roughness(wind: float) -> float:
     """Roughness the far sea gains over the near (0.04): the waves too small to draw
     there, steeper to the eye the more wind (``0.05 + 0.0003 U^2``: 0.07 at 8 m/s)."""
     return 0.05 + 0.0003 * max(wind, 0.0) ** 2
+
+
+def fade_roughness(wind: float) -> float:
+    """Roughness added where the sea grid no longer draws the waves (its far edge and
+    the flat far ring): the slopes of the waves that faded, more of them in a wind
+    (``0.0003 U^2``: 0.02 at 8 m/s, 0.1 at 18 m/s). Without it a rough sea's far, flat
+    water was a brighter mirror than the waves before it, a line near the horizon."""
+    return 0.0003 * max(wind, 0.0) ** 2
 
 
 def _box_blur(a: np.ndarray, radius: int) -> np.ndarray:

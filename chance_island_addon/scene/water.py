@@ -357,4 +357,6 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         nt["foam_depth"].outputs[0].default_value = params.foam_depth
         # The far sea's roughness: the waves it no longer draws, more of them in a wind.
         nt["rough_far"].inputs[1].default_value = core_water.far_roughness(params.wind_speed)
+        # Where the grid's waves fade out, their slopes go on as roughness.
+        nt["rough_lost"].inputs[1].default_value = core_water.fade_roughness(params.wind_speed)
     ob.update_tag()

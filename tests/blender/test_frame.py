@@ -355,3 +355,52 @@ def test_moon_is_half_a_degree_across(clean_scene, tmp_path):
     diameter = 2.0 * math.sqrt(bright.sum() / math.pi) * (2.0 / 64)
     assert diameter == pytest.approx(0.5, rel=0.2), diameter
     assert px.max() > 5.0 * np.median(px)  # a disc on the night sky
+
+
+def test_rough_sea_has_no_line_where_the_wave_grid_ends(clean_scene, tmp_path):
+    """A rough sea (18 m/s over 400 km) from the default camera: across the rows where
+    the sea grid's waves fade out into the flat far sea, the mean brightness of the
+    rows changes by less than 0.04 between any four rows and the next four (the faded
+    waves' slopes go on as roughness: 0.017 measured). Without that roughness the far
+    sea is a brighter mirror than the waves before it: a line (0.063)."""
+    from chance_island_addon.core.water import EDGE_TAPER
+    from chance_island_addon.scene.water import SEA_SCALE
+
+    scene = clean_scene
+    params, _ = island(scene, water={"wind_speed": 18.0, "fetch": 400.0})
+    scene.render.resolution_x, scene.render.resolution_y = 160, 90
+    scene.world.cycles.sampling_method = "NONE"
+    for ob in scene.objects:
+        if ob.type == "MESH":
+            ob.hide_render = ob.get("ci_role") not in ("sea", "sea_far")
+    # The rows of the fade band: straight ahead, from where the grid's reach is
+    # 1 - EDGE_TAPER of its half-width out to its border.
+    m = np.array(scene.camera.matrix_world)
+    ahead = -m[:3, 2].copy()
+    ahead[2] = 0.0
+    ahead /= np.linalg.norm(ahead)
+    half = SEA_SCALE * params.terrain.extent
+    t = np.linspace(0.0, 4.0 * half, 4000)
+    pts = m[:3, 3][None, :] + t[:, None] * ahead[None, :]
+    reach = np.abs(pts[:, :2]).max(axis=1)
+    rows = []
+    for r in ((1.0 - EDGE_TAPER) * half, half):
+        p = pts[np.argmax(reach >= r)].copy()
+        p[2] = 0.0
+        v = world_to_camera_view(scene, scene.camera, Vector(p.tolist()))
+        rows.append(int(round((1.0 - v.y) * scene.render.resolution_y)))
+    top, bottom = rows[1] - 4, rows[0] + 4
+    assert bottom - top >= 8, rows
+
+    def largest_step(path):
+        lum = _render(scene, path, samples=4)[::-1, :, :3].mean(axis=(1, 2))
+        return max(
+            abs(lum[r - 4 : r].mean() - lum[r : r + 4].mean()) for r in range(top, bottom + 1)
+        )
+
+    step = largest_step(tmp_path / "rough.exr")
+    assert step < 0.04, (step, rows)
+    # Broken: no roughness for the faded waves.
+    bpy.data.materials["CI Water"].node_tree.nodes["rough_lost"].inputs[1].default_value = 0.0
+    broken = largest_step(tmp_path / "broken.exr")
+    assert broken >= 0.04, (broken, step, rows)
