@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -339,6 +340,39 @@ def project(
     return x, y, depth
 
 
+def _silhouette(points, cam_pos, cam_rot, fov_x, fov_y, cols):
+    """Highest picture row (normalised y) of ``points`` in each of ``cols`` columns."""
+    px, py, pd = project(points, cam_pos, cam_rot, fov_x, fov_y)
+    top = np.full(cols, -np.inf)
+    ok = pd > 0
+    bins = np.clip(((px[ok] + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
+    np.maximum.at(top, bins, py[ok])
+    return top
+
+
+def _rise(centres, reach, top, cam_pos, cam_rot, fov_x, fov_y, inside):
+    """Per candidate centre: its projection, whether it is in the frame (``inside``:
+    wholly, with a margin; else: any part of it), and how far its top rises over the
+    land behind it (negative: in front; 0 where it is out of the frame)."""
+    cols = top.size
+    cx, cy, cd = project(centres, cam_pos, cam_rot, fov_x, fov_y)
+    rx = reach / np.maximum(cd, 1e-9) / math.tan(fov_x / 2.0)
+    ry = reach / np.maximum(cd, 1e-9) / math.tan(fov_y / 2.0)
+    if inside:
+        seen = (cd > 0) & (np.abs(cx) + rx < 0.92) & (cy - ry > -0.92) & (cy + ry < 0.92)
+    else:
+        seen = (cd > reach) & (np.abs(cx) - rx < 1.0) & (np.abs(cy) - ry < 1.0)
+    lo = np.clip(((cx - rx + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
+    hi = np.clip(((cx + rx + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
+    margin = 0.02
+    over = np.where(seen, np.inf, 0.0)
+    for j in np.nonzero(seen)[0]:
+        span = top[lo[j] : hi[j] + 1]
+        span = span[np.isfinite(span)]
+        over[j] = cy[j] + ry[j] + margin - span.min() if span.size else -1.0
+    return cx, cy, seen, over
+
+
 def gimbal_site(
     maps: TerrainMaps,
     bounds: IslandBounds,
@@ -348,6 +382,7 @@ def gimbal_site(
     fov_x: float,
     fov_y: float,
     avoid: np.ndarray | None = None,
+    views: Sequence[tuple[np.ndarray, np.ndarray]] = (),
 ) -> tuple[float, float, float] | None:
     """Where the gimbal stands in the shot: on the land, in front of the island's skyline.
 
@@ -355,9 +390,10 @@ def gimbal_site(
     gimbal's whole reach (``reach`` about its centre, which stands ``1.05 reach`` above
     the highest land under it) must, seen from the camera, lie in the frame and below
     the island's silhouette in every column of the picture it covers where there is
-    land, so it is never seen against the sky over the island. Of those, the one
-    nearest a third of the frame's width from either side (the rule of thirds) and the
-    lower third of its height wins.
+    land, so it is never seen against the sky over the island; and so in every one of
+    ``views`` (a camera flight's) that sees any of it. Of those, the one nearest a
+    third of the frame's width from either side (the rule of thirds) and the lower
+    third of its height wins.
 
     Parameters
     ----------
@@ -369,6 +405,9 @@ def gimbal_site(
         The shot (:func:`project`).
     avoid:
         An xy point to keep at least ``2 reach`` away from (the lighthouse).
+    views:
+        More camera ``(position, rotation)`` pairs (same fields of view) the gimbal must
+        not rise over the skyline in where they see it.
 
     Returns
     -------
@@ -389,12 +428,9 @@ def gimbal_site(
     xx, yy = np.meshgrid(axis, axis)
     # The silhouette: the highest land point (plus a tree's height) in each picture column.
     tree = 0.02 * bounds.radius
-    px, py, pd = project(np.stack([xx, yy, hs + tree], -1)[land], cam_pos, cam_rot, fov_x, fov_y)
+    skyline = np.stack([xx, yy, hs + tree], -1)[land]
     cols = 160
-    top = np.full(cols, -np.inf)
-    ok = pd > 0
-    bins = np.clip(((px[ok] + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
-    np.maximum.at(top, bins, py[ok])
+    top = _silhouette(skyline, cam_pos, cam_rot, fov_x, fov_y, cols)
     # Candidate sites: land within a tenth of the radius of the coast.
     coast = maps.coast_distance[::step, ::step]
     near = land & (coast <= 0.1 * bounds.radius) & (hs > 0.0)
@@ -410,20 +446,12 @@ def gimbal_site(
             sl = hp[k + dy : k + dy + hs.shape[0], k + dx : k + dx + hs.shape[1]]
             np.maximum(hmax, sl, out=hmax)
     centres = np.stack([xx[iy, ix], yy[iy, ix], hmax[iy, ix] + 1.05 * reach], -1)
-    cx, cy, cd = project(centres, cam_pos, cam_rot, fov_x, fov_y)
-    rx = reach / np.maximum(cd, 1e-9) / math.tan(fov_x / 2.0)
-    ry = reach / np.maximum(cd, 1e-9) / math.tan(fov_y / 2.0)
-    valid = (cd > 0) & (np.abs(cx) + rx < 0.92) & (cy - ry > -0.92) & (cy + ry < 0.92)
-    lo = np.clip(((cx - rx + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
-    hi = np.clip(((cx + rx + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
-    margin = 0.02
-    in_frame = valid.copy()
-    # How far the gimbal's top rises over the land behind it (negative: it stands in front).
-    over = np.full(valid.shape, np.inf)
-    for j in np.nonzero(in_frame)[0]:
-        span = top[lo[j] : hi[j] + 1]
-        span = span[np.isfinite(span)]
-        over[j] = cy[j] + ry[j] + margin - span.min() if span.size else -1.0
+    # How far the gimbal's top rises over the land behind it (negative: in front).
+    cx, cy, in_frame, over = _rise(centres, reach, top, cam_pos, cam_rot, fov_x, fov_y, True)
+    for pos, rot in views:
+        view_top = _silhouette(skyline, pos, rot, fov_x, fov_y, cols)
+        seen_over = _rise(centres, reach, view_top, pos, rot, fov_x, fov_y, False)[3]
+        over = np.maximum(over, seen_over)
     valid = in_frame & (over <= 0.0)
     if avoid is not None:
         far = np.hypot(centres[:, 0] - avoid[0], centres[:, 1] - avoid[1]) > 2.0 * reach

@@ -156,6 +156,41 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
             _build_lighthouse(scene, p, bounds, maps, sphere, metal, built, site)
     _remove_stale(scene, built)
     sky.apply_lamp_drivers(scene, params.sky)
+    _glow_follows_the_lamps(scene)
+
+
+def _glow_follows_the_lamps(scene: bpy.types.Scene) -> None:
+    """The glowing spheres (gimbal, orbiting light, lighthouse lamp) shine as the lamps
+    do: their emission is the spec's times the lamps' share of their night power (a
+    driver reading a lamp's driven energy: 5 % by day, all of it at night). At full
+    glow by day the gimbal's spheres were the brightest things in the default shot,
+    seven times the island's mean brightness."""
+    from .. import nodes
+    from .drivers import set_driver
+
+    mat = material("glow")
+    bsdf = mat.node_tree.nodes.get("bsdf") if mat.node_tree else None
+    if bsdf is None:
+        return
+    socket = bsdf.inputs["Emission Strength"]
+    path = socket.path_from_id("default_value")
+    spec = nodes.get_spec(MATERIALS["glow"][1])
+    full = float(spec["nodes"]["bsdf"]["inputs"]["Emission Strength"])
+    lamp = None
+    for role in ("orbit_light", "lighthouse_spot"):
+        ob = collections.find_object(scene, role)
+        if ob is not None and ob.type == "LIGHT" and sky.LAMP_POWER_KEY in ob.data:
+            lamp = ob.data
+            break
+    if lamp is None:
+        try:
+            mat.node_tree.driver_remove(path)
+        except TypeError:
+            pass
+        socket.default_value = full
+        return
+    power = float(f"{float(lamp[sky.LAMP_POWER_KEY]):.6g}")
+    set_driver(mat.node_tree, path, -1, f"{full!r}*e/{power!r}", [("e", lamp, "energy")])
 
 
 def _still_view(scene: bpy.types.Scene, camera_params: staging.CameraParams, bounds):
@@ -171,6 +206,21 @@ def _still_view(scene: bpy.types.Scene, camera_params: staging.CameraParams, bou
         bounds, fov_x, fov_y, p.elevation, p.azimuth, sky=p.sky, orbit=p.move == "orbit"
     )
     return np.asarray(framing.position), np.asarray(framing.rotation), fov_x, fov_y
+
+
+def _flight_views(
+    maps: TerrainMaps, camera_params: staging.CameraParams, bounds, fov_y: float
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The coast flight's views at its keys (as ``scene/camera.py`` flies it: every
+    fourth key), for the gimbal's site; none for the other cameras."""
+    p = camera_params
+    if p.move != "coast":
+        return []
+    pitch = staging.horizon_pitch(fov_y, p.sky)
+    pos, targets = staging.coast_path(
+        maps, bounds, camera.COAST_KEYS, p.coast_offset, p.coast_altitude, pitch=pitch
+    )
+    return [(pos[i], staging.look_rotation(pos[i], targets[i])) for i in range(0, len(pos), 4)]
 
 
 def site_of_gimbal(
@@ -193,7 +243,10 @@ def site_of_gimbal(
     avoid = None
     if p.lighthouse:
         avoid = (lighthouse or _lighthouse_site(scene, maps, bounds))[0]
-    return gimbal.gimbal_site(maps, bounds, reach, pos, rot, fov_x, fov_y, avoid)
+    # A coast flight sees the island from its coast: the gimbal must not stand over the
+    # mountains' skyline there either (it showed its rings above them).
+    views = _flight_views(maps, params.camera, bounds, fov_y)
+    return gimbal.gimbal_site(maps, bounds, reach, pos, rot, fov_x, fov_y, avoid, views)
 
 
 def _build_gimbal(scene, params, bounds, maps, sphere, metal, built, lighthouse) -> None:
@@ -250,7 +303,9 @@ def _build_orbit_light(scene, p, bounds, sphere, built) -> None:
         sphere,
         pivot,
         (radius, ORBIT_LIFT * radius, 0.0),
-        scale=0.04 * radius,
+        # A lamp's bulb, not a ball: 0.7 deg across from the camera (at 0.04 of the
+        # orbit radius it was 4.6 deg, filling part of a frame as it passed in front).
+        scale=0.006 * radius,
         built=built,
     )
     # The light sits inside its sphere: the sphere must not shadow it.

@@ -404,3 +404,32 @@ def test_rough_sea_has_no_line_where_the_wave_grid_ends(clean_scene, tmp_path):
     bpy.data.materials["CI Water"].node_tree.nodes["rough_lost"].inputs[1].default_value = 0.0
     broken = largest_step(tmp_path / "broken.exr")
     assert broken >= 0.04, (broken, step, rows)
+
+
+def test_gimbal_is_not_the_brightest_thing_on_the_island(clean_scene, tmp_path):
+    """The default shot (golden hour): of the island's brightest 1 % of pixels (land,
+    plants, gimbal, lighthouse) the gimbal holds under 15 %, and its mean brightness is
+    under twice the land's. With its spheres glowing at their night strength by day it
+    held 36 % and was 7.3x the land (its spheres now glow as the lamps do: 5 % by day)."""
+    scene = clean_scene
+    # The default frame's shape (the gimbal's site is composed for it).
+    scene.render.resolution_x, scene.render.resolution_y = 160, 90
+    island(scene)
+    hidden = {ob.name: ob.hide_render for ob in scene.objects}
+
+    def mask(roles):
+        covered = _coverage(scene, tmp_path / "mask.exr", roles)
+        for ob in scene.objects:
+            ob.hide_render = hidden[ob.name]
+        return covered
+
+    px = _render(scene, tmp_path / "frame.exr", samples=4)[::-1, :, :3]
+    gimbal = mask(("gimbal",))
+    land = mask(("terrain", "scatter"))
+    whole = mask(("terrain", "scatter", "gimbal", "lighthouse"))
+    lum = px @ np.array([0.2126, 0.7152, 0.0722])
+    assert gimbal.sum() > 20 and land.sum() > 1000
+    top = whole & (lum >= np.quantile(lum[whole], 0.99))
+    share = (top & gimbal).sum() / top.sum()
+    assert share < 0.15, share  # 0.07 measured
+    assert lum[gimbal].mean() < 2.0 * lum[land].mean(), (lum[gimbal].mean(), lum[land].mean())
