@@ -270,21 +270,20 @@ def _terms(name: str, tree_type: str) -> dict:
 
 
 def _waves() -> dict:
-    """CI Sea Waves: the wind sea's gain, the seed's sine detail, breaking lines, two UVs.
+    """CI Sea Waves: the wind sea and the refracted swell, the seed's sine detail,
+    breaking lines, whitecaps, two UVs.
 
-    Runs after the two Ocean modifiers: their displacement (position - ci_rest) is scaled
-    by the per-vertex gain (depth, shelter, grid spacing: core.water), the sine detail of
-    core.water.WAVES is added on top (same gain), and the breaking-foam lines and the
+    Runs after the two Ocean modifiers: their displacement (position - ci_rest) gives
+    way to the refracted swell over shallow water, is scaled by the per-vertex gain
+    (core.water.wave_gains, written on the mesh), the sine detail of core.water.WAVES
+    is added on top (same gain), and the breaking-foam lines, the whitecaps and the
     scrolling normal-map coordinates are stored for the material.
     """
     sys.path.insert(0, ROOT)
     from chance_island_addon.core.water import (
-        BREAKER_INDEX,
         GRAVITY,
         NORMAL_SCROLL,
         NORMAL_TURN,
-        SWELL_DEEP,
-        SWELL_FULL,
         WAVES,
     )
 
@@ -316,58 +315,20 @@ def _waves() -> dict:
 
     node("pos", "GeometryNodeInputPosition", loc=(-1600, 300))
     rest = attr("rest", "ci_rest", "FLOAT_VECTOR", (-1600, 100))
-    depth = attr("depth", "ci_depth", "FLOAT", (-1600, -100))
-    shelter = attr("shelter", "ci_shelter", "FLOAT", (-1600, -250))
-    spacing = attr("spacing", "ci_spacing", "FLOAT", (-1600, -550))
-    edge = attr("edge", "ci_edge", "FLOAT", (-1600, -650))
+    # What the water does to the waves, per vertex for the current wind sea (written by
+    # scene/water.py from core.water.wave_gains: the same at every frame, so not
+    # computed here at each one): the height gain (shoaling, breaker limit, shelter,
+    # grid), the refracted swell's share and phase, and where its crests break.
+    gain = attr("gain", "ci_wave_gain", "FLOAT", (-1600, -200))
+    sw_w = attr("window", "ci_swell", "FLOAT", (-1600, -1100))
     phase_attr = attr("phase", "ci_phase", "FLOAT", (-1600, -1250))
-    window = attr("window", "ci_swell", "FLOAT", (-1600, -1100))
+    surf = attr("surf", "ci_surf", "FLOAT", (-1600, -1000))
     kp = (gi, "Peak Wavenumber")
     hs = (gi, "Sea Height")
-    # Gain: depth (tanh(k d / 2) and the breaker limit 0.78 d / Hs), shelter, grid.
-    kd = math_("kd", "MULTIPLY", kp, depth, (-1300, -100), "k_p * depth / 2")
-    kd2 = math_("kd2", "MULTIPLY", kd, None, (-1150, -100), inputs={"1": 0.5})
-    g_depth = math_("g_depth", "TANH", kd2, None, (-1000, -100), "shoaling: tanh(k d / 2)")
-    hs_min = math_("hs_min", "MAXIMUM", hs, None, (-1300, -250), inputs={"1": 0.01})
-    brk = math_("brk", "MULTIPLY", depth, None, (-1150, -250), inputs={"1": BREAKER_INDEX})
-    g_break = math_(
-        "g_break", "DIVIDE", brk, hs_min, (-1000, -250), "breaker limit 0.78 d / Hs", clamp=True
-    )
-    g_dep = math_("g_dep", "MINIMUM", g_depth, g_break, (-850, -150))
-    rel = math_("rel", "MULTIPLY", spacing, kp, (-1300, -550), "spacing / wavelength (x 2 pi)")
-    node(
-        "g_grid",
-        "ShaderNodeMapRange",
-        inputs={
-            "From Min": round(2 * math.pi / 4.0, 6),
-            "From Max": round(2 * math.pi / 2.5, 6),
-            "To Min": 1.0,
-            "To Max": 0.0,
-        },
-        loc=(-1000, -550),
-        label="grid: full at 4 vertices per wavelength, none at 2.5",
-    )
-    link(*rel, "g_grid", "Value")
-    fade = math_("fade", "MULTIPLY", ("g_grid", "Result"), edge, (-850, -550), "far fade")
-    g_ds = math_("g_ds", "MULTIPLY", g_dep, shelter, (-700, -200))
-    gain = math_("gain", "MULTIPLY", g_ds, fade, (-550, -200), "wave gain")
 
     # The refracted swell (core.water.sea_phase): over water shallower than a third of
     # the peak wavelength it takes over from the Ocean's sea, sin(phase - omega t) at
     # the Ocean's standard deviation, shorter and turned along the depth contours.
-    node(
-        "sw_depth",
-        "ShaderNodeMapRange",
-        {"interpolation_type": "SMOOTHSTEP"},
-        {
-            "From Min": round(2 * math.pi * SWELL_DEEP, 6),
-            "From Max": round(2 * math.pi * SWELL_FULL, 6),
-        },
-        (-1000, -1100),
-        f"swell: none deeper than {SWELL_DEEP} L, all shallower than {SWELL_FULL} L",
-    )
-    link(*kd, "sw_depth", "Value")
-    sw_w = math_("sw_w", "MULTIPLY", ("sw_depth", "Result"), window, (-850, -1100), "swell share")
     g_k = math_("g_k", "MULTIPLY", kp, None, (-1300, -800), inputs={"1": GRAVITY})
     omega = math_("omega", "SQRT", g_k, None, (-1150, -800), "omega = sqrt(g k)")
     wt = math_("wt", "MULTIPLY", omega, ("time", "Seconds"), (-1000, -800))
@@ -470,23 +431,7 @@ def _waves() -> dict:
         "crest band",
     )
     link(*crest, "b_band", "Value")
-    zone_top = math_(
-        "b_top", "MULTIPLY_ADD", hs, None, (-1000, -1000), "breaking depth", {"1": 1.6, "2": 0.3}
-    )
-    node(
-        "b_zone",
-        "ShaderNodeMapRange",
-        {"interpolation_type": "SMOOTHSTEP"},
-        {"From Max": 0.0, "To Min": 0.0, "To Max": 1.0},
-        (-850, -1000),
-        "surf zone: 0 at 1.6 Hs + 0.3 m, 1 at the waterline",
-    )
-    link(*depth, "b_zone", "Value")
-    link(*zone_top, "b_zone", "From Min")
-    b1 = math_("b_zs", "MULTIPLY", ("b_zone", "Result"), shelter, (-550, -1000))
-    has = math_("b_has", "GREATER_THAN", hs, None, (-700, -1150), inputs={"1": 0.02})
-    b2 = math_("b_on", "MULTIPLY", b1, has, (-400, -1000))
-    brk_f = math_("break", "MULTIPLY", b2, ("b_band", "Result"), (-250, -900), "breaking foam")
+    brk_f = math_("break", "MULTIPLY", surf, ("b_band", "Result"), (-250, -900), "breaking foam")
 
     # Whitecaps: crests higher than the threshold the coverage sets (core.water), at the
     # wave gain (none where the sea is calm or the grid too coarse).
@@ -506,7 +451,7 @@ def _waves() -> dict:
     cap = math_("cap", "MULTIPLY", cap_g, keep, (-400, 250), "whitecaps (of the Ocean's crests)")
 
     geo = (gi, "Geometry")
-    stores = [("ci_wave_gain", gain), ("ci_break", brk_f), ("ci_cap", cap), ("ci_fade", fade)]
+    stores = [("ci_break", brk_f), ("ci_cap", cap)]
     for j, (name, value) in enumerate(stores):
         key = f"store_{name}"
         node(
@@ -581,17 +526,16 @@ def _waves() -> dict:
     return {
         "format": 1,
         "name": "CI Sea Waves",
-        "version": 3,
+        "version": 4,
         "tree_type": "GeometryNodeTree",
         "description": (
             "Sea waves after the two Ocean modifiers: their displacement from ci_rest, over "
-            "shallow water giving way to a refracted swell sin(ci_phase - omega t) (the "
-            "eikonal phase of core.water.sea_phase, inside the ci_swell window), times "
-            "the gain of depth (tanh(k d / 2), breaker limit 0.78 d / Hs), shelter "
-            "(ci_shelter), grid spacing (ci_spacing) and the grid's edge (ci_edge), plus the "
-            "sine detail of core.water.WAVES; stores ci_wave_gain, the far fade ci_fade, "
-            "the breaking-foam lines ci_break (on the swell's crests), the "
-            "whitecaps ci_cap (crests over the Whitecap Height) and the "
+            "shallow water giving way (by the share ci_swell) to a refracted swell "
+            "sin(ci_phase - omega t) (the eikonal phase of core.water.sea_phase), times the "
+            "gain ci_wave_gain (core.water.wave_gains: shoaling, breaker limit, shelter, "
+            "grid), plus the sine detail of core.water.WAVES; stores the breaking-foam "
+            "lines ci_break (the swell's crests where ci_surf), the whitecaps ci_cap "
+            "(crests over the Whitecap Height) and the "
             "scrolling normal-map coordinates ci_uv_a / ci_uv_b. Generated by "
             "scripts/gen_specs.py"
         ),

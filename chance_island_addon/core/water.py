@@ -58,6 +58,7 @@ __all__ = [
     "local_wavenumber",
     "refracted_phase",
     "sea_phase",
+    "wave_gains",
 ]
 
 GRAVITY = 9.81
@@ -840,3 +841,66 @@ def sea_phase(
         edge = edge * edge * (3.0 - 2.0 * edge)
         window = edge[:, None] * edge[None, :]
     return phase.astype(np.float32).ravel(), window.astype(np.float32).ravel()
+
+
+def _smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
+    """Blender's Map Range SMOOTHSTEP from ``edge0`` to ``edge1`` (either order), 0..1."""
+    t = np.clip((x - edge0) / (edge1 - edge0), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def wave_gains(
+    depth: np.ndarray,
+    shelter: np.ndarray,
+    spacing: np.ndarray,
+    edge: np.ndarray,
+    window: np.ndarray,
+    wavenumber: float,
+    height: float,
+) -> dict[str, np.ndarray]:
+    """What each sea vertex does to the waves for one wind sea (``CI Sea Waves`` reads it).
+
+    Computed once per setting rather than by the geometry nodes at every frame.
+
+    Parameters
+    ----------
+    depth, shelter, spacing, edge:
+        Per vertex, from :func:`sea_vertex_maps`.
+    window:
+        Per vertex, where the refracted swell may show (:func:`sea_phase`).
+    wavenumber:
+        Of the spectrum's peak as drawn, rad/m.
+    height:
+        Significant wave height, m.
+
+    Returns
+    -------
+    dict
+        Float32 arrays: ``gain`` (the waves' height factor: shoaling ``tanh(k d / 2)``,
+        at most the breaker limit ``0.78 d / Hs``, times shelter and ``fade``),
+        ``fade`` (the grid: full at 4 vertices per wavelength, none at 2.5, times
+        ``edge``), ``swell`` (the refracted swell's share of the waves: none deeper
+        than :data:`SWELL_DEEP` peak wavelengths, all shallower than
+        :data:`SWELL_FULL`, inside ``window``) and ``surf`` (where the swell's crests
+        break: from ``1.6 Hs + 0.3 m`` deep to the waterline, on the open sea's side).
+    """
+    depth = np.asarray(depth, np.float64)
+    kd = wavenumber * depth
+    shoal = np.minimum(
+        np.tanh(0.5 * kd), np.clip(BREAKER_INDEX * depth / max(height, 0.01), 0.0, 1.0)
+    )
+    rel = np.asarray(spacing, np.float64) * wavenumber
+    lo, hi = 2.0 * math.pi / 4.0, 2.0 * math.pi / 2.5
+    grid = np.clip((hi - rel) / (hi - lo), 0.0, 1.0)
+    fade = grid * np.asarray(edge, np.float64)
+    gain = shoal * np.asarray(shelter, np.float64) * fade
+    swell = _smoothstep(2.0 * math.pi * SWELL_DEEP, 2.0 * math.pi * SWELL_FULL, kd) * np.asarray(
+        window, np.float64
+    )
+    surf = _smoothstep(1.6 * height + 0.3, 0.0, depth) * np.asarray(shelter, np.float64)
+    if height <= 0.02:
+        surf = np.zeros_like(surf)
+    return {
+        k: v.astype(np.float32)
+        for k, v in (("gain", gain), ("fade", fade), ("swell", swell), ("surf", surf))
+    }

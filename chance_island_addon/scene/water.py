@@ -279,29 +279,58 @@ def _ocean_scales(tiles: list[dict], params: WaterParams, seeds: list[int]) -> l
     return values
 
 
-def _swell_phase(ob: bpy.types.Object, wavelength: float, direction: float) -> None:
-    """Write the refracted swell's phase (``ci_phase``) and window (``ci_swell``) on the
-    sea mesh, from its own depth attribute; only when the wave or the mesh changed
-    (:func:`..core.water.sea_phase` takes about 0.07 s at the default 384^2)."""
+def _read_point(me: bpy.types.Mesh, name: str) -> np.ndarray | None:
+    attr = me.attributes.get(name)
+    if attr is None:
+        return None
+    out = np.empty(len(me.vertices), np.float32)
+    attr.data.foreach_get("value", out)
+    return out
+
+
+def _wave_attributes(ob: bpy.types.Object, wavelength: float, height: float, direction: float):
+    """Write what the sea's vertices do to the current wind sea on its mesh: the
+    refracted swell's phase (``ci_phase``) and share (``ci_swell``), the waves' gain
+    (``ci_wave_gain``), the grid's fade (``ci_fade``, the material's too) and the surf
+    zone (``ci_surf``), from the mesh's own depth, shelter, spacing and edge; only when
+    the wave or the mesh changed (:func:`..core.water.sea_phase` takes about 0.07 s at
+    the default 384^2, the rest a few ms)."""
     me = ob.data
-    depth_attr = me.attributes.get("ci_depth")
-    if depth_attr is None:
+    maps = {k: _read_point(me, f"ci_{k}") for k in ("depth", "shelter", "spacing", "edge")}
+    if any(v is None for v in maps.values()):
         return
-    key = f"{me.get('ci_sea', '')} {wavelength:.3f} {direction:.4f}"
-    if me.get("ci_phase_key") == key and me.attributes.get("ci_phase") is not None:
-        return
-    count = len(me.vertices)
-    n = int(round(math.sqrt(count)))
-    depth = np.empty(count, np.float32)
-    depth_attr.data.foreach_get("value", depth)
-    axis = sea_axis(n, float(ob.get("ci_extent", 1000.0)))
-    phase, window = core_water.sea_phase(
-        depth, axis, float(ob.get("ci_extent", 1000.0)), wavelength, direction
-    )
-    _set_point(me, "ci_phase", "FLOAT", phase)
-    _set_point(me, "ci_swell", "FLOAT", window)
-    me["ci_phase_key"] = key
-    me.update()
+    base = me.get("ci_sea", "")
+    extent = float(ob.get("ci_extent", 1000.0))
+    key = f"{base} {wavelength:.3f} {direction:.4f}"
+    window = _read_point(me, "ci_window")
+    if me.get("ci_phase_key") != key or window is None:
+        n = int(round(math.sqrt(len(me.vertices))))
+        phase, window = core_water.sea_phase(
+            maps["depth"], sea_axis(n, extent), extent, wavelength, direction
+        )
+        _set_point(me, "ci_phase", "FLOAT", phase)
+        _set_point(me, "ci_window", "FLOAT", window)
+        me["ci_phase_key"] = key
+    gain_key = f"{key} {height:.4f}"
+    if me.get("ci_gain_key") != gain_key:
+        gains = core_water.wave_gains(
+            maps["depth"],
+            maps["shelter"],
+            maps["spacing"],
+            maps["edge"],
+            window,
+            2.0 * math.pi / wavelength,
+            height,
+        )
+        for name, attr in (
+            ("gain", "ci_wave_gain"),
+            ("fade", "ci_fade"),
+            ("swell", "ci_swell"),
+            ("surf", "ci_surf"),
+        ):
+            _set_point(me, attr, "FLOAT", gains[name])
+        me["ci_gain_key"] = gain_key
+        me.update()
 
 
 def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
@@ -331,8 +360,7 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         ocean.wave_scale = (hs / 4.0) * math.sqrt(tile["share"]) / max(sigma, 1e-6)
     # Not shorter than the shortest detail wave: the grid must carry those too.
     lam = max(lam, min(w[1] for w in core_water.WAVES))
-    if hs > 0.0:
-        _swell_phase(ob, lam, math.radians(params.wind_direction))
+    _wave_attributes(ob, lam, hs, math.radians(params.wind_direction))
     mod = ob.modifiers.get(MODIFIER)
     if mod is not None and mod.node_group is not None:
         g = mod.node_group

@@ -198,3 +198,28 @@ def test_sea_phase_fills_the_window_and_fades_out():
     assert phase[75, 0] == pytest.approx(k0 * axis[0], rel=1e-5)
     inside = np.abs(axis) < 0.5 * w.SWELL_WINDOW * extent
     assert np.isfinite(phase).all() and np.abs(np.diff(phase[75, inside])).max() < 2.0
+
+
+def test_wave_gains_follow_depth_shelter_and_grid():
+    depth = np.array([100.0, 100.0, 100.0, 4.0, 0.5, 4.0, 0.0])
+    shelter = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0])
+    spacing = np.array([5.0, 5.0, 16.0, 5.0, 5.0, 5.0, 5.0])
+    edge = np.array([1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0])
+    window = np.ones(7)
+    k = 2 * math.pi / 52.0
+    g = w.wave_gains(depth, shelter, spacing, edge, window, k, 1.3)
+    # Deep open water at full gain; the grid's edge and a coarse grid fade it.
+    assert g["gain"][0] == pytest.approx(1.0, abs=1e-4) and g["gain"][1] == pytest.approx(
+        0.5, abs=1e-4
+    )
+    # 3.25 vertices per wavelength: between full (4) and none (2.5), linear in spacing.
+    assert g["gain"][2] == pytest.approx(0.61538, rel=1e-4) == g["fade"][2]
+    # Shallow water: shoaling tanh(k d / 2), at most 0.78 d / Hs; calm where sheltered.
+    assert g["gain"][3] == pytest.approx(math.tanh(k * 2.0), rel=1e-5)
+    assert g["gain"][4] == pytest.approx(min(math.tanh(k * 0.25), 0.78 * 0.5 / 1.3), rel=1e-5)
+    assert g["gain"][5] == 0.0 and g["gain"][6] == 0.0
+    # The swell is all of the waves in shallow water, none in deep; surf only near shore.
+    assert g["swell"][0] == 0.0 and g["swell"][3] == 1.0
+    # The surf zone: shallower than 1.6 Hs + 0.3 m (2.38 m), on the open sea's side.
+    assert g["surf"][0] == g["surf"][3] == g["surf"][5] == 0.0 and 0.5 < g["surf"][4] < 1.0
+    assert w.wave_gains(depth, shelter, spacing, edge, window, k, 0.0)["surf"].max() == 0.0
