@@ -882,7 +882,9 @@ def wave_gains(
         ``edge``), ``swell`` (the refracted swell's share of the waves: none deeper
         than :data:`SWELL_DEEP` peak wavelengths, all shallower than
         :data:`SWELL_FULL`, inside ``window``) and ``surf`` (where the swell's crests
-        break: from ``1.6 Hs + 0.3 m`` deep to the waterline, on the open sea's side).
+        break: from ``1.6 Hs + 0.3 m`` or :data:`SWELL_FULL` peak wavelengths deep,
+        whichever is deeper, all of them from 0.4 of that depth to the waterline, on the
+        open sea's side).
     """
     depth = np.asarray(depth, np.float64)
     kd = wavenumber * depth
@@ -897,7 +899,10 @@ def wave_gains(
     swell = _smoothstep(2.0 * math.pi * SWELL_DEEP, 2.0 * math.pi * SWELL_FULL, kd) * np.asarray(
         window, np.float64
     )
-    surf = _smoothstep(1.6 * height + 0.3, 0.0, depth) * np.asarray(shelter, np.float64)
+    # Waves break from 1.6 Hs + 0.3 m deep, or where the swell has taken over (on a
+    # steep beach the first is a strip a vertex wide); all of them by 0.4 of that depth.
+    top = max(1.6 * height + 0.3, SWELL_FULL * 2.0 * math.pi / wavenumber)
+    surf = _smoothstep(top, 0.4 * top, depth) * np.asarray(shelter, np.float64)
     if height <= 0.02:
         surf = np.zeros_like(surf)
     return {

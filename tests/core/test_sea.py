@@ -220,6 +220,8 @@ def test_wave_gains_follow_depth_shelter_and_grid():
     assert g["gain"][5] == 0.0 and g["gain"][6] == 0.0
     # The swell is all of the waves in shallow water, none in deep; surf only near shore.
     assert g["swell"][0] == 0.0 and g["swell"][3] == 1.0
-    # The surf zone: shallower than 1.6 Hs + 0.3 m (2.38 m), on the open sea's side.
-    assert g["surf"][0] == g["surf"][3] == g["surf"][5] == 0.0 and 0.5 < g["surf"][4] < 1.0
+    # The surf zone: shallower than 0.1 peak wavelengths (5.2 m; 1.6 Hs + 0.3 m is
+    # 2.38 m), all of it from 0.4 of that, on the open sea's side.
+    assert g["surf"][0] == g["surf"][5] == 0.0 and g["surf"][4] == 1.0
+    assert g["surf"][3] == pytest.approx(0.33, abs=1e-3)
     assert w.wave_gains(depth, shelter, spacing, edge, window, k, 0.0)["surf"].max() == 0.0
