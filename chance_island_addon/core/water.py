@@ -78,7 +78,7 @@ the height variance, random seed). 7 / 4.3 is far from any small ratio, so the t
 common period is dozens of tiles."""
 REEF_PASS = 2.0
 """Water shallower than this (m) breaks the waves: what lies behind it is sheltered."""
-EDGE_TAPER = 0.35
+EDGE_TAPER = 0.55
 """Outer share of the sea grid's half-width over which every wave fades out."""
 OFF_MAP_SLOPE = 0.1
 """Fall of the sea floor beyond the map's border (m per m out)."""
