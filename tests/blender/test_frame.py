@@ -361,8 +361,8 @@ def test_rough_sea_has_no_line_where_the_wave_grid_ends(clean_scene, tmp_path):
     """A rough sea (18 m/s over 400 km) from the default camera: across the rows where
     the sea grid's waves fade out into the flat far sea, the mean brightness of the
     rows changes by less than 0.04 between any four rows and the next four (the faded
-    waves' slopes go on as roughness: 0.017 measured). Without that roughness the far
-    sea is a brighter mirror than the waves before it: a line (0.063)."""
+    waves' slopes go on as roughness: 0.016 measured). Without that roughness the far
+    sea is a brighter mirror than the waves before it: a line (0.058)."""
     from chance_island_addon.core.water import EDGE_TAPER
     from chance_island_addon.scene.water import SEA_SCALE
 
