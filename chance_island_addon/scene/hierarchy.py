@@ -30,6 +30,8 @@ OWNER = "hierarchy"
 MATERIALS = {
     "metal": (f"{PREFIX}Hierarchy Metal", "CI Hierarchy Metal"),
     "glow": (f"{PREFIX}Hierarchy Glow", "CI Hierarchy Glow"),
+    # The gimbal's own spheres: the same glow, dimmed by day (_glow_follows_the_lamps).
+    "gimbal_glow": (f"{PREFIX}Gimbal Glow", "CI Hierarchy Glow"),
 }
 
 # Orbiting light: height of its circle above the camera's view axis, as a fraction of
@@ -92,9 +94,10 @@ def tower(height: float, radius: float, seg: int = 24):
     return verts, faces
 
 
-def _unit_sphere() -> bpy.types.Mesh:
+def _unit_sphere(kind: str = "glow") -> bpy.types.Mesh:
     v, f = icosphere(3)
-    return mesh_from_arrays(f"{PREFIX}Hierarchy Sphere", v, f, material("glow"))
+    name = f"{PREFIX}Hierarchy Sphere" if kind == "glow" else f"{PREFIX}Gimbal Sphere"
+    return mesh_from_arrays(name, v, f, material(kind))
 
 
 def _place(
@@ -149,7 +152,7 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
         metal = material("metal")
         # One evaluation of the layer for both: the gimbal keeps clear of the lighthouse.
         site = _lighthouse_site(scene, maps, bounds) if p.lighthouse else None
-        _build_gimbal(scene, params, bounds, maps, sphere, metal, built, site)
+        _build_gimbal(scene, params, bounds, maps, _unit_sphere("gimbal_glow"), metal, built, site)
         if p.orbit_light:
             _build_orbit_light(scene, p, bounds, sphere, built)
         if p.lighthouse:
@@ -160,21 +163,21 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
 
 
 def _glow_follows_the_lamps(scene: bpy.types.Scene) -> None:
-    """The glowing spheres (gimbal, orbiting light, lighthouse lamp) shine as the lamps
-    do: their emission is the spec's times the lamps' share of their night power (a
-    driver reading a lamp's driven energy: 5 % by day, all of it at night). At full
-    glow by day the gimbal's spheres were the brightest things in the default shot,
-    seven times the island's mean brightness."""
+    """The gimbal's glowing spheres shine as the lamps do: their emission is the spec's
+    times the lamps' share of their night power (a driver reading a lamp's driven
+    energy: 5 % by day, all of it at night). At full glow by day they were the brightest
+    things in the default shot, seven times the island's mean brightness. The lamps'
+    own bulbs (the orbiting light's sphere, the lighthouse lamp) keep their glow."""
     from .. import nodes
     from .drivers import set_driver
 
-    mat = material("glow")
+    mat = material("gimbal_glow")
     bsdf = mat.node_tree.nodes.get("bsdf") if mat.node_tree else None
     if bsdf is None:
         return
     socket = bsdf.inputs["Emission Strength"]
     path = socket.path_from_id("default_value")
-    spec = nodes.get_spec(MATERIALS["glow"][1])
+    spec = nodes.get_spec(MATERIALS["gimbal_glow"][1])
     full = float(spec["nodes"]["bsdf"]["inputs"]["Emission Strength"])
     lamp = None
     for role in ("orbit_light", "lighthouse_spot"):

@@ -552,8 +552,11 @@ def test_bloom_glows_smoothly_around_its_sources(look):
     assert np.percentile(np.concatenate([step_x, step_y]), 99.9) <= 0.06
     # A glow, not a wash over the frame.
     assert (added > 0.1).mean() <= 0.03
-    spheres = look["index"] == look["hierarchy"]
-    around = _grow(spheres, 6) & ~spheres
+    # Around the hierarchy's lit lamps (by day the gimbal's spheres glow at 5 %: not
+    # bloom sources; the lighthouse lamp and the orbiting light's bulb are).
+    spheres = (look["index"] == look["hierarchy"]) & (plain.max(axis=-1) > cutoff)
+    assert spheres.sum() > 0
+    around = _grow(spheres, 6) & (look["index"] != look["hierarchy"])
     sky = (look["index"] == 0) & ~_grow(spheres, 40)
     assert added[around].mean() > 5 * added[sky].mean() + 0.01
 
