@@ -431,5 +431,5 @@ def test_gimbal_is_not_the_brightest_thing_on_the_island(clean_scene, tmp_path):
     assert gimbal.sum() > 20 and land.sum() > 1000
     top = whole & (lum >= np.quantile(lum[whole], 0.99))
     share = (top & gimbal).sum() / top.sum()
-    assert share < 0.15, share  # 0.07 measured
+    assert share < 0.15, share  # 0.05 measured
     assert lum[gimbal].mean() < 2.0 * lum[land].mean(), (lum[gimbal].mean(), lum[land].mean())
