@@ -3,9 +3,11 @@
 Two Ocean modifiers (Blender's FFT ocean, settings from :func:`..core.water.ocean_tiles`)
 displace the grid; their time follows the frame by a simple-expression driver, so the sea
 plays in a saved .blend without the add-on. Geometry nodes (``CI Sea Waves``) then scale
-that displacement per vertex by what the vertex knows of the water (depth, shelter, grid
-spacing: attributes written here from the heightmap), add the seed's sine detail, and
-store the breaking-foam lines, the whitecaps and the normal maps' scrolling coordinates.
+that displacement per vertex by what the vertex knows of the water (the gain of depth,
+shelter and grid spacing, written here from the heightmap once per setting), let a swell
+refracted over the shelf (its phase solved here from the depth, ``core.water.sea_phase``)
+take over from it in shallow water, add the seed's sine detail, and store the
+breaking-foam lines, the whitecaps and the normal maps' scrolling coordinates.
 
 The material (``CI Water``) mixes the two scrolling normal maps 70 % / 30 % (fading with
 distance, where the surface turns into a rough mirror of the sky), colours the water by
