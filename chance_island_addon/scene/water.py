@@ -3,9 +3,11 @@
 Two Ocean modifiers (Blender's FFT ocean, settings from :func:`..core.water.ocean_tiles`)
 displace the grid; their time follows the frame by a simple-expression driver, so the sea
 plays in a saved .blend without the add-on. Geometry nodes (``CI Sea Waves``) then scale
-that displacement per vertex by what the vertex knows of the water (depth, shelter, grid
-spacing: attributes written here from the heightmap), add the seed's sine detail, and
-store the breaking-foam lines, the whitecaps and the normal maps' scrolling coordinates.
+that displacement per vertex by what the vertex knows of the water (the gain of depth,
+shelter and grid spacing, written here from the heightmap once per setting), let a swell
+refracted over the shelf (its phase solved here from the depth, ``core.water.sea_phase``)
+take over from it in shallow water, add the seed's sine detail, and store the
+breaking-foam lines, the whitecaps and the normal maps' scrolling coordinates.
 
 The material (``CI Water``) mixes the two scrolling normal maps 70 % / 30 % (fading with
 distance, where the surface turns into a rough mirror of the sky), colours the water by
@@ -61,7 +63,7 @@ def _sea_mesh(resolution: int, maps: TerrainMaps) -> bpy.types.Mesh:
     name = f"{PREFIX}Sea"
     me = bpy.data.meshes.get(name)
     crc = zlib.crc32(np.ascontiguousarray(maps.heights).tobytes())
-    key = f"2 {resolution} {extent} {crc}"  # 2: the wave attributes of the wind sea
+    key = f"3 {resolution} {extent} {crc}"  # 3: the refracted swell's attributes
     if me is not None and me.get("ci_sea") == key:
         return me
     new = terrain_mesh.build_grid_mesh(f"{name} new", resolution)
@@ -72,7 +74,7 @@ def _sea_mesh(resolution: int, maps: TerrainMaps) -> bpy.types.Mesh:
     # What the waves know of the water under each vertex (CI Sea Waves reads them).
     _set_point(new, "ci_rest", "FLOAT_VECTOR", co)
     info = core_water.sea_vertex_maps(maps.heights, extent, axis, maps.coast_distance)
-    for attr in ("depth", "shelter", "shore", "spacing"):
+    for attr in ("depth", "shelter", "spacing", "edge"):
         _set_point(new, f"ci_{attr}", "FLOAT", info[attr])
     new.update()
     if me is not None:
@@ -279,6 +281,60 @@ def _ocean_scales(tiles: list[dict], params: WaterParams, seeds: list[int]) -> l
     return values
 
 
+def _read_point(me: bpy.types.Mesh, name: str) -> np.ndarray | None:
+    attr = me.attributes.get(name)
+    if attr is None:
+        return None
+    out = np.empty(len(me.vertices), np.float32)
+    attr.data.foreach_get("value", out)
+    return out
+
+
+def _wave_attributes(ob: bpy.types.Object, wavelength: float, height: float, direction: float):
+    """Write what the sea's vertices do to the current wind sea on its mesh: the
+    refracted swell's phase (``ci_phase``) and share (``ci_swell``), the waves' gain
+    (``ci_wave_gain``), the grid's fade (``ci_fade``, the material's too) and the surf
+    zone (``ci_surf``), from the mesh's own depth, shelter, spacing and edge; only when
+    the wave or the mesh changed (:func:`..core.water.sea_phase` takes about 0.07 s at
+    the default 384^2, the rest a few ms)."""
+    me = ob.data
+    maps = {k: _read_point(me, f"ci_{k}") for k in ("depth", "shelter", "spacing", "edge")}
+    if any(v is None for v in maps.values()):
+        return
+    base = me.get("ci_sea", "")
+    extent = float(ob.get("ci_extent", 1000.0))
+    key = f"{base} {wavelength:.3f} {direction:.4f}"
+    window = _read_point(me, "ci_window")
+    if me.get("ci_phase_key") != key or window is None:
+        n = int(round(math.sqrt(len(me.vertices))))
+        phase, window = core_water.sea_phase(
+            maps["depth"], sea_axis(n, extent), extent, wavelength, direction
+        )
+        _set_point(me, "ci_phase", "FLOAT", phase)
+        _set_point(me, "ci_window", "FLOAT", window)
+        me["ci_phase_key"] = key
+    gain_key = f"{key} {height:.4f}"
+    if me.get("ci_gain_key") != gain_key:
+        gains = core_water.wave_gains(
+            maps["depth"],
+            maps["shelter"],
+            maps["spacing"],
+            maps["edge"],
+            window,
+            2.0 * math.pi / wavelength,
+            height,
+        )
+        for name, attr in (
+            ("gain", "ci_wave_gain"),
+            ("fade", "ci_fade"),
+            ("swell", "ci_swell"),
+            ("surf", "ci_surf"),
+        ):
+            _set_point(me, attr, "FLOAT", gains[name])
+        me["ci_gain_key"] = gain_key
+        me.update()
+
+
 def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
     """Push the live water settings into the oceans, the modifier and the material."""
     ob = collections.find_object(scene, ROLE)
@@ -304,6 +360,9 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         _configure(ocean, tile, params, tile_seed)
         # Each tile carries its share of the variance of the wanted sea (Hs = 4 sigma).
         ocean.wave_scale = (hs / 4.0) * math.sqrt(tile["share"]) / max(sigma, 1e-6)
+    # Not shorter than the shortest detail wave: the grid must carry those too.
+    lam = max(lam, min(w[1] for w in core_water.WAVES))
+    _wave_attributes(ob, lam, hs, math.radians(params.wind_direction))
     mod = ob.modifiers.get(MODIFIER)
     if mod is not None and mod.node_group is not None:
         g = mod.node_group
@@ -311,8 +370,7 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
             ("Wave Height", params.wave_height),
             ("Wave Speed", params.wave_speed),
             ("Ripple Speed", params.ripple_speed),
-            # Not shorter than the shortest detail wave: the grid must carry those too.
-            ("Peak Wavenumber", 2.0 * math.pi / max(lam, min(w[1] for w in core_water.WAVES))),
+            ("Peak Wavenumber", 2.0 * math.pi / lam),
             ("Sea Height", hs),
             ("Whitecap Height", cap[0]),
             ("Whitecap Sharpness", cap[1]),
@@ -329,4 +387,6 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         nt["foam_depth"].outputs[0].default_value = params.foam_depth
         # The far sea's roughness: the waves it no longer draws, more of them in a wind.
         nt["rough_far"].inputs[1].default_value = core_water.far_roughness(params.wind_speed)
+        # Where the grid's waves fade out, their slopes go on as roughness.
+        nt["rough_lost"].inputs[1].default_value = core_water.fade_roughness(params.wind_speed)
     ob.update_tag()

@@ -355,3 +355,81 @@ def test_moon_is_half_a_degree_across(clean_scene, tmp_path):
     diameter = 2.0 * math.sqrt(bright.sum() / math.pi) * (2.0 / 64)
     assert diameter == pytest.approx(0.5, rel=0.2), diameter
     assert px.max() > 5.0 * np.median(px)  # a disc on the night sky
+
+
+def test_rough_sea_has_no_line_where_the_wave_grid_ends(clean_scene, tmp_path):
+    """A rough sea (18 m/s over 400 km) from the default camera: across the rows where
+    the sea grid's waves fade out into the flat far sea, the mean brightness of the
+    rows changes by less than 0.04 between any four rows and the next four (the faded
+    waves' slopes go on as roughness: 0.016 measured). Without that roughness the far
+    sea is a brighter mirror than the waves before it: a line (0.058)."""
+    from chance_island_addon.core.water import EDGE_TAPER
+    from chance_island_addon.scene.water import SEA_SCALE
+
+    scene = clean_scene
+    params, _ = island(scene, water={"wind_speed": 18.0, "fetch": 400.0})
+    scene.render.resolution_x, scene.render.resolution_y = 160, 90
+    scene.world.cycles.sampling_method = "NONE"
+    for ob in scene.objects:
+        if ob.type == "MESH":
+            ob.hide_render = ob.get("ci_role") not in ("sea", "sea_far")
+    # The rows of the fade band: straight ahead, from where the grid's reach is
+    # 1 - EDGE_TAPER of its half-width out to its border.
+    m = np.array(scene.camera.matrix_world)
+    ahead = -m[:3, 2].copy()
+    ahead[2] = 0.0
+    ahead /= np.linalg.norm(ahead)
+    half = SEA_SCALE * params.terrain.extent
+    t = np.linspace(0.0, 4.0 * half, 4000)
+    pts = m[:3, 3][None, :] + t[:, None] * ahead[None, :]
+    reach = np.abs(pts[:, :2]).max(axis=1)
+    rows = []
+    for r in ((1.0 - EDGE_TAPER) * half, half):
+        p = pts[np.argmax(reach >= r)].copy()
+        p[2] = 0.0
+        v = world_to_camera_view(scene, scene.camera, Vector(p.tolist()))
+        rows.append(int(round((1.0 - v.y) * scene.render.resolution_y)))
+    top, bottom = rows[1] - 4, rows[0] + 4
+    assert bottom - top >= 8, rows
+
+    def largest_step(path):
+        lum = _render(scene, path, samples=4)[::-1, :, :3].mean(axis=(1, 2))
+        return max(
+            abs(lum[r - 4 : r].mean() - lum[r : r + 4].mean()) for r in range(top, bottom + 1)
+        )
+
+    step = largest_step(tmp_path / "rough.exr")
+    assert step < 0.04, (step, rows)
+    # Broken: no roughness for the faded waves.
+    bpy.data.materials["CI Water"].node_tree.nodes["rough_lost"].inputs[1].default_value = 0.0
+    broken = largest_step(tmp_path / "broken.exr")
+    assert broken >= 0.04, (broken, step, rows)
+
+
+def test_gimbal_is_not_the_brightest_thing_on_the_island(clean_scene, tmp_path):
+    """The default shot (golden hour): of the island's brightest 1 % of pixels (land,
+    plants, gimbal, lighthouse) the gimbal holds under 15 %, and its mean brightness is
+    under twice the land's. With its spheres glowing at their night strength by day it
+    held 36 % and was 7.3x the land (its spheres now glow as the lamps do: 5 % by day)."""
+    scene = clean_scene
+    # The default frame's shape (the gimbal's site is composed for it).
+    scene.render.resolution_x, scene.render.resolution_y = 160, 90
+    island(scene)
+    hidden = {ob.name: ob.hide_render for ob in scene.objects}
+
+    def mask(roles):
+        covered = _coverage(scene, tmp_path / "mask.exr", roles)
+        for ob in scene.objects:
+            ob.hide_render = hidden[ob.name]
+        return covered
+
+    px = _render(scene, tmp_path / "frame.exr", samples=4)[::-1, :, :3]
+    gimbal = mask(("gimbal",))
+    land = mask(("terrain", "scatter"))
+    whole = mask(("terrain", "scatter", "gimbal", "lighthouse"))
+    lum = px @ np.array([0.2126, 0.7152, 0.0722])
+    assert gimbal.sum() > 20 and land.sum() > 1000
+    top = whole & (lum >= np.quantile(lum[whole], 0.99))
+    share = (top & gimbal).sum() / top.sum()
+    assert share < 0.15, share  # 0.05 measured
+    assert lum[gimbal].mean() < 2.0 * lum[land].mean(), (lum[gimbal].mean(), lum[land].mean())
