@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from .params import param, validate_fields
+from .raster import box_mean
 
 __all__ = [
     "WaterParams",
@@ -470,22 +471,6 @@ def fade_roughness(wind: float) -> float:
     return 0.0003 * max(wind, 0.0) ** 2
 
 
-def _box_blur(a: np.ndarray, radius: int) -> np.ndarray:
-    """Mean over a ``(2 radius + 1)^2`` box (edge values repeated), by cumulative sums."""
-    if radius <= 0:
-        return a
-    out = a
-    for axis in (0, 1):
-        p = np.pad(out, [(radius + 1, radius) if i == axis else (0, 0) for i in range(2)], "edge")
-        c = np.cumsum(p, axis=axis)
-        hi = [slice(None)] * 2
-        lo = [slice(None)] * 2
-        hi[axis] = slice(2 * radius + 1, None)
-        lo[axis] = slice(0, -2 * radius - 1)
-        out = (c[tuple(hi)] - c[tuple(lo)]) / (2 * radius + 1)
-    return out
-
-
 def _grow(mask: np.ndarray, within: np.ndarray) -> np.ndarray:
     """``mask`` and its 4-neighbours, inside ``within``."""
     grown = mask.copy()
@@ -565,7 +550,7 @@ def sea_vertex_maps(
     # 1 up to the beach, the blur softens only the edge between open and sheltered water.
     radius = max(1, int(round(20.0 / cell)))
     wet = (depth_c > 0.0).astype(np.float64)
-    shelter_c = _box_blur(open_c, radius) / np.maximum(_box_blur(wet, radius), 1e-6)
+    shelter_c = box_mean(open_c, radius) / np.maximum(box_mean(wet, radius), 1e-6)
     shelter_c = np.where(depth_c > 0.0, np.clip(shelter_c, 0.0, 1.0), 0.0)
     if coast_distance is not None:
         shore_c = np.maximum(-coast_distance[::step, ::step].astype(np.float64), 0.0)
