@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["shift", "bounding_box", "box_mean", "dilate"]
+__all__ = ["shift", "bounding_box", "box_mean", "dilate", "labels"]
 
 
 def shift(a: np.ndarray, dy: int, dx: int, fill) -> np.ndarray:
@@ -146,3 +146,59 @@ def dilate(mask: np.ndarray, steps: int) -> np.ndarray:
     count = _running_sum(_running_sum(part, r, 0, "constant"), r, 1, "constant")
     out[box] = count > 0
     return out
+
+
+def labels(mask: np.ndarray) -> np.ndarray:
+    """Connected components of ``mask`` (8-neighbourhood) as labels, -1 outside.
+
+    Label propagation with pointer jumping over the mask's cells only: each round every
+    edge hooks the larger root under the smaller, then every label jumps to its root, so a
+    chain of any length joins in a few rounds. Labels are ``0 .. k-1`` in order of each
+    component's first cell (row-major).
+
+    Parameters
+    ----------
+    mask:
+        bool ``(ny, nx)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        int32 ``(ny, nx)``.
+    """
+    ny, nx = mask.shape
+    idx = np.flatnonzero(mask)
+    out = np.full(mask.size, -1, dtype=np.int32)
+    if idx.size == 0:
+        return out.reshape(mask.shape)
+    lookup = np.full(mask.size, -1, dtype=np.int64)
+    lookup[idx] = np.arange(idx.size)
+    iy, ix = np.divmod(idx, nx)
+    us, vs = [], []
+    for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):  # each undirected edge once
+        jy, jx = iy + dy, ix + dx
+        ok = (jy < ny) & (jx >= 0) & (jx < nx)
+        j = np.full(idx.size, -1, dtype=np.int64)
+        j[ok] = lookup[jy[ok] * nx + jx[ok]]
+        has = j >= 0
+        us.append(np.flatnonzero(has))
+        vs.append(j[has])
+    u = np.concatenate(us)
+    v = np.concatenate(vs)
+    lab = np.arange(idx.size, dtype=np.int64)
+    while True:
+        lu, lv = lab[u], lab[v]
+        differ = lu != lv
+        if not differ.any():
+            break
+        lu, lv = lu[differ], lv[differ]
+        lo, hi = np.minimum(lu, lv), np.maximum(lu, lv)
+        np.minimum.at(lab, hi, lo)  # hook each root under the smaller label
+        while True:
+            jumped = lab[lab]
+            if np.array_equal(jumped, lab):
+                break
+            lab = jumped
+    _, dense = np.unique(lab, return_inverse=True)
+    out[idx] = dense.reshape(-1).astype(np.int32)
+    return out.reshape(mask.shape)

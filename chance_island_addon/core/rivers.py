@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from .params import param, validate_fields
-from .raster import dilate, shift
+from .raster import dilate, labels, shift
 
 __all__ = [
     "LAKE_GRID",
@@ -40,7 +40,6 @@ __all__ = [
     "RiverMaps",
     "river_maps",
     "fill_levels",
-    "labels",
 ]
 
 LAKE_GRID = 128
@@ -153,62 +152,6 @@ class RiverMaps:
     def lakes(self) -> int:
         """How many lakes."""
         return int(self.lake_levels.size)
-
-
-def labels(mask: np.ndarray) -> np.ndarray:
-    """Connected components of ``mask`` (8-neighbourhood) as labels, -1 outside.
-
-    Label propagation with pointer jumping over the mask's cells only: each round every
-    edge hooks the larger root under the smaller, then every label jumps to its root, so a
-    chain of any length joins in a few rounds. Labels are ``0 .. k-1`` in order of each
-    component's first cell (row-major).
-
-    Parameters
-    ----------
-    mask:
-        bool ``(ny, nx)``.
-
-    Returns
-    -------
-    numpy.ndarray
-        int32 ``(ny, nx)``.
-    """
-    ny, nx = mask.shape
-    idx = np.flatnonzero(mask)
-    out = np.full(mask.size, -1, dtype=np.int32)
-    if idx.size == 0:
-        return out.reshape(mask.shape)
-    lookup = np.full(mask.size, -1, dtype=np.int64)
-    lookup[idx] = np.arange(idx.size)
-    iy, ix = np.divmod(idx, nx)
-    us, vs = [], []
-    for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):  # each undirected edge once
-        jy, jx = iy + dy, ix + dx
-        ok = (jy < ny) & (jx >= 0) & (jx < nx)
-        j = np.full(idx.size, -1, dtype=np.int64)
-        j[ok] = lookup[jy[ok] * nx + jx[ok]]
-        has = j >= 0
-        us.append(np.flatnonzero(has))
-        vs.append(j[has])
-    u = np.concatenate(us)
-    v = np.concatenate(vs)
-    lab = np.arange(idx.size, dtype=np.int64)
-    while True:
-        lu, lv = lab[u], lab[v]
-        differ = lu != lv
-        if not differ.any():
-            break
-        lu, lv = lu[differ], lv[differ]
-        lo, hi = np.minimum(lu, lv), np.maximum(lu, lv)
-        np.minimum.at(lab, hi, lo)  # hook each root under the smaller label
-        while True:
-            jumped = lab[lab]
-            if np.array_equal(jumped, lab):
-                break
-            lab = jumped
-    _, dense = np.unique(lab, return_inverse=True)
-    out[idx] = dense.reshape(-1).astype(np.int32)
-    return out.reshape(mask.shape)
 
 
 def fill_levels(heights: np.ndarray, outlet: np.ndarray, max_rounds: int | None = None):

@@ -8,13 +8,8 @@ import pytest
 from terrain_maps import maps as terrain_maps
 
 from chance_island_addon.core.landcover import CoverParams, land_cover
-from chance_island_addon.core.raster import box_mean, dilate
-from chance_island_addon.core.rivers import (
-    RiverParams,
-    fill_levels,
-    labels,
-    river_maps,
-)
+from chance_island_addon.core.raster import box_mean, dilate, labels
+from chance_island_addon.core.rivers import RiverParams, fill_levels, river_maps
 from chance_island_addon.core.scatter import KINDS, ScatterParams, scatter_points
 
 CELL = 2.0
