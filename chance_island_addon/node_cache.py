@@ -11,8 +11,11 @@ files append it from there.
 
 What makes a cached tree the right one:
 
-- the file name carries the spec's content hash, and the appended tree carries the same
-  stamps as a built one (:func:`.nodes.is_current` checks them again after appending);
+- the file name carries the content hash of the spec *and of every group it uses*
+  (transitively): a material cached by another version of the add-on whose groups differ
+  (another branch, a spec being edited) is another entry, never this one. The appended
+  tree carries the same stamps as a built one (:func:`.nodes.is_current` checks them
+  again after appending);
 - ``<key>`` names the Blender build and hashes the builder's own source (``nodes.py``,
   ``core/node_spec.py``, this module, and the normal-map code): another Blender or another
   interpretation of the specs gets another folder (older folders of the same Blender are
@@ -23,6 +26,19 @@ What makes a cached tree the right one:
   to it survive;
 - groups the cached tree uses come along; where the file already has a group of that
   spec, users are moved to the file's own and the copy is removed.
+
+What makes it safe with several processes at once (several Blenders, test workers):
+
+- an entry is written to a temporary file in its own folder and moved into place with
+  ``os.replace``: a reader sees the whole file or none;
+- a file is appended only when it starts as a .blend and ends with its end-of-file
+  block, and the appended datablock must carry the entry's own name
+  (``ci_cache_entry``, set only for the write) and the node and link counts it was
+  written with; otherwise it is removed again, the tree is built and the entry
+  rewritten. So a truncated, half-read or foreign file is never used;
+- readers and writers hold a shared lock on ``<key>/.lock``; removing files (older
+  entries, other builder versions' folders) takes it exclusively, without waiting, and is
+  skipped while anyone reads or writes.
 
 ``CHANCE_ISLAND_NODE_CACHE`` sets the folder; ``off`` (or ``0``) turns the cache off.
 The default folder is the extension's user folder when installed as an extension, else
@@ -37,6 +53,7 @@ import hashlib
 import logging
 import os
 import shutil
+import uuid
 from collections import Counter
 from collections.abc import Mapping
 from typing import Any
@@ -44,6 +61,11 @@ from typing import Any
 import bpy
 
 from .core import node_spec as ns
+
+try:  # POSIX; elsewhere the atomic writes and the checks on read still hold
+    import fcntl
+except ImportError:  # pragma: no cover - Windows
+    fcntl = None
 
 ENV = "CHANCE_ISLAND_NODE_CACHE"
 STATS: Counter = Counter()
@@ -59,6 +81,13 @@ _BUILDER_SOURCES = (
     os.path.join("scene", "images.py"),
 )
 _KEY: str | None = None
+ENTRY_PROP = "ci_cache_entry"
+"""Custom property naming the entry a cached datablock was written as (only in the file)."""
+SHAPE_PROP = "ci_cache_shape"
+"""Custom property with the node and link counts the cached tree was written with."""
+_LOCK_NAME = ".lock"
+_BAD: set[str] = set()
+"""Entries found unusable in this process: the next store rewrites them."""
 
 
 def _default_root() -> str:
@@ -120,7 +149,103 @@ def entry_path(spec: Mapping[str, Any]) -> str | None:
     if root is None:
         return None
     stem = ns.spec_filename(spec["name"])[: -len(".json")]
-    return os.path.join(root, cache_key(), f"{stem}-{ns.spec_hash(spec)}.blend")
+    return os.path.join(root, cache_key(), f"{stem}-{deep_hash(spec)}.blend")
+
+
+def deep_hash(spec: Mapping[str, Any]) -> str:
+    """Content hash of ``spec`` and of the shipped specs of every group it uses.
+
+    A cached material or group holds the groups it uses as they were when it was
+    written: its entry is only the right one while those groups are the same too.
+
+    Parameters
+    ----------
+    spec:
+        A validated spec.
+
+    Returns
+    -------
+    str
+        16 hex digits.
+    """
+    from .nodes import spec_dir
+
+    shipped = ns.load_specs(spec_dir())
+    digest = hashlib.sha256(ns.spec_hash(spec).encode())
+    seen = {spec["name"]}
+    todo = list(ns.dependencies(spec))
+    while todo:
+        name = todo.pop(0)
+        if name in seen:
+            continue
+        seen.add(name)
+        dep = shipped.get(name)
+        digest.update(f"|{name}:{ns.spec_hash(dep) if dep is not None else '-'}".encode())
+        if dep is not None:
+            todo.extend(ns.dependencies(dep))
+    return digest.hexdigest()[:16]
+
+
+def _entry_name(path: str) -> str:
+    """What a cached datablock of ``path`` must carry in :data:`ENTRY_PROP`."""
+    return f"{cache_key()}/{os.path.basename(path)}"
+
+
+@contextlib.contextmanager
+def _locked(folder: str, exclusive: bool = False):
+    """Hold ``folder``'s lock: shared (wait) or exclusive (no wait: yields False if busy)."""
+    if fcntl is None:
+        yield True
+        return
+    try:
+        fd = os.open(os.path.join(folder, _LOCK_NAME), os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError:
+        yield not exclusive  # no lock file (read-only cache): reading is still safe
+        return
+    try:
+        if exclusive:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                yield False
+                return
+        else:
+            fcntl.flock(fd, fcntl.LOCK_SH)
+        yield True
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _looks_whole(path: str) -> bool:
+    """Whether ``path`` starts as a .blend and ends with its end-of-file (ENDB) block."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(12)
+            fh.seek(0, os.SEEK_END)
+            size = fh.tell()
+            if size < 64:
+                return False
+            # The ENDB block's header is the last thing written: 32 bytes in the file
+            # format of Blender 5 ("BLENDER17"), 24 or 20 (8- or 4-byte pointers) before.
+            if head.startswith(b"BLENDER17"):
+                last = 32
+            elif head[7:8] in (b"-", b"_"):
+                last = 24 if head[7:8] == b"-" else 20
+            else:
+                return False
+            fh.seek(size - last)
+            return fh.read(4) == b"ENDB"
+    except OSError:
+        return False
+
+
+def _shape(datablock) -> list[int]:
+    tree = getattr(datablock, "node_tree", None)
+    if tree is None and isinstance(datablock, bpy.types.NodeTree):
+        tree = datablock
+    if tree is None:
+        return [0, 0]
+    return [len(tree.nodes), len(tree.links)]
 
 
 def image_entry_path(stamp: str) -> str | None:
@@ -157,10 +282,8 @@ def load_image(stamp: str, name: str) -> bpy.types.Image | None:
     path = image_entry_path(stamp)
     if path is None or not os.path.isfile(path) or name in bpy.data.images:
         return None
-    try:
-        image = _append(path, "images", None)
-    except (OSError, RuntimeError) as exc:
-        _warn("read", path, exc)
+    image = _load(path, "images", None)
+    if image is None:
         return None
     image.name = name
     STATS["hits"] += 1
@@ -172,9 +295,51 @@ def store_image(image: bpy.types.Image, stamp: str) -> None:
     _write(image, image_entry_path(stamp))
 
 
-def _append(path: str, collection: str, name: str | None):
+_APPENDED = ("node_groups", "materials", "worlds", "images", "textures")
+"""What an append of a cached entry can bring along (removed again when it is refused)."""
+
+
+def _load(path: str, collection: str, name: str | None):
+    """Append from a checked entry under its folder's lock; None (warned) when refused.
+
+    Everything the append brought is removed again when the file is not whole, Blender
+    cannot read it, or the datablock is not the entry's own (:data:`ENTRY_PROP`,
+    :data:`SHAPE_PROP`); the entry is then rewritten by the next :func:`store`.
+    """
+    before = {c: {d.as_pointer() for d in getattr(bpy.data, c)} for c in _APPENDED}
+    folder = os.path.dirname(path)
+    try:
+        with _locked(folder):
+            if not _looks_whole(path):
+                raise OSError("not a whole .blend file (cut short?)")
+            loaded = _append(path, collection, name, before["node_groups"])
+        if loaded.get(ENTRY_PROP) != _entry_name(path):
+            raise OSError(f"it holds {loaded.get(ENTRY_PROP)!r}, not this entry")
+        if list(loaded.get(SHAPE_PROP, [])) != _shape(loaded):
+            raise OSError(f"its tree is incomplete ({_shape(loaded)} nodes/links)")
+    except (OSError, RuntimeError, ValueError, TypeError, AttributeError) as exc:
+        _remove_new(before)
+        _forget_library(path)
+        _BAD.add(path)
+        _warn("read", path, exc)
+        return None
+    for key in (ENTRY_PROP, SHAPE_PROP):
+        if key in loaded:
+            del loaded[key]
+    return loaded
+
+
+def _remove_new(before: Mapping[str, set[int]]) -> None:
+    """Remove the datablocks that are not in ``before`` (what a refused append brought)."""
+    for collection, pointers in before.items():
+        coll = getattr(bpy.data, collection)
+        for datablock in [d for d in coll if d.as_pointer() not in pointers]:
+            with contextlib.suppress(ReferenceError, RuntimeError):
+                coll.remove(datablock)
+
+
+def _append(path: str, collection: str, name: str | None, before: set[int]):
     """Append one ID of ``collection`` (by name; None: the file's only one) from ``path``."""
-    before = {g.as_pointer() for g in bpy.data.node_groups}
     with bpy.data.libraries.load(path, link=False) as (src, dst):
         names = list(getattr(src, collection))
         wanted = [name] if name is not None else names[:1]
@@ -183,7 +348,7 @@ def _append(path: str, collection: str, name: str | None):
         setattr(dst, collection, wanted)
     _forget_library(path)
     loaded = getattr(dst, collection)[0]
-    if loaded is None:
+    if not isinstance(loaded, bpy.types.ID):
         raise OSError(f"{path}: Blender could not append {wanted[0]!r}")
     _merge_groups(before, keep=loaded if collection == "node_groups" else None)
     return loaded
@@ -229,10 +394,8 @@ def load_group(spec: Mapping[str, Any]) -> bpy.types.NodeTree | None:
     path = entry_path(spec)
     if path is None or not os.path.isfile(path) or spec["name"] in bpy.data.node_groups:
         return None
-    try:
-        group = _append(path, "node_groups", spec["name"])
-    except (OSError, RuntimeError) as exc:
-        _warn("read", path, exc)
+    group = _load(path, "node_groups", spec["name"])
+    if group is None:
         return None
     if group.name != spec["name"]:  # cannot happen for a missing name; never keep a twin
         bpy.data.node_groups.remove(group)
@@ -263,10 +426,8 @@ def load_owner(kind: str, spec: Mapping[str, Any], owner: bpy.types.ID) -> bpy.t
     if path is None or owner.users != 0 or owner.library is not None or not os.path.isfile(path):
         return None
     collection = "materials" if kind == "material" else "worlds"
-    try:
-        loaded = _append(path, collection, None)
-    except (OSError, RuntimeError) as exc:
-        _warn("read", path, exc)
+    loaded = _load(path, collection, None)
+    if loaded is None:
         return None
     name = owner.name
     props = {k: owner[k] for k in owner.keys()}
@@ -292,40 +453,67 @@ def store(datablock: bpy.types.ID, spec: Mapping[str, Any]) -> None:
     """
     path = entry_path(spec)
     if _write(datablock, path):
-        # Older versions of this spec (other content hashes) will not be asked for again.
+        # Older versions of this spec (other content hashes) will not be asked for again
+        # by this version; removed only while nobody reads or writes the folder.
         folder, name = os.path.split(path)
         stem = name.rsplit("-", 1)[0]
-        for other in os.listdir(folder):
-            if other != name and other.endswith(".blend") and other.rsplit("-", 1)[0] == stem:
-                with contextlib.suppress(OSError):
-                    os.remove(os.path.join(folder, other))
+        with _locked(folder, exclusive=True) as alone:
+            for other in os.listdir(folder) if alone else ():
+                if other != name and other.endswith(".blend") and other.rsplit("-", 1)[0] == stem:
+                    with contextlib.suppress(OSError):
+                        os.remove(os.path.join(folder, other))
 
 
 def _write(datablock, path: str | None) -> bool:
-    """Write ``datablock`` (and what it uses) to ``path`` unless it exists; True if written."""
-    if path is None or os.path.isfile(path):
+    """Write ``datablock`` (and what it uses) to ``path``; True if written.
+
+    An entry that exists is kept unless this process found it unusable. The file is
+    written whole under a temporary name in the same folder, checked, and moved into
+    place in one step (``os.replace``), so a reader sees the old file, the new one or
+    none, never a part.
+    """
+    if path is None or (os.path.isfile(path) and path not in _BAD):
         return False
     folder = os.path.dirname(path)
-    tmp = f"{path}.{os.getpid()}.tmp"
+    tmp = os.path.join(
+        folder, f".{os.path.basename(path)}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp"
+    )
+    # Stamped only for the write: the entry's name and the tree's size, checked on read.
+    datablock[ENTRY_PROP] = _entry_name(path)
+    datablock[SHAPE_PROP] = _shape(datablock)
     try:
         if not os.path.isdir(folder):
             os.makedirs(folder, exist_ok=True)
             _prune_siblings(folder)
-        bpy.data.libraries.write(tmp, {datablock}, compress=False)
-        os.replace(tmp, path)  # atomic: a reader never sees half a file
+        with _locked(folder):
+            bpy.data.libraries.write(tmp, {datablock}, compress=False)
+            if not _looks_whole(tmp):
+                raise OSError("the written file is not whole")
+            os.replace(tmp, path)  # atomic: a reader never sees half a file
     except (OSError, RuntimeError) as exc:
-        if os.path.exists(tmp):
+        with contextlib.suppress(OSError):
             os.remove(tmp)
         _warn("write", path, exc)
         return False
+    finally:
+        for key in (ENTRY_PROP, SHAPE_PROP):
+            if key in datablock:
+                del datablock[key]
+    _BAD.discard(path)
     STATS["stores"] += 1
     return True
 
 
 def _prune_siblings(folder: str) -> None:
-    """Remove cache folders of the same Blender build made by other builder versions."""
+    """Remove cache folders of the same Blender build made by other builder versions.
+
+    A folder another process is using (its lock held) is left for later.
+    """
     parent, own = os.path.split(folder)
     prefix = own.rsplit("-", 1)[0] + "-"
     for other in os.listdir(parent):
-        if other != own and other.startswith(prefix):
-            shutil.rmtree(os.path.join(parent, other), ignore_errors=True)
+        path = os.path.join(parent, other)
+        if other != own and other.startswith(prefix) and os.path.isdir(path):
+            with _locked(path, exclusive=True) as alone:
+                if alone:
+                    shutil.rmtree(path, ignore_errors=True)

@@ -208,3 +208,112 @@ def test_an_edited_spec_replaces_its_old_entry(cache):
     new = node_cache.entry_path(edited)
     assert new != old and os.path.isfile(new)
     assert not os.path.exists(old)  # never asked for again: removed
+
+
+WORKER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "node_cache_worker.py")
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _variant_checkout(folder) -> str:
+    """A copy of this checkout whose CI Normal Map group has another Strength default.
+
+    It stands for another version of the add-on on the same machine (another branch, a
+    spec being edited): the same builder source, so the same cache folder, and the same
+    material specs, but one group they use differs.
+    """
+    import json
+    import shutil
+
+    ignore = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(
+        os.path.join(ROOT, "chance_island_addon"), folder / "chance_island_addon", ignore=ignore
+    )
+    shutil.copytree(os.path.join(ROOT, "node_groups"), folder / "node_groups")
+    path = folder / "node_groups" / "ci_normal_map.json"
+    spec = json.loads(path.read_text())
+    for item in spec["interface"]:
+        if item["name"] == "Strength":
+            item["default"] = 3.0
+    path.write_text(json.dumps(spec, indent=2))
+    return str(folder)
+
+
+def test_islands_built_at_once_by_several_processes_get_complete_trees(tmp_path):
+    """Several processes (two versions of the add-on) fill one empty cache at once."""
+    import json
+    import subprocess
+    import sys
+
+    variant = _variant_checkout(tmp_path / "variant")
+    shared = tmp_path / "shared_cache"
+    env = {**os.environ, node_cache.ENV: str(shared)}
+    for round_ in range(2):  # an empty cache, then the one the first round filled
+        procs = []
+        for i, checkout in enumerate((ROOT, variant, ROOT)):
+            out = tmp_path / f"round{round_}_{i}.json"
+            cmd = [sys.executable, WORKER, checkout, str(out)]
+            procs.append(
+                (
+                    checkout,
+                    out,
+                    subprocess.Popen(
+                        cmd,
+                        env=env,
+                        cwd=str(tmp_path),
+                        stdout=subprocess.PIPE,
+                        stderr=subprocess.STDOUT,
+                        text=True,
+                    ),
+                )
+            )
+        for checkout, out, proc in procs:
+            log, _ = proc.communicate(timeout=300)
+            assert proc.returncode == 0, log
+            got = json.loads(out.read_text())
+            assert got["cached"].keys() == got["fresh"].keys()
+            wrong = [k for k in got["fresh"] if got["cached"][k] != got["fresh"][k]]
+            assert not wrong, (round_, checkout, wrong, got["stats"])
+
+
+@pytest.mark.parametrize("cut", [8, 1000], ids=["end_marker", "body"])
+def test_truncated_entry_is_ignored_and_rewritten_whole(cache, cut):
+    """A file cut short (a full disk, a killed writer) is never appended, even when
+    Blender could still read it (only its end-of-file block missing)."""
+    root, fills = cache
+    spec = nodes.get_spec("CI Terrain")
+    nodes.build_material(spec)
+    path = node_cache.entry_path(spec)
+    whole = open(path, "rb").read()
+    with open(path, "wb") as fh:
+        fh.write(whole[:-cut])
+    bpy.ops.wm.read_homefile(use_empty=True)
+    fills.clear()
+    errors = node_cache.STATS["errors"]
+    mat = nodes.build_material(spec)
+    assert spec["name"] in fills  # built, not appended (its groups may be)
+    assert node_cache.STATS["errors"] == errors + 1
+    assert nodes.export_tree(mat.node_tree) == ns.normalize_spec(spec)
+    assert open(path, "rb").read()[-32:] == whole[-32:]  # written again, whole
+
+
+def test_foreign_entry_is_ignored_and_rewritten(cache):
+    """A whole, readable .blend in an entry's place that is not that entry (another
+    spec's tree) is refused by its stamp, and the entry is written again."""
+    root, fills = cache
+    metal, glow = nodes.get_spec("CI Hierarchy Metal"), nodes.get_spec("CI Hierarchy Glow")
+    nodes.build_material(metal)
+    nodes.build_material(glow)
+    path = node_cache.entry_path(metal)
+    with open(node_cache.entry_path(glow), "rb") as src, open(path, "wb") as dst:
+        dst.write(src.read())
+    bpy.ops.wm.read_homefile(use_empty=True)
+    fills.clear()
+    errors = node_cache.STATS["errors"]
+    mat = nodes.build_material(metal)
+    assert fills == [metal["name"]] and node_cache.STATS["errors"] == errors + 1
+    assert [m.name for m in bpy.data.materials] == [mat.name]  # nothing foreign left
+    assert nodes.export_tree(mat.node_tree) == ns.normalize_spec(metal)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    fills.clear()
+    nodes.build_material(metal)
+    assert fills == []  # the rewritten entry is the right one
