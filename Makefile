@@ -17,6 +17,11 @@ FIND_PYTHON := scripts/find_python.sh
 ifeq ($(origin PYTHON),undefined)
 PYTHON := $(shell $(FIND_PYTHON) $(call python_for,$(DEFAULT_BLENDER)) 2>/dev/null)
 endif
+# The tests run in JOBS worker processes (pytest-xdist, requirements-tools.txt; JOBS=1 or an
+# environment without it: one process). A module whose tests share a module-scoped fixture
+# stays on one worker (tests/conftest.py).
+JOBS ?= 2
+PYTEST = $(PY) -m pytest -q $(shell [ "$(JOBS)" != 1 ] && $(PY) -c "import xdist" 2>/dev/null && echo "-n $(JOBS) --dist loadgroup")
 BLENDER_EXT = $(shell $(PY) -c "import bpy, os; print(os.path.join(bpy.utils.system_resource('SCRIPTS'), 'addons_core', 'bl_pkg', 'cli', 'blender_ext.py'))" 2>/dev/null | tail -n 1)
 RENDER_ARGS ?=
 
@@ -40,27 +45,28 @@ render: $(STAMP)
 	$(PY) scripts/render.py --render-output renders/island.png --overwrite $(RENDER_ARGS) && \
 	echo "make render: renders/island.png in $$(( $$(date +%s) - start )) s"
 
+# One run over both folders: the two workers share the core tests' long modules (the relief
+# measures) with the Blender tests, and start Blender once each.
 test: lint $(STAMP)
-	$(PY) -m pytest -q tests/core
-	$(PY) -m pytest -q tests/blender
+	$(PYTEST) tests/core tests/blender
 
 test-core: $(STAMP)
-	$(PY) -m pytest -q tests/core
+	$(PYTEST) tests/core
 
 test-blender: $(STAMP)
-	$(PY) -m pytest -q tests/blender
+	$(PYTEST) tests/blender
 
 # The whole suite on every version in MATRIX (e.g. `make test-matrix MATRIX="5.0.1 5.3.1"`).
 # A version whose Python is missing is reported in one line and skipped (STRICT=1: failed);
 # the others still run. Fails when any version fails.
 test-matrix: $(STAMP)
-	@PYTHON_DEFAULT="$(PYTHON)" DEFAULT_BLENDER="$(DEFAULT_BLENDER)" STRICT="$(STRICT)" \
+	@PYTHON_DEFAULT="$(PYTHON)" DEFAULT_BLENDER="$(DEFAULT_BLENDER)" STRICT="$(STRICT)" JOBS="$(JOBS)" \
 	  scripts/test_matrix.sh $(MATRIX)
 
 # The whole suite on one version: `make test-version V=5.3.1`.
 test-version:
 	@[ -n "$(V)" ] || { echo "usage: make test-version V=5.3.1"; exit 2; }
-	@PYTHON_DEFAULT="$(PYTHON)" DEFAULT_BLENDER="$(DEFAULT_BLENDER)" STRICT=1 \
+	@PYTHON_DEFAULT="$(PYTHON)" DEFAULT_BLENDER="$(DEFAULT_BLENDER)" STRICT=1 JOBS="$(JOBS)" \
 	  scripts/test_matrix.sh $(V)
 
 lint: $(STAMP)

@@ -7,7 +7,9 @@
 # .venv-<version>, created here from requirements-tools.txt and bpy==<version> with the Python
 # their wheel needs (3.11 for 5.0, 3.13 for 5.1+), found by scripts/find_python.sh. A version
 # whose Python is missing is reported in one line and skipped (STRICT=1 makes that a
-# failure); the other versions still run. Exit 1 when any version failed.
+# failure); the other versions still run. Exit 1 when any version failed. The tests run in
+# $JOBS (default 2) pytest-xdist workers where the venv has pytest-xdist, else in one process.
+# The versions run one after another: each already keeps both cores of a 2-core machine busy.
 set -u
 cd "$(dirname "$0")/.."
 default="${DEFAULT_BLENDER:-5.2.4}"
@@ -53,18 +55,19 @@ for version in "$@"; do
       continue
     }
   fi
-  echo "Blender $version ($venv): tests/core, tests/blender"
+  parallel=()
+  if [ "${JOBS:-2}" != 1 ] && "$venv/bin/python" -c "import xdist" 2>/dev/null; then
+    parallel=(-n "${JOBS:-2}" --dist loadgroup)
+  fi
+  echo "Blender $version ($venv): tests/core and tests/blender in one run ${parallel[*]:-}"
   start=$(date +%s)
-  core_log="$(mktemp)"
-  blender_log="$(mktemp)"
-  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/core 2>&1 | tee "$core_log" | tail -n 1
-  core_rc=${PIPESTATUS[0]}
-  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/blender 2>&1 | tee "$blender_log" | grep -E "^(FAILED|ERROR)|passed|failed|error" | tail -n 40
-  blender_rc=${PIPESTATUS[0]}
+  log="$(mktemp)"
+  "$venv/bin/python" -m pytest -q -p no:cacheprovider ${parallel[@]+"${parallel[@]}"} tests/core tests/blender 2>&1 | tee "$log" | grep -E "^(FAILED|ERROR)|passed|failed|error" | tail -n 40
+  rc=${PIPESTATUS[0]}
   seconds=$(( $(date +%s) - start ))
-  result="core: $(tail -n 1 "$core_log"); blender: $(tail -n 1 "$blender_log")"
-  rm -f "$core_log" "$blender_log"
-  if [ "$core_rc" -ne 0 ] || [ "$blender_rc" -ne 0 ]; then
+  result="$(tail -n 1 "$log")"
+  rm -f "$log"
+  if [ "$rc" -ne 0 ]; then
     failed=1
     summary+=("Blender $version: FAILED in ${seconds} s ($result)")
   else

@@ -247,9 +247,11 @@ def test_islands_built_at_once_by_several_processes_get_complete_trees(tmp_path)
     variant = _variant_checkout(tmp_path / "variant")
     shared = tmp_path / "shared_cache"
     env = {**os.environ, node_cache.ENV: str(shared)}
-    for round_ in range(2):  # an empty cache, then the one the first round filled
+    # An empty cache (two processes of one version race for each entry, a third of
+    # another version writes its own), then the cache the first round filled.
+    for round_, checkouts in enumerate(((ROOT, variant, ROOT), (ROOT, variant))):
         procs = []
-        for i, checkout in enumerate((ROOT, variant, ROOT)):
+        for i, checkout in enumerate(checkouts):
             out = tmp_path / f"round{round_}_{i}.json"
             cmd = [sys.executable, WORKER, checkout, str(out)]
             procs.append(
