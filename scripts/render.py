@@ -12,6 +12,7 @@ Exit codes: 0 done, 2 bad arguments or an output that exists (without --overwrit
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shutil
 import sys
@@ -439,9 +440,22 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
     return out
 
 
-def _heightmap_worker(params, conn) -> None:
+SHARED_BYTES_PER_CELL = 160
+"""Room the worker's result may take in the shared mapping, bytes per heightmap cell (its
+arrays take about 60 today: heights, slope, flow, ... and the rivers' and cover's maps)."""
+
+
+def _heightmap_worker(params, conn, shared=None) -> None:
     """Worker process: compute the heightmap of ``params`` (an IslandParams) and send it back
-    on ``conn``, with its rivers and land cover (numpy too: they overlap Blender's start-up)."""
+    on ``conn``, with its rivers and land cover (numpy too: they overlap Blender's start-up).
+
+    With ``shared`` (an anonymous shared mapping made before the fork) the arrays' bytes are
+    written there and only the rest of the pickle goes through the pipe: the parent maps
+    the same pages instead of reading ~60 MB at 1024² from the pipe and copying it into
+    new arrays (on this kind of machine each fresh page costs more than the copy).
+    """
+    import pickle
+
     try:
         from chance_island_addon.core.landcover import waters_and_cover
         from chance_island_addon.core.terrain import generate_terrain
@@ -449,7 +463,21 @@ def _heightmap_worker(params, conn) -> None:
         t0 = time.perf_counter()
         maps = generate_terrain(params.terrain)
         waters = waters_and_cover(maps, params.rivers, params.cover)
-        conn.send(("maps", (maps, waters), time.perf_counter() - t0))
+        seconds = time.perf_counter() - t0
+        buffers: list = []
+        data = pickle.dumps((maps, waters), protocol=5, buffer_callback=buffers.append)
+        layout, offset = [], 0
+        for buffer in buffers:
+            raw = buffer.raw()
+            if shared is None or offset + raw.nbytes > len(shared):
+                layout = None  # no room: everything through the pipe
+                break
+            shared[offset : offset + raw.nbytes] = raw
+            layout.append((offset, raw.nbytes))
+            offset += -(-raw.nbytes // 64) * 64  # 64-byte aligned, as numpy allocates
+        if layout is None:
+            data = pickle.dumps((maps, waters), protocol=5)
+        conn.send(("maps", (data, layout), seconds))
     except BaseException as err:  # handed to the parent, raised there
         conn.send(("error", err, 0.0))
     finally:
@@ -467,10 +495,11 @@ def start_heightmap_worker(params):
 
     Returns
     -------
-    tuple of (multiprocessing.Process, Connection) or None
+    tuple of (multiprocessing.Process, Connection, mmap.mmap or None) or None
     """
     if "bpy" in sys.modules or os.environ.get("CHANCE_ISLAND_HEIGHTMAP_WORKER") == "0":
         return None
+    import mmap
     import multiprocessing
 
     # fork on Linux: the worker starts at once with numpy and the core already imported
@@ -478,15 +507,25 @@ def start_heightmap_worker(params):
     method = "fork" if sys.platform.startswith("linux") else "spawn"
     sys.stdout.flush()  # a forked worker must not print our buffered lines a second time
     sys.stderr.flush()
+    shared = None
+    if method == "fork":
+        # Anonymous and shared: the forked worker writes into the same pages. Only the
+        # pages written are ever allocated.
+        size = params.terrain.size
+        with contextlib.suppress(OSError, ValueError, OverflowError):
+            shared = mmap.mmap(-1, SHARED_BYTES_PER_CELL * size * size)
     try:
         context = multiprocessing.get_context(method)
         parent, child = context.Pipe(duplex=False)
         process = context.Process(
-            target=_heightmap_worker, args=(params, child), name="ci-heightmap", daemon=True
+            target=_heightmap_worker,
+            args=(params, child, shared),
+            name="ci-heightmap",
+            daemon=True,
         )
         process.start()
         child.close()
-        return process, parent
+        return process, parent, shared
     except (OSError, RuntimeError, ValueError, AttributeError, TypeError) as err:
         print(f"render.py: no heightmap worker ({err}); computing it in this process")
         return None
@@ -502,7 +541,9 @@ def finish_heightmap_worker(worker):
     """
     if worker is None:
         return None
-    process, conn = worker
+    import pickle
+
+    process, conn, shared = worker
     try:
         kind, value, seconds = conn.recv()
     except (EOFError, OSError) as err:
@@ -513,7 +554,13 @@ def finish_heightmap_worker(worker):
         process.join()
     if kind == "error":
         raise value
-    maps, waters = value
+    data, layout = value
+    if layout is None:
+        maps, waters = pickle.loads(data)
+    else:
+        # The arrays are views of the shared pages (they keep the mapping alive).
+        view = memoryview(shared)
+        maps, waters = pickle.loads(data, buffers=[view[o : o + n] for o, n in layout])
     return maps, seconds, waters
 
 
@@ -537,6 +584,11 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
     history = tempfile.mkdtemp(prefix="ci_trail_")
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
+    if worker is not None:
+        # The terrain's grid needs no heightmap: built while the worker still computes it.
+        from chance_island_addon.scene import terrain_mesh
+
+        terrain_mesh.prepare_grid(params.terrain.size)
     computed = finish_heightmap_worker(worker)
     if computed:
         from chance_island_addon.scene import rivers

@@ -149,8 +149,57 @@ def grid_uvs(n: int, out: np.ndarray | None = None) -> np.ndarray:
     return uv.reshape(-1)
 
 
+SPARE_NAME = "Chance Island grid (spare)"
+"""Name of a grid made ahead by :func:`prepare_grid` (outside the island's ``CI `` names, so
+a generation's transaction does not copy it before it is taken)."""
+_SPARE: list[bpy.types.Mesh] = []
+
+
+def prepare_grid(n: int) -> None:
+    """Make the ``n × n`` grid of the next :func:`build_grid_mesh` of that size now.
+
+    The grid does not depend on the heightmap: the command line builds it while its worker
+    process is still computing the heightmap, instead of after.
+
+    Parameters
+    ----------
+    n:
+        Vertices per side.
+    """
+    if _take_spare(n, keep=True) is None:
+        _SPARE[:] = [_new_grid_mesh(SPARE_NAME, n)]
+
+
+def _take_spare(n: int, keep: bool = False) -> bpy.types.Mesh | None:
+    """The prepared grid of size ``n`` when it is still there and unused (else None)."""
+    if not _SPARE:
+        return None
+    me = _SPARE[0]
+    try:
+        usable = me.name == SPARE_NAME and me.users == 0 and matches_grid(me, n)
+    except ReferenceError:  # removed (a new file was loaded)
+        usable = False
+    if not usable:
+        _SPARE.clear()
+        return None
+    if not keep:
+        _SPARE.clear()
+    return me
+
+
 def build_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
-    """Create a new ``n × n`` smooth-shaded grid mesh with a ``UVMap``, all heights zero."""
+    """Create a new ``n × n`` smooth-shaded grid mesh with a ``UVMap``, all heights zero.
+
+    A grid made ahead by :func:`prepare_grid` is taken (and named ``name``) when there.
+    """
+    me = _take_spare(n)
+    if me is not None:
+        me.name = name
+        return me
+    return _new_grid_mesh(name, n)
+
+
+def _new_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
     m = n - 1
     n_verts, n_faces = n * n, m * m
     me = bpy.data.meshes.new(name)
