@@ -12,7 +12,6 @@ Exit codes: 0 done, 2 bad arguments or an output that exists (without --overwrit
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import shutil
 import sys
@@ -440,19 +439,13 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
     return out
 
 
-SHARED_BYTES_PER_CELL = 160
-"""Room the worker's result may take in the shared mapping, bytes per heightmap cell (its
-arrays take about 60 today: heights, slope, flow, ... and the rivers' and cover's maps)."""
-
-
-def _heightmap_worker(params, conn, shared=None) -> None:
+def _heightmap_worker(params, conn) -> None:
     """Worker process: compute the heightmap of ``params`` (an IslandParams) and send it back
     on ``conn``, with its rivers and land cover (numpy too: they overlap Blender's start-up).
 
-    With ``shared`` (an anonymous shared mapping made before the fork) the arrays' bytes are
-    written there and only the rest of the pickle goes through the pipe: the parent maps
-    the same pages instead of reading ~60 MB at 1024² from the pipe and copying it into
-    new arrays (on this kind of machine each fresh page costs more than the copy).
+    The arrays' bytes go through the pipe one message each, straight from the arrays and
+    (in the parent) straight into new arrays (pickle protocol 5, out-of-band buffers):
+    never through one ~60 MB pickle at 1024², which both processes copied and paged in.
     """
     import pickle
 
@@ -466,18 +459,10 @@ def _heightmap_worker(params, conn, shared=None) -> None:
         seconds = time.perf_counter() - t0
         buffers: list = []
         data = pickle.dumps((maps, waters), protocol=5, buffer_callback=buffers.append)
-        layout, offset = [], 0
-        for buffer in buffers:
-            raw = buffer.raw()
-            if shared is None or offset + raw.nbytes > len(shared):
-                layout = None  # no room: everything through the pipe
-                break
-            shared[offset : offset + raw.nbytes] = raw
-            layout.append((offset, raw.nbytes))
-            offset += -(-raw.nbytes // 64) * 64  # 64-byte aligned, as numpy allocates
-        if layout is None:
-            data = pickle.dumps((maps, waters), protocol=5)
-        conn.send(("maps", (data, layout), seconds))
+        raws = [buffer.raw() for buffer in buffers]
+        conn.send(("maps", (data, [raw.nbytes for raw in raws]), seconds))
+        for raw in raws:
+            conn.send_bytes(raw)
     except BaseException as err:  # handed to the parent, raised there
         conn.send(("error", err, 0.0))
     finally:
@@ -495,11 +480,10 @@ def start_heightmap_worker(params):
 
     Returns
     -------
-    tuple of (multiprocessing.Process, Connection, mmap.mmap or None) or None
+    tuple of (multiprocessing.Process, Connection) or None
     """
     if "bpy" in sys.modules or os.environ.get("CHANCE_ISLAND_HEIGHTMAP_WORKER") == "0":
         return None
-    import mmap
     import multiprocessing
 
     # fork on Linux: the worker starts at once with numpy and the core already imported
@@ -507,25 +491,18 @@ def start_heightmap_worker(params):
     method = "fork" if sys.platform.startswith("linux") else "spawn"
     sys.stdout.flush()  # a forked worker must not print our buffered lines a second time
     sys.stderr.flush()
-    shared = None
-    if method == "fork":
-        # Anonymous and shared: the forked worker writes into the same pages. Only the
-        # pages written are ever allocated.
-        size = params.terrain.size
-        with contextlib.suppress(OSError, ValueError, OverflowError):
-            shared = mmap.mmap(-1, SHARED_BYTES_PER_CELL * size * size)
     try:
         context = multiprocessing.get_context(method)
         parent, child = context.Pipe(duplex=False)
         process = context.Process(
             target=_heightmap_worker,
-            args=(params, child, shared),
+            args=(params, child),
             name="ci-heightmap",
             daemon=True,
         )
         process.start()
         child.close()
-        return process, parent, shared
+        return process, parent
     except (OSError, RuntimeError, ValueError, AttributeError, TypeError) as err:
         print(f"render.py: no heightmap worker ({err}); computing it in this process")
         return None
@@ -543,9 +520,18 @@ def finish_heightmap_worker(worker):
         return None
     import pickle
 
-    process, conn, shared = worker
+    import numpy as np
+
+    process, conn = worker
     try:
         kind, value, seconds = conn.recv()
+        if kind == "maps":
+            data, sizes = value
+            buffers = []
+            for size in sizes:  # each array's bytes, read into memory numpy owns
+                buffer = np.empty(size, np.uint8)
+                conn.recv_bytes_into(buffer)
+                buffers.append(buffer)
     except (EOFError, OSError) as err:
         print(f"render.py: the heightmap worker failed ({err!r}); computing it in this process")
         return None
@@ -554,13 +540,7 @@ def finish_heightmap_worker(worker):
         process.join()
     if kind == "error":
         raise value
-    data, layout = value
-    if layout is None:
-        maps, waters = pickle.loads(data)
-    else:
-        # The arrays are views of the shared pages (they keep the mapping alive).
-        view = memoryview(shared)
-        maps, waters = pickle.loads(data, buffers=[view[o : o + n] for o, n in layout])
+    maps, waters = pickle.loads(data, buffers=buffers)
     return maps, seconds, waters
 
 

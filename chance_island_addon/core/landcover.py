@@ -176,7 +176,8 @@ def land_cover(
     if water is not None:
         dry = ~np.asarray(water, bool)
         rock, scree, forest = rock * dry, scree * dry, forest * dry
-    return LandCover(rock.astype(np.float32), scree.astype(np.float32), forest.astype(np.float32))
+    # float32 already (every factor is): no copy of three full maps.
+    return LandCover(*(a.astype(np.float32, copy=False) for a in (rock, scree, forest)))
 
 
 def waters_and_cover(maps, rivers_params, cover_params):
