@@ -392,9 +392,24 @@ bpy.ops.wm.save_as_mainfile(filepath={path!r}, check_existing=False)
 
 
 def _process_seconds(args: list[str], env: dict | None = None) -> float:
+    return _process_times(args, env)[0]
+
+
+def _process_times(args: list[str], env: dict | None = None) -> tuple[float, float]:
+    """Wall seconds of a fresh process, and the CPU seconds it and its children used.
+
+    The CPU time (user + system, the heightmap worker's included) moves far less than the
+    wall time with the other load of a shared machine.
+    """
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(args, check=True, capture_output=True, cwd=ROOT, env=env)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
 
 
 def _process_env(tmp: str) -> dict:
@@ -439,10 +454,14 @@ def bench_island_process(quick: bool) -> list[dict]:
         # Interleaved, best of five each: the least disturbed run of both (first-touch
         # page faults on a shared machine swing a run by a second).
         times = {"grid": [], "island": []}
+        cpu = {"grid": [], "island": []}
         for _ in range(2 if quick else 5):
-            times["grid"].append(_process_seconds(grid, env))
-            times["island"].append(_process_seconds(isl, env))
+            for name, args in (("grid", grid), ("island", isl)):
+                wall, used = _process_times(args, env)
+                times[name].append(wall)
+                cpu[name].append(used)
     island_s, grid_s = min(times["island"]), min(times["grid"])
+    island_cpu, grid_cpu = min(cpu["island"]), min(cpu["grid"])
     median = sorted(times["island"])[len(times["island"]) // 2]
     median_grid = sorted(times["grid"])[len(times["grid"]) // 2]
     rows.append(
@@ -454,8 +473,11 @@ def bench_island_process(quick: bool) -> list[dict]:
             "reference_seconds": grid_s,
             "ratio": island_s / grid_s,
             "note": f"{island_s / grid_s:.2f}x a process making Blender's grid and saving it "
-            f"({grid_s:.2f} s), medians {median / median_grid:.2f}x; first island on the "
-            f"machine (empty node cache) {first_s:.2f} s; target <= 0.6x, at most 1.0x",
+            f"({grid_s:.2f} s), medians {median / median_grid:.2f}x; CPU (with the heightmap "
+            f"worker's) {island_cpu:.2f} s against {grid_cpu:.2f} s "
+            f"({island_cpu / grid_cpu:.2f}x); "
+            f"first island on the machine (empty node cache) {first_s:.2f} s; target <= 0.6x, "
+            "at most 1.0x",
         }
     )
     return rows
