@@ -219,6 +219,12 @@ def _new_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
     uv = attrs.new("UVMap", "FLOAT2", "CORNER")
     uv.data.foreach_set("vector", grid_uvs(n, out=scratch))
     # A mesh built with polygons.add() has no sharp_face attribute: it is smooth already.
+    # The selection layers the adds made (all False: 4 MB at 1024²) say nothing that no
+    # layer does not, and cost their share of every compressed save.
+    for layer in (".select_vert", ".select_edge", ".select_poly"):
+        attr = attrs.get(layer)
+        if attr is not None:
+            attrs.remove(attr)
     me[GRID_KEY] = n
     me.update()
     return me
