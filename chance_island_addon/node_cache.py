@@ -170,10 +170,12 @@ def deep_hash(spec: Mapping[str, Any]) -> str:
     """
     from .nodes import spec_dir
 
-    shipped = ns.load_specs(spec_dir())
     digest = hashlib.sha256(ns.spec_hash(spec).encode())
-    seen = {spec["name"]}
     todo = list(ns.dependencies(spec))
+    if not todo:  # most specs: no need to look at the folder (its files are stat'ed)
+        return digest.hexdigest()[:16]
+    shipped = ns.load_specs(spec_dir())
+    seen = {spec["name"]}
     while todo:
         name = todo.pop(0)
         if name in seen:
