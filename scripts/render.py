@@ -441,7 +441,14 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
 
 def _heightmap_worker(params, conn) -> None:
     """Worker process: compute the heightmap of ``params`` (an IslandParams) and send it back
-    on ``conn``, with its rivers and land cover (numpy too: they overlap Blender's start-up)."""
+    on ``conn``, with its rivers and land cover (numpy too: they overlap Blender's start-up).
+
+    The arrays' bytes go through the pipe one message each, straight from the arrays and
+    (in the parent) straight into new arrays (pickle protocol 5, out-of-band buffers):
+    never through one ~60 MB pickle at 1024², which both processes copied and paged in.
+    """
+    import pickle
+
     try:
         from chance_island_addon.core.landcover import waters_and_cover
         from chance_island_addon.core.terrain import generate_terrain
@@ -449,7 +456,13 @@ def _heightmap_worker(params, conn) -> None:
         t0 = time.perf_counter()
         maps = generate_terrain(params.terrain)
         waters = waters_and_cover(maps, params.rivers, params.cover)
-        conn.send(("maps", (maps, waters), time.perf_counter() - t0))
+        seconds = time.perf_counter() - t0
+        buffers: list = []
+        data = pickle.dumps((maps, waters), protocol=5, buffer_callback=buffers.append)
+        raws = [buffer.raw() for buffer in buffers]
+        conn.send(("maps", (data, [raw.nbytes for raw in raws]), seconds))
+        for raw in raws:
+            conn.send_bytes(raw)
     except BaseException as err:  # handed to the parent, raised there
         conn.send(("error", err, 0.0))
     finally:
@@ -482,7 +495,10 @@ def start_heightmap_worker(params):
         context = multiprocessing.get_context(method)
         parent, child = context.Pipe(duplex=False)
         process = context.Process(
-            target=_heightmap_worker, args=(params, child), name="ci-heightmap", daemon=True
+            target=_heightmap_worker,
+            args=(params, child),
+            name="ci-heightmap",
+            daemon=True,
         )
         process.start()
         child.close()
@@ -502,9 +518,20 @@ def finish_heightmap_worker(worker):
     """
     if worker is None:
         return None
+    import pickle
+
+    import numpy as np
+
     process, conn = worker
     try:
         kind, value, seconds = conn.recv()
+        if kind == "maps":
+            data, sizes = value
+            buffers = []
+            for size in sizes:  # each array's bytes, read into memory numpy owns
+                buffer = np.empty(size, np.uint8)
+                conn.recv_bytes_into(buffer)
+                buffers.append(buffer)
     except (EOFError, OSError) as err:
         print(f"render.py: the heightmap worker failed ({err!r}); computing it in this process")
         return None
@@ -513,7 +540,7 @@ def finish_heightmap_worker(worker):
         process.join()
     if kind == "error":
         raise value
-    maps, waters = value
+    maps, waters = pickle.loads(data, buffers=buffers)
     return maps, seconds, waters
 
 
@@ -537,6 +564,11 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
     history = tempfile.mkdtemp(prefix="ci_trail_")
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
+    if worker is not None:
+        # The terrain's grid needs no heightmap: built while the worker still computes it.
+        from chance_island_addon.scene import terrain_mesh
+
+        terrain_mesh.prepare_grid(params.terrain.size)
     computed = finish_heightmap_worker(worker)
     if computed:
         from chance_island_addon.scene import rivers
