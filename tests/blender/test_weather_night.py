@@ -153,7 +153,9 @@ def test_night_is_dark_blue_and_lamps_light_locally(island):
     # lamps are sampled (with the light tree off, dusk land read 0.059 at 4 samples and
     # 0.070 at 64), and this compares two means.
     scene.cycles.samples = 16
-    sky.time_of_day = 18.4  # golden hour: the sun about to set
+    # Late afternoon: the land lit by the sun. (At 18.4 h, the sun about to set, the land
+    # is lit mostly by the sky and, before the gimbal's glow dimmed by day, by the glow.)
+    sky.time_of_day = 17.0
     lamps = [
         ob
         for ob in scene.objects
