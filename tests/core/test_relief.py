@@ -444,3 +444,86 @@ def test_thermal_erosion_holds_the_talus_angle() -> None:
     # Creep rounds the cone; what it leaves steeper than talus + 5° collapses.
     assert s.max() < 38.0 < slope_degrees(spike, 1.0).max()
     assert out.max() < spike.max()
+
+
+# --- the Volcanic preset: a stratovolcano --------------------------------------------
+
+
+def _stratovolcano_measures(h: np.ndarray, cell: float) -> dict[str, float]:
+    """The cone's crater, flank slopes, radial concavity and gullies, measured on ``h``.
+
+    The vent is the centroid of the ground above 60 % of the top; the rim is the radius
+    where the azimuthal mean height peaks. Flanks are land outside the rim (plus two
+    cells): the upper flanks between 50 and 90 % of the rim height, the lower between
+    15 and 40 %. Concavity is the mean height of the azimuthal profile under the chord
+    from the rim to where the profile falls to 10 % (a fraction of the rim height).
+    Gullies: the height around circles at mid-flank (30-60 % of the rim height) with the
+    cone's own asymmetry (angular harmonics below 8) removed; their amplitude, and the
+    correlation of that residual between two radii 15 % apart (radial gullies line up).
+    """
+    n = h.shape[0]
+    land = h > 0
+    yy, xx = np.indices(h.shape)
+    hi = h > 0.6 * h.max()
+    cy, cx = yy[hi].mean(), xx[hi].mean()
+    r = np.hypot(yy - cy, xx - cx) * cell
+    s = slope_degrees(h, cell)
+    k = (r / cell).astype(int)
+    count = np.bincount(k[land], minlength=k.max() + 1)
+    prof = np.bincount(k[land], h[land], minlength=k.max() + 1) / np.maximum(count, 1)
+    ri = int(np.argmax(prof))
+    rim_r, rim_h = ri * cell, float(prof[ri])
+    foot = ri + int(np.argmax(prof[ri:] < 0.1 * rim_h))
+    chord = np.linspace(rim_h, prof[foot], foot - ri + 1)
+    outside = land & (r > rim_r + 2 * cell)
+    upper = outside & (h > 0.5 * rim_h) & (h < 0.9 * rim_h)
+    lower = outside & (h > 0.15 * rim_h) & (h < 0.4 * rim_h)
+    wall = (r > 0.75 * rim_r) & (r < 0.95 * rim_r)
+    mid = outside & (h > 0.3 * rim_h) & (h < 0.6 * rim_h)
+    r1 = float(np.median(r[mid]))
+    ang = np.linspace(-np.pi, np.pi, 1024, endpoint=False)
+
+    def around(radius: float) -> np.ndarray:
+        py = np.clip(np.round(cy + radius / cell * np.sin(ang)).astype(int), 0, n - 1)
+        px = np.clip(np.round(cx + radius / cell * np.cos(ang)).astype(int), 0, n - 1)
+        f = np.fft.rfft(h[py, px].astype(np.float64))
+        f[:8] = 0.0
+        return np.fft.irfft(f, ang.size)
+
+    a1, a2 = around(r1), around(1.15 * r1)
+    return {
+        "rim_r": rim_r,
+        "rim_h": rim_h,
+        "depth": rim_h - float(h[r < 0.5 * rim_r].min()),
+        "wall": float(np.median(s[wall])),
+        "upper": float(np.median(s[upper])),
+        "lower": float(np.median(s[lower])),
+        "concavity": float(np.mean(chord - prof[ri : foot + 1])) / rim_h,
+        "gullies": float(a1.std()) / rim_h,
+        "radial": float(np.corrcoef(a1, a2)[0, 1]),
+    }
+
+
+@pytest.mark.parametrize(("size", "seed"), [(256, 1), (256, 3), (512, 1)])
+def test_volcanic_reads_as_a_stratovolcano(size: int, seed: int) -> None:
+    from chance_island_addon.core.presets import apply_preset
+    from chance_island_addon.core.staging import CameraParams
+
+    m = generate_terrain(apply_preset(TerrainParams(size=size, seed=seed), "Volcanic"))
+    v = _stratovolcano_measures(m.heights, m.params.extent / (size - 1))
+    # Upper flanks at a stratovolcano's 25-35°, the lower flanks clearly gentler
+    # (concave: the slope falls with the distance from the rim).
+    assert 25.0 <= v["upper"] <= 35.0, v
+    assert v["upper"] - v["lower"] >= 5.0, v
+    assert v["concavity"] >= 0.05, v
+    # A crater with a sharp rim: steep inner walls, deep for its width, and from the
+    # default camera's elevation its far inner wall shows over a quarter of the cone's
+    # height (the near rim hides what lies below 2 r tan(elevation)).
+    elevation = math.radians(CameraParams().elevation)
+    assert v["wall"] >= 32.0, v
+    assert v["depth"] >= 0.3 * v["rim_r"], v
+    assert min(v["depth"], 2.0 * v["rim_r"] * math.tan(elevation)) >= 0.25 * v["rim_h"], v
+    # Radial gullies: a few % of the cone's height around the mid-flank, lined up along
+    # the fall line.
+    assert v["gullies"] >= 0.03, v
+    assert v["radial"] >= 0.5, v

@@ -34,12 +34,12 @@ from .erosion import (
     talus,
     thermal_erosion,
 )
-from .flow import FlowStack
+from .flow import FlowStack, accumulate, route
 from .grid import RELIEF_SIZE, resample_linear
 from .params import ProgressFn, TerrainParams
 from .relief import Relief
 
-__all__ = ["CarveResult", "carve"]
+__all__ = ["CarveResult", "carve", "cone_drainage"]
 
 COARSEST = 64
 """Cells per side of the first level solved (where the uplift is calibrated)."""
@@ -332,6 +332,19 @@ def _valleys_and_gullies(
         jitter,
         faces.astype(np.float32),
     )
+
+
+def cone_drainage(h: np.ndarray, land: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Drainage area (m²) and valley-floor sediment (m) of a finished surface ``h``.
+
+    Used where the heights are built rather than carved (a volcano's cone): the water
+    is routed on the very surface the map keeps.
+    """
+    outlet = ~land
+    outlet[0, :] = outlet[-1, :] = True
+    outlet[:, 0] = outlet[:, -1] = True
+    area = accumulate(route(h, outlet), np.full(h.shape, cell * cell, dtype=np.float32))
+    return area, alluvium(h, area, cell)
 
 
 _FLOOR_AREA = 1e3  # m² of drainage where a valley floor starts to hold alluvium

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..raster import bounding_box
 from . import memory
-from .carve import carve, resample_to
+from .carve import carve, cone_drainage, resample_to
 from .derived import coast_distance, slope
 from .grid import (
     BASE_SIZE,
@@ -44,10 +44,10 @@ from .relief import (
     compose_relief,
     cone_centre,
     cone_field,
-    crater_cut,
     fbm,
     ridge_field,
     shore_profile,
+    stratovolcano,
 )
 
 __all__ = ["generate_terrain"]
@@ -215,11 +215,15 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     fade = np.clip(dist / np.float32(2.0 * p.extent / top), 0.0, 1.0)
     excess *= fade * fade * (3.0 - 2.0 * fade)
     del fade
-    h += excess
+    if cone is None:
+        h += excess
+    else:
+        # A volcano's cone is built by its eruptions, not lifted and carved: it stands on
+        # the shore at its own angle of repose, with its crater and gullies, and its water
+        # is routed anew on it.
+        h = stratovolcano(h, dist, cone, p, cell, np.random.default_rng([erosion_seed, 1]))
+        area, sediment = cone_drainage(h, land, cell)
     del excess
-    if cone is not None:
-        # The volcano's summit crater, cut after the erosion as a vent's collapse would.
-        h = crater_cut(h, cone, p.crater, cell)
     report(0.65, "shaping land")
     # Land is where the land growth put it, at every size.
     np.maximum(h, np.float32(1e-3), out=h, where=land)
@@ -229,7 +233,7 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
     report(0.8, "deriving maps")
     hs = np.float32(p.height_scale)
     peak = float(h.max())
-    if peak > 0.0 and relief.mountain.max() > 0.0:
+    if cone is None and peak > 0.0 and relief.mountain.max() > 0.0:
         # Stretch the heights so the top is height_scale, by a factor growing from 1 at
         # the waterline (beach slopes stay as set) to hs / peak at the top, which makes
         # the top faces up to 2k - 1 times steeper. The talus slope and the erosion may

@@ -32,10 +32,10 @@ __all__ = [
     "compose_relief",
     "cone_centre",
     "cone_field",
-    "crater_cut",
     "fbm",
     "ridge_field",
     "shore_profile",
+    "stratovolcano",
 ]
 
 _SPREAD = 1.2  # cells of a 128 grid per growth pass the flanks reach beyond the footprint
@@ -257,8 +257,9 @@ def cone_field(land: np.ndarray, p: TerrainParams) -> np.ndarray:
 
     Used instead of :func:`ridge_field` when ``crater > 0``. ``t`` is 0 at the island's
     most inland point and 1 at the radius of a disc of its area; the uplift is
-    ``(1 - t) ** ridge_sharpness``. The erosion carves radial gullies into it; the
-    summit crater is cut afterwards (:func:`crater_cut`), as a vent's collapse would.
+    ``(1 - t) ** ridge_sharpness``. The erosion's steady state on it carves the
+    lowlands' drainage; the cone that stands on them is built afterwards
+    (:func:`stratovolcano`).
     """
     cone = cone_centre(land)
     if cone is None:
@@ -271,51 +272,112 @@ def cone_field(land: np.ndarray, p: TerrainParams) -> np.ndarray:
     return np.where(land, m, 0.0).astype(np.float32)
 
 
-def crater_cut(
-    h: np.ndarray, cone: tuple[float, float, float], crater: float, cell: float
+_RIM_STEEPER = 12.0  # degrees the flank under the rim is steeper than the talus angle
+_FOOT = 0.4  # the cone's slope at its foot, a fraction of the slope under the rim
+_GULLIES = 18  # radial gullies reaching up to the rim's shoulder
+_GULLY_DEPTH = 0.18  # their deepest cut, a fraction of the rim height (< 0.24 keeps them draining)
+_CRATER_WALL = 1.0  # the crater's inner wall at the rim: tan 45°
+_CRATER_POWER = 2.5  # the bowl's profile 1 - (r / r_c)^this: its floor flattens as it grows
+
+
+def stratovolcano(
+    h: np.ndarray,
+    dist: np.ndarray,
+    cone: tuple[float, float, float],
+    p: TerrainParams,
+    cell: float,
+    rng: np.random.Generator,
 ) -> np.ndarray:
-    """Cut a summit crater into ``h`` (a square map; the cone in fractions of its side).
+    """Build a stratovolcano's cone, crater and radial gullies over ``h``.
+
+    A stratovolcano is built by its eruptions, not lifted: its profile is the
+    constructional one of ash and lava resting on their own slope, steepest under the
+    rim and flattening to the foot (concave), and water cuts radial gullies into it.
+    With ``u`` = 0 at the rim and 1 at the coast (the cone's foot) in every direction,
+    the cone's slope falls linearly from about ``tan(talus_angle + 12°)`` under the rim
+    to ``_FOOT`` of that at the foot (``H`` makes it so where the coast is as far as its
+    median).
+    The summit crater (``crater`` × the cone radius) is a flat-floored bowl
+    ``H - D (1 - (r / r_c)^2.5)`` with 45° walls at a sharp rim, ``D = r_c / 2.5``.
+    Radial gullies (``_GULLIES`` from the shoulder, twice as many from mid-flank)
+    meander in angle and are deepest at mid-flank, fading to nothing at the rim and
+    the foot; their depth falls slower than the cone towards the foot, so every gully
+    floor drains.
 
     Parameters
     ----------
     h:
-        Heights in metres.
+        Heights in metres (the carved island; the cone replaces it where it is higher).
+    dist:
+        Signed distance to the coast in metres (> 0 on land).
     cone:
         Centre row, centre column and cone radius, as fractions of the map side.
-    crater:
-        Crater radius as a fraction of the cone radius.
+    p:
+        Parameters (``crater``, ``talus_angle``, ``height_scale`` caps the rim).
     cell:
         Metres between neighbouring cells.
+    rng:
+        Generator of the gullies' meanders and depths.
 
     Returns
     -------
     numpy.ndarray
-        Float32 heights: inside the rim (the crater's circle at the height most of the
-        circle has) a parabolic bowl with 40° walls at the rim, at most 45 % of the rim
-        height deep.
+        Float32 heights.
     """
     n = h.shape[0]
     cy, cx, radius = (v * n for v in cone)
-    # The vent is the summit: the highest ground within half the cone's radius.
-    y0, y1 = max(0, int(cy - 0.5 * radius)), min(n, int(cy + 0.5 * radius) + 1)
-    x0, x1 = max(0, int(cx - 0.5 * radius)), min(n, int(cx + 0.5 * radius) + 1)
-    top = np.unravel_index(int(np.argmax(h[y0:y1, x0:x1])), (y1 - y0, x1 - x0))
-    cy, cx = float(top[0] + y0), float(top[1] + x0)
-    rc = max(crater * radius, 2.0)
-    lo_y, hi_y = max(0, int(cy - 1.2 * rc)), min(n, int(cy + 1.2 * rc) + 2)
-    lo_x, hi_x = max(0, int(cx - 1.2 * rc)), min(n, int(cx + 1.2 * rc) + 2)
-    sub = h[lo_y:hi_y, lo_x:hi_x].astype(np.float32)
-    yy, xx = np.indices(sub.shape, dtype=np.float32)
-    r = np.hypot(yy + np.float32(lo_y - cy), xx + np.float32(lo_x - cx)) / np.float32(rc)
-    ring = (r > 0.9) & (r < 1.1)
-    if not ring.any():
+    rc = max(p.crater * radius * cell, 2.0 * cell)
+    yy, xx = np.indices(h.shape, dtype=np.float32)
+    yy -= np.float32(cy)
+    xx -= np.float32(cx)
+    r = np.hypot(yy, xx) * np.float32(cell)
+    theta = np.arctan2(yy, xx)
+    del yy, xx
+    # The cone's foot is the coast: u runs from the rim (0) to the coast (1) in every
+    # direction, so the flanks are concave all the way down to the beach.
+    out = np.maximum(r - np.float32(rc), np.float32(0.0))
+    reach = out + np.maximum(dist, np.float32(0.0))
+    u = np.clip(out / np.maximum(reach, np.float32(cell)), 0.0, 1.0)
+    del out
+    # The rim's height: the slope under it is s_rim where the coast is as far as it is
+    # in the median direction.
+    s_rim = math.tan(math.radians(min(p.talus_angle + _RIM_STEEPER, 60.0)))
+    shoulder = (r >= rc) & (r < rc + 2.0 * cell) & (dist > 0)
+    if not shoulder.any():
         return h
-    rim = float(np.percentile(sub[ring], 75.0))
-    depth = min(0.42 * rc * cell, 0.45 * max(rim, 0.0))
-    bowl = np.float32(rim) - np.float32(depth) * (1.0 - np.minimum(r, 1.0) ** 2)
-    out = h.astype(np.float32, copy=True)
-    out[lo_y:hi_y, lo_x:hi_x] = np.where(r < 1.0, np.minimum(sub, bowl), sub)
-    return out
+    # The slope falls linearly along u from s_rim to _FOOT × s_rim: the profile
+    # (1 - u) - c (1 - u²) with c = (1 - _FOOT) / 2, 1 - c at the rim.
+    c = 0.5 * (1.0 - _FOOT)
+    top = min((1.0 - c) * s_rim * float(np.median(reach[shoulder])), p.height_scale)
+    del reach
+    v = np.float32(1.0) - u
+    cone_h = np.float32(top / (1.0 - c)) * (v - np.float32(c) * (np.float32(1.0) - u * u))
+    # Gullies: troughs around the cone whose angle meanders with a few random harmonics.
+    wiggle = np.zeros(h.shape, dtype=np.float32)
+    for m in (2, 3, 5, 7):
+        a, b = rng.uniform(0.0, 2.0 * math.pi, 2)
+        # A tenth of a radian at most: the gullies wander, they do not spiral.
+        amp = np.float32(rng.uniform(0.5, 1.0) * 0.15 / math.sqrt(m))
+        wiggle += amp * np.sin(np.float32(m) * theta + np.float32(a) + np.float32(0.5 * b) * u)
+    bell = np.float32(16.0) * u * u * v * v
+    cut = np.zeros(h.shape, dtype=np.float32)
+    for count, start in ((_GULLIES, 0.0), (2 * _GULLIES, 0.35)):
+        phase = np.float32(rng.uniform(0.0, 2.0 * math.pi))
+        trough = (np.float32(1.0) - np.cos(np.float32(count) * (theta + wiggle) + phase)) * 0.5
+        trough = trough**6
+        # Each gully its own depth: a slow random modulation around the cone.
+        strength = np.float32(0.7) + np.float32(0.3) * np.sin(
+            np.float32(rng.integers(2, 6)) * theta + np.float32(rng.uniform(0, 6.3))
+        )
+        w = bell if start == 0.0 else bell * np.clip((u - start) / 0.25, 0.0, 1.0)
+        cut = np.maximum(cut, trough * strength * w * np.float32(0.6 if start else 1.0))
+    cone_h -= cut * np.float32(_GULLY_DEPTH * top)
+    # The crater: a flat-floored bowl inside a sharp rim.
+    depth = np.float32(_CRATER_WALL * rc / _CRATER_POWER)
+    q = np.minimum(r / np.float32(rc), 1.0) ** np.float32(_CRATER_POWER)
+    bowl = np.float32(top) - depth * (np.float32(1.0) - q)
+    cone_h = np.where(r < rc, bowl, cone_h)
+    return np.where(dist > 0, np.maximum(h, cone_h), h).astype(np.float32)
 
 
 def _exposure(land: np.ndarray, radius: int) -> np.ndarray:
