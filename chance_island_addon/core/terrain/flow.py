@@ -87,6 +87,7 @@ def receivers(
     best = np.zeros((ny, nx), dtype=np.float32)
     which = np.full((ny, nx), -1, dtype=np.int8)
     drop = np.empty((ny, nx), dtype=np.float32)
+    better = np.empty((ny, nx), dtype=bool)
     if jitter is not None:
         ju = jitter.astype(np.uint8, copy=False)
         byte = np.empty((ny, nx), dtype=np.uint8)
@@ -101,9 +102,12 @@ def receivers(
             byte += np.uint8((61 * k) % 256)
             np.take(_JITTER_WEIGHT, byte, out=w)
             drop *= w
-        better = drop > best
-        np.copyto(best, drop, where=better)
-        which[better] = k
+        # In place: no temporaries, and no boolean-index scatter (a masked copy is
+        # several times cheaper); best = max(best, drop) is the same as copying where
+        # better, the drops being finite or -inf.
+        np.greater(drop, best, out=better)
+        np.maximum(best, drop, out=best)
+        np.copyto(which, np.int8(k), where=better)
     which[outlet] = -1
     flat = which.ravel()
     has = flat >= 0
