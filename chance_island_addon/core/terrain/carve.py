@@ -68,6 +68,7 @@ _VALLEY_COLLAPSE = 8
 _GULLY_PASSES = 4
 _GULLY_HEAD = 24
 _GULLY_AREA = 4
+_GULLY_MARGIN = 4  # cells around the faces' box that drain them
 _AREA0_CELLS = 256  # hillsides below a cell of a map this size are as steep as its channel heads
 _CALIBRATION_DIVISOR = 3  # the calibration's sweeps: a third of the coarsest level's
 _COARSE_DIVISOR = 4  # the 128 and 256 levels run this fraction of the coarsest's sweeps
@@ -321,17 +322,20 @@ def _valleys_and_gullies(
     h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE)
     # Faces at the talus slope: where the steady state's own slope would exceed it.
     faces = up / (k * np.sqrt(area + area0)) >= 0.999 * steep
-    return cut_gullies(
-        h,
-        land,
-        rain,
-        cell,
-        _GULLY_AREA * cell * cell,
-        _GULLY_HEAD * cell * cell,
-        _GULLY_PASSES,
-        jitter,
-        faces.astype(np.float32),
-    )
+    # Only the faces cut: all passes but the last route them on their own box (plus a
+    # margin that drains them), whose border drains like the sea; the water they cut
+    # with comes from higher ground, inside it. The last pass routes the whole land, so
+    # the drainage returned is that of the surface the map keeps, everywhere.
+    weight = faces.astype(np.float32)
+    args = (_GULLY_AREA * cell * cell, _GULLY_HEAD * cell * cell)
+    win = bounding_box(faces, _GULLY_MARGIN)
+    if win is not None and _GULLY_PASSES > 1:
+        cut, _ = cut_gullies(
+            h[win], land[win], rain[win], cell, *args, _GULLY_PASSES - 1, jitter[win], weight[win]
+        )
+        h = h.copy()
+        h[win] = cut
+    return cut_gullies(h, land, rain, cell, *args, 1, jitter, weight)
 
 
 def cone_drainage(h: np.ndarray, land: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
