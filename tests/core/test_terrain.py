@@ -16,6 +16,7 @@ from terrain_maps import maps
 
 from chance_island_addon.core import terrain
 from chance_island_addon.core.params import field_specs
+from chance_island_addon.core.raster import labels as raster_labels
 from chance_island_addon.core.terrain import (
     TerrainMaps,
     TerrainParams,
@@ -39,34 +40,6 @@ GOLDEN_64_SEED_7 = "731e10bcede73154e55f818f3734666749ccdb1d1c0fbcda36e7bd78a475
 
 def heights_hash(m: TerrainMaps) -> str:
     return hashlib.sha256(m.heights.tobytes()).hexdigest()
-
-
-def label_components(mask: np.ndarray) -> np.ndarray:
-    """8-connected component labels of a bool mask (-1 outside), pure numpy.
-
-    Min-label propagation with pointer jumping: every land cell starts with its own
-    index, repeatedly takes the smallest label among itself and its neighbours, and
-    follows label chains, until nothing changes.
-    """
-    ny, nx = mask.shape
-    big = np.iinfo(np.int64).max
-    lab = np.where(mask, np.arange(mask.size).reshape(mask.shape), big)
-    while True:
-        p = np.pad(lab, 1, constant_values=big)
-        new = lab.copy()
-        for dy in (-1, 0, 1):
-            for dx in (-1, 0, 1):
-                np.minimum(new, p[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx], out=new)
-        new = np.where(mask, new, big)
-        flat = new.ravel()
-        inside = flat != big
-        # Pointer jumping: a label is a cell index, so follow it to that cell's label.
-        for _ in range(4):
-            flat[inside] = flat[flat[inside]]
-        if np.array_equal(new, lab):
-            break
-        lab = new
-    return np.where(mask, lab, -1)
 
 
 # --- shape and conventions -------------------------------------------------------
@@ -188,7 +161,7 @@ def test_land_fraction_and_one_dominant_landmass(seed: int) -> None:
     m = maps(size=192, seed=seed)
     land = m.heights > 0
     assert 0.12 < land.mean() < 0.45
-    labels = label_components(land)
+    labels = raster_labels(land)
     _, counts = np.unique(labels[labels >= 0], return_counts=True)
     counts = np.sort(counts)[::-1]
     assert counts[0] >= 0.75 * land.sum(), "one dominant landmass"

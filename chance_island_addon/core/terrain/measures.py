@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from ..raster import labels
 from .erosion import fill_depressions
 
 __all__ = [
@@ -163,31 +164,6 @@ def tpi(h: np.ndarray, radius: float) -> np.ndarray:
     return np.where(span > 0, t, 0.0).astype(np.float32)
 
 
-def _components(mask: np.ndarray) -> np.ndarray:
-    """8-connected labels of ``mask`` (the smallest flat index of each part; -1 outside).
-
-    Min-label propagation with pointer jumping: a few dozen vectorised passes.
-    """
-    ny, nx = mask.shape
-    big = np.int64(ny * nx)
-    lab = np.where(mask, np.arange(ny * nx, dtype=np.int64).reshape(ny, nx), big)
-    while True:
-        p = np.pad(lab, 1, constant_values=big)
-        new = lab.copy()
-        for dy in (-1, 0, 1):
-            for dx in (-1, 0, 1):
-                np.minimum(new, p[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx], out=new)
-        new = np.where(mask, new, big)
-        flat = new.ravel()
-        inside = flat != big
-        for _ in range(8):
-            flat[inside] = flat[flat[inside]]
-        if np.array_equal(new, lab):
-            break
-        lab = new
-    return np.where(mask, lab, -1)
-
-
 def _contour_length(f: np.ndarray, level: float) -> float:
     """Length in cells of the ``level`` contour of ``f`` (marching squares, vectorised)."""
     a = f[:-1, :-1] - level  # corners of every square: a b / c d
@@ -249,14 +225,14 @@ def contour_sinuosity(h: np.ndarray, land: np.ndarray, share: float = 0.5) -> fl
     above = land & (h >= level)
     if not above.any():
         return math.nan
-    lab = _components(above)
+    lab = labels(above)
     ids, counts = np.unique(lab[lab >= 0], return_counts=True)
     part = lab == ids[np.argmax(counts)]
     # Fill holes: what is not the part and not reached from the map's border.
     rows, cols = np.flatnonzero(part.any(axis=1)), np.flatnonzero(part.any(axis=0))
     y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
     sub = np.pad(part[y0:y1, x0:x1], 1)
-    outside = _components(~sub)
+    outside = labels(~sub)
     filled = outside != outside[0, 0]
     hs = np.pad(h[y0:y1, x0:x1], 1, mode="edge")
     # The outline follows h where it crosses the level, the filled mask elsewhere.
