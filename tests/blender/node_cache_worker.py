@@ -15,7 +15,8 @@ import os
 import sys
 
 
-def _trees(bpy, nodes) -> dict:
+def stamped_trees(bpy, nodes) -> dict:
+    """Every tree built from a spec in this file, exported as a spec, by datablock."""
     out = {}
     for coll in (bpy.data.node_groups, bpy.data.materials, bpy.data.worlds):
         for datablock in coll:
@@ -41,12 +42,12 @@ def main(checkout: str, out_path: str) -> None:
     params = IslandParams.from_values({"terrain": {"size": 32, "erosion_iterations": 0}})
     bpy.ops.wm.read_homefile(use_empty=True)
     api.generate_island(bpy.context.scene, params)
-    cached = _trees(bpy, nodes)
+    cached = stamped_trees(bpy, nodes)
     stats = dict(node_cache.STATS)
     os.environ[node_cache.ENV] = "off"
     bpy.ops.wm.read_homefile(use_empty=True)
     api.generate_island(bpy.context.scene, params)
-    fresh = _trees(bpy, nodes)
+    fresh = stamped_trees(bpy, nodes)
     with open(out_path, "w") as fh:
         json.dump({"cached": cached, "fresh": fresh, "stats": stats}, fh, default=str)
 

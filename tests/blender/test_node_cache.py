@@ -9,6 +9,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+import node_cache_worker  # noqa: E402
+
 from chance_island_addon import api, node_cache, nodes  # noqa: E402
 from chance_island_addon.core import node_spec as ns  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
@@ -84,16 +86,8 @@ def test_second_island_in_a_new_file_builds_no_tree(cache):
 
 
 def _stamped_trees() -> dict[str, dict]:
-    out = {}
-    for coll in (bpy.data.node_groups, bpy.data.materials, bpy.data.worlds):
-        for datablock in coll:
-            tree = _tree(datablock)
-            if tree is not None and tree.get(nodes.STAMP_NAME):
-                spec = nodes.export_tree(tree)
-                for node in spec["nodes"].values():  # images are set per island
-                    node.get("props", {}).pop("image", None)
-                out[f"{type(datablock).__name__} {datablock.name}"] = spec
-    return out
+    """Every stamped tree of this file as a spec, by datablock (the workers' own measure)."""
+    return node_cache_worker.stamped_trees(bpy, nodes)
 
 
 def test_group_already_in_the_file_is_shared_not_duplicated(cache):
