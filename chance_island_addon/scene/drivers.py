@@ -61,5 +61,8 @@ def set_driver(
     if not drv.is_simple_expression:
         owner.driver_remove(path, index)
         raise ValueError(f"not a simple expression (would need Python): {expression}")
-    # Drop the default modifier-free keyframe state: the driver value is the expression.
+    # A new driver F-curve comes with a default Generator modifier: the value must be the
+    # expression alone.
+    for mod in list(fc.modifiers):
+        fc.modifiers.remove(mod)
     return fc

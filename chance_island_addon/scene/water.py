@@ -29,7 +29,7 @@ from .. import compat
 from ..core import water as core_water
 from ..core.terrain import TerrainMaps
 from ..core.water import FAR_SEA, NORMAL_SCROLL, NORMAL_TURN, WaterParams, far_sea_rings
-from . import collections, images, terrain_mesh
+from . import collections, drivers, images, terrain_mesh
 from .collections import PREFIX
 from .materials import ensure_material
 
@@ -165,7 +165,14 @@ def build_water(
         # The oceans first, then the gain: the lighting step (added later) must see
         # the displaced surface.
         ob.modifiers.move(ob.modifiers.find(name), i)
-        _drive_time(scene, ob, name)
+        # The ocean's time in seconds: frame / fps (a simple expression: no Python).
+        drivers.set_driver(
+            ob,
+            f'modifiers["{name}"].time',
+            -1,
+            "frame * base / fps",
+            [("fps", scene, "render.fps"), ("base", scene, "render.fps_base")],
+        )
     group = nodes.build_group(MODIFIER)
     mod = ob.modifiers.get(MODIFIER)
     if mod is None:
@@ -187,25 +194,6 @@ def build_water(
 
 def _socket(group: bpy.types.NodeTree, name: str) -> str:
     return group.interface.items_tree[name].identifier
-
-
-def _drive_time(scene: bpy.types.Scene, ob: bpy.types.Object, name: str) -> None:
-    """The ocean's time in seconds: ``frame / fps`` (a simple expression: no Python)."""
-    path = f'modifiers["{name}"].time'
-    ob.driver_remove(path)
-    fc = ob.driver_add(path)
-    drv = fc.driver
-    drv.type = "SCRIPTED"
-    for var_name, prop in (("fps", "render.fps"), ("base", "render.fps_base")):
-        var = drv.variables.new()
-        var.name = var_name
-        var.type = "SINGLE_PROP"
-        var.targets[0].id_type = "SCENE"
-        var.targets[0].id = scene
-        var.targets[0].data_path = prop
-    drv.expression = "frame * base / fps"
-    for m in list(fc.modifiers):
-        fc.modifiers.remove(m)
 
 
 _SCALES: dict[tuple, list[float]] = {}
