@@ -15,6 +15,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from evaluated import sea_attributes  # noqa: E402
 from pixels import image_pixels  # noqa: E402
 
 from chance_island_addon import api, nodes  # noqa: E402
@@ -244,18 +245,7 @@ def test_surface_detail_adds_close_up_relief_on_rock(clean_scene, tmp_path):
 
 
 def _sea_positions(scene, frame):
-    scene.frame_set(frame)
-    sea = collections.find_object(scene, "sea")
-    ev = sea.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    me = ev.to_mesh()
-    out = {}
-    for name, width in (("position", 3), ("ci_uv_a", 3), ("ci_rest", 3), ("ci_wave_gain", 1)):
-        a = np.empty(len(me.vertices) * width, np.float32)
-        a_data = me.attributes[name].data
-        a_data.foreach_get("vector" if width == 3 else "value", a)
-        out[name] = a.reshape(-1, width) if width == 3 else a
-    ev.to_mesh_clear()
-    return out
+    return sea_attributes(scene, frame, ("position", "ci_uv_a", "ci_rest", "ci_wave_gain"))
 
 
 def test_waves_move_and_match_reference(clean_scene):

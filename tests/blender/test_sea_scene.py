@@ -8,6 +8,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from evaluated import sea_attributes  # noqa: E402
+
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import water as core_water  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
@@ -29,19 +31,8 @@ def island(scene, terrain=None, **water):
 
 def sea_state(scene, frame):
     """Evaluated sea vertices at ``frame``: positions and the CI attributes, by name."""
-    scene.frame_set(frame)
-    sea = collections.find_object(scene, "sea")
-    ev = sea.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    me = ev.to_mesh()
-    out = {}
-    for name in ("position", "ci_rest", "ci_depth", "ci_shelter", "ci_wave_gain", "ci_spacing"):
-        data = me.attributes[name].data
-        vector = name in ("position", "ci_rest")
-        a = np.empty(len(data) * (3 if vector else 1), np.float32)
-        data.foreach_get("vector" if vector else "value", a)
-        out[name] = a.reshape(-1, 3) if vector else a
-    ev.to_mesh_clear()
-    return out
+    names = ("position", "ci_rest", "ci_depth", "ci_shelter", "ci_wave_gain", "ci_spacing")
+    return sea_attributes(scene, frame, names)
 
 
 def patch_heights(scene, params, frame, centre, open_sea=True):
