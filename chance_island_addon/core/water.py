@@ -54,6 +54,7 @@ __all__ = [
     "whitecap_threshold",
     "far_roughness",
     "fade_roughness",
+    "far_waves",
     "sea_vertex_maps",
     "spectral_concentration",
     "local_wavenumber",
@@ -469,6 +470,80 @@ def fade_roughness(wind: float) -> float:
     (``0.0003 U^2``: 0.02 at 8 m/s, 0.1 at 18 m/s). Without it a rough sea's far, flat
     water was a brighter mirror than the waves before it, a line near the horizon."""
     return 0.0003 * max(wind, 0.0) ** 2
+
+
+PIXEL_ANGLE = 1.0e-3
+"""Radians a pixel spans in the water material's footprint estimate (960 pixels across a
+35-50 mm lens' view: 0.7-1.0 mrad)."""
+FAR_NOISE_UNITS = 2.45
+"""Noise Texture units (Detail 1) per wavelength of its first octave's height spectrum."""
+FAR_NOISE_SLOPE = 0.34
+"""RMS gradient of that noise's Fac per unit along an axis (measured on a 400^2 grid)."""
+FAR_CREST = 1.25
+"""How much longer the far waves' crests are than their spacing along the wind."""
+FAR_STEEPNESS = (0.15, 0.3, 0.47)
+"""RMS slope of the waves the sea grid draws where its fade starts, over ``Hs k_p``:
+``0.15 (log2(L / spacing) - 0.3)`` (it carries more octaves of the spectrum the finer it
+is), at most ``0.47``. Measured on the evaluated grid (the default 1 km map, 384^2,
+spacing 20.8 m there): 0.135-0.175 at 8 m/s, 0.22-0.24 at 12 m/s, 0.26-0.28 at 18 m/s
+over 100 km, 0.46 over 400 km."""
+FAR_RESOLVED = (0.12, 0.45)
+"""Pixel footprints, in peak wavelengths, where the far waves start to fade into
+roughness and where they are gone (under Nyquist's half wavelength of the first octave:
+no speckle)."""
+
+
+def far_waves(
+    height: float, wavelength: float, direction: float, spacing: float
+) -> dict[str, object]:
+    """The bump that carries the waves past the grid's fade (the ``CI Water`` far nodes).
+
+    Where the sea grid no longer draws the waves (``1 - ci_fade``) a wind-aligned noise
+    at the peak wavelength bumps the normal, as steep as the grid's waves where they
+    start to fade (:data:`FAR_STEEPNESS`), while a pixel resolves it. The pixel's
+    footprint on the water is taken as ``PIXEL_ANGLE * d / sqrt(cos)`` (``d`` the view
+    distance, ``cos`` that of the view to the surface): the mean of its width across the
+    view (``d``) and along it (``d / cos``), so far crests still read as streaks across
+    the view. Where it grows past :data:`FAR_RESOLVED` wavelengths the bump fades and its
+    slopes go on as the roughness of :func:`fade_roughness`. So the texture and glints of
+    the waves run on past the grid and the far sea turns into a filtered, glittering
+    mirror of the sky with no edge.
+
+    Parameters
+    ----------
+    height:
+        Significant wave height, m (0: no bump).
+    wavelength:
+        Peak wavelength as drawn, m.
+    direction:
+        Where the wind blows towards, radians anticlockwise from +x.
+    spacing:
+        The sea grid's vertex spacing where its waves start to fade, m.
+
+    Returns
+    -------
+    dict
+        ``size`` (the noise's Mapping scale, m per unit: along the wind, across it,
+        vertical), ``distance`` (the Bump's, m per unit of Fac), ``velocity`` (m/s in x
+        and y: the waves' phase speed ``sqrt(g L / 2 pi)`` along the wind), ``resolved``
+        (the Map Range bounds on ``d / sqrt(cos)``, m: full below, none above).
+    """
+    if wavelength <= 0.0:
+        raise ValueError(f"wavelength = {wavelength}: must be > 0 m")
+    if spacing <= 0.0:
+        raise ValueError(f"spacing = {spacing}: must be > 0 m")
+    along = wavelength / FAR_NOISE_UNITS
+    per_octave, start, most = FAR_STEEPNESS
+    share = min(most, per_octave * max(math.log2(wavelength / spacing) - start, 0.0))
+    slope = share * max(height, 0.0) * 2.0 * math.pi / wavelength
+    speed = math.sqrt(GRAVITY * wavelength / (2.0 * math.pi))
+    lo, hi = FAR_RESOLVED
+    return {
+        "size": (along, FAR_CREST * along, along),
+        "distance": slope * along / FAR_NOISE_SLOPE,
+        "velocity": (speed * math.cos(direction), speed * math.sin(direction)),
+        "resolved": (lo * wavelength / PIXEL_ANGLE, hi * wavelength / PIXEL_ANGLE),
+    }
 
 
 def _grow(mask: np.ndarray, within: np.ndarray) -> np.ndarray:

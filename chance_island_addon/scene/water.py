@@ -323,6 +323,15 @@ def _wave_attributes(ob: bpy.types.Object, wavelength: float, height: float, dir
         me.update()
 
 
+def _fade_spacing(ob: bpy.types.Object) -> float:
+    """The sea grid's vertex spacing (m) where its waves start to fade toward its border."""
+    n = int(round(math.sqrt(len(ob.data.vertices))))
+    axis = sea_axis(n, float(ob.get("ci_extent", 1000.0))).astype(np.float64)
+    step = np.gradient(axis)
+    start = (1.0 - core_water.EDGE_TAPER) * axis[-1]
+    return float(np.interp(start, axis[n // 2 :], step[n // 2 :]))
+
+
 def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
     """Push the live water settings into the oceans, the modifier and the material."""
     ob = collections.find_object(scene, ROLE)
@@ -375,6 +384,26 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         nt["foam_depth"].outputs[0].default_value = params.foam_depth
         # The far sea's roughness: the waves it no longer draws, more of them in a wind.
         nt["rough_far"].inputs[1].default_value = core_water.far_roughness(params.wind_speed)
-        # Where the grid's waves fade out, their slopes go on as roughness.
+        # Where the grid's waves fade out, their slopes go on as roughness ...
         nt["rough_lost"].inputs[1].default_value = core_water.fade_roughness(params.wind_speed)
+        # ... once a pixel no longer resolves them; until then a bump carries them on.
+        far = core_water.far_waves(hs, lam, math.radians(params.wind_direction), _fade_spacing(ob))
+        nt["far_map"].inputs["Scale"].default_value = far["size"]
+        nt["far_map"].inputs["Rotation"].default_value = (
+            0.0,
+            0.0,
+            math.radians(params.wind_direction),
+        )
+        nt["far_bump"].inputs["Distance"].default_value = far["distance"]
+        nt["resolved"].inputs["From Min"].default_value = far["resolved"][0]
+        nt["resolved"].inputs["From Max"].default_value = far["resolved"][1]
+        # The far waves drift with the sea's (a simple expression: plays without Python).
+        for axis, speed in enumerate(far["velocity"]):
+            drivers.set_driver(
+                mat.node_tree,
+                'nodes["far_map"].inputs[1].default_value',
+                axis,
+                f"frame * base / fps * {speed:.4f}",
+                [("fps", scene, "render.fps"), ("base", scene, "render.fps_base")],
+            )
     ob.update_tag()

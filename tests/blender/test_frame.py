@@ -361,8 +361,9 @@ def test_rough_sea_has_no_line_where_the_wave_grid_ends(clean_scene, tmp_path):
     """A rough sea (18 m/s over 400 km) from the default camera: across the rows where
     the sea grid's waves fade out into the flat far sea, the mean brightness of the
     rows changes by less than 0.04 between any four rows and the next four (the faded
-    waves' slopes go on as roughness: 0.016 measured). Without that roughness the far
-    sea is a brighter mirror than the waves before it: a line (0.058)."""
+    waves' slopes go on as roughness, and as the far waves' bump: 0.022 measured).
+    Without that roughness and bump the far sea is a brighter mirror than the waves
+    before it: a line (0.058)."""
     from chance_island_addon.core.water import EDGE_TAPER
     from chance_island_addon.scene.water import SEA_SCALE
 
@@ -400,8 +401,10 @@ def test_rough_sea_has_no_line_where_the_wave_grid_ends(clean_scene, tmp_path):
 
     step = largest_step(tmp_path / "rough.exr")
     assert step < 0.04, (step, rows)
-    # Broken: no roughness for the faded waves.
-    bpy.data.materials["CI Water"].node_tree.nodes["rough_lost"].inputs[1].default_value = 0.0
+    # Broken: no roughness and no bump for the faded waves (the bump alone: 0.032).
+    nodes = bpy.data.materials["CI Water"].node_tree.nodes
+    nodes["rough_lost"].inputs[1].default_value = 0.0
+    nodes["far_bump"].inputs["Distance"].default_value = 0.0
     broken = largest_step(tmp_path / "broken.exr")
     assert broken >= 0.04, (broken, step, rows)
 

@@ -225,3 +225,32 @@ def test_wave_gains_follow_depth_shelter_and_grid():
     assert g["surf"][0] == g["surf"][5] == 0.0 and g["surf"][4] == 1.0
     assert g["surf"][3] == pytest.approx(0.33, abs=1e-3)
     assert w.wave_gains(depth, shelter, spacing, edge, window, k, 0.0)["surf"].max() == 0.0
+
+
+def test_far_waves_match_the_grid_and_fade_before_a_pixel_aliases_them():
+    """The far bump: as long as the peak wave (its noise's first octave), drifting along
+    the wind at the peak's phase speed, as steep as the grid's waves where they start to
+    fade (more octaves drawn on a finer grid: steeper), gone before a pixel spans half a
+    wavelength; a calm sea has none."""
+    hs, lam = w.significant_height(18.0, 400.0), w.peak_wavelength(18.0, 400.0)
+    far = w.far_waves(hs, lam, math.radians(30.0), 20.8)
+    assert far["size"][0] * w.FAR_NOISE_UNITS == pytest.approx(lam)
+    assert far["size"][1] == pytest.approx(w.FAR_CREST * far["size"][0])
+    speed = math.hypot(*far["velocity"])
+    assert speed == pytest.approx(math.sqrt(9.81 * lam / (2 * math.pi)))
+    assert math.degrees(math.atan2(far["velocity"][1], far["velocity"][0])) == pytest.approx(30.0)
+    slope = far["distance"] * w.FAR_NOISE_SLOPE / far["size"][0]
+    # Golden: 0.47 Hs k_p (the cap) at 18 m/s over 400 km.
+    assert slope == pytest.approx(0.0760, abs=5e-4)
+    default = w.far_waves(w.significant_height(8.0, 100.0), w.peak_wavelength(8.0, 100.0), 0, 20.8)
+    slope8 = default["distance"] * w.FAR_NOISE_SLOPE / default["size"][0]
+    assert slope8 == pytest.approx(0.0238, abs=5e-4)  # 0.154 Hs k_p: 2.5 vertices a wave
+    finer = w.far_waves(w.significant_height(8.0, 100.0), w.peak_wavelength(8.0, 100.0), 0, 10.0)
+    assert finer["distance"] > default["distance"]
+    lo, hi = far["resolved"]
+    assert lo < hi and hi * w.PIXEL_ANGLE < 0.5 * lam
+    assert w.far_waves(0.0, lam, 0.0, 20.8)["distance"] == 0.0
+    for bad in ({"wavelength": 0.0}, {"spacing": -1.0}):
+        args = {"height": hs, "wavelength": lam, "direction": 0.0, "spacing": 20.8, **bad}
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            w.far_waves(**args)
