@@ -50,6 +50,13 @@ _DIST = np.array([math.hypot(dy, dx) for dy, dx in NEIGHBOURS], dtype=np.float32
 _INV_DIST = (1.0 / _DIST).astype(np.float32)
 # Drop weight of a jitter byte: 1 to 1.5.
 _JITTER_WEIGHT = np.arange(256, dtype=np.float32) * np.float32(0.5 / 255.0) + np.float32(1.0)
+# Per direction k, the weight of every cell byte j: that of the byte (j (2k + 37) + 61 k)
+# modulo 256.
+_JITTER_TABLES = [
+    _JITTER_WEIGHT[(np.arange(256) * (2 * k + 37) + 61 * k) % 256] for k in range(len(NEIGHBOURS))
+]
+_DIST_OR_ONE = np.append(_DIST, np.float32(1.0))
+_STRIP_CELLS = 1 << 15  # cells per strip of rows in :func:`receivers`
 # The four "forward" neighbour directions: every 8-neighbour pair of cells once.
 _PAIRS = ((0, 1), (1, 0), (1, 1), (1, -1))
 
@@ -84,38 +91,47 @@ def receivers(
     ny, nx = h.shape
     h = h.astype(np.float32, copy=False)
     hp = np.pad(h, 1, constant_values=np.inf)
-    best = np.zeros((ny, nx), dtype=np.float32)
-    which = np.full((ny, nx), -1, dtype=np.int8)
-    drop = np.empty((ny, nx), dtype=np.float32)
-    better = np.empty((ny, nx), dtype=bool)
-    if jitter is not None:
-        ju = jitter.astype(np.uint8, copy=False)
-        byte = np.empty((ny, nx), dtype=np.uint8)
-        w = np.empty((ny, nx), dtype=np.float32)
-    for k, (dy, dx) in enumerate(NEIGHBOURS):
-        np.subtract(h, hp[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx], out=drop)
-        drop *= _INV_DIST[k]
-        if jitter is not None:
-            # A different byte per direction from the cell's one: multiply and add modulo
-            # 256 (uint8 arithmetic wraps), then its weight from a table.
-            np.multiply(ju, np.uint8(2 * k + 37), out=byte)
-            byte += np.uint8((61 * k) % 256)
-            np.take(_JITTER_WEIGHT, byte, out=w)
-            drop *= w
-        # In place: no temporaries, and no boolean-index scatter (a masked copy is
-        # several times cheaper); best = max(best, drop) is the same as copying where
-        # better, the drops being finite or -inf.
-        np.greater(drop, best, out=better)
-        np.maximum(best, drop, out=best)
-        np.copyto(which, np.int8(k), where=better)
+    which = np.empty((ny, nx), dtype=np.int8)
+    ju = None if jitter is None else jitter.astype(np.uint8, copy=False)
+    # Strips of rows small enough that the temporaries stay in the cache: memory traffic,
+    # not arithmetic, is what makes a whole-grid pass per direction slow on large maps.
+    rows = max(1, _STRIP_CELLS // max(nx, 1))
+    cells = min(ny, rows) * nx
+    best = np.empty(cells, dtype=np.float32)
+    drop = np.empty(cells, dtype=np.float32)
+    better = np.empty(cells, dtype=bool)
+    w = np.empty(cells, dtype=np.float32)
+    for y0 in range(0, ny, rows):
+        y1 = min(ny, y0 + rows)
+        m = (y1 - y0, nx)
+        b_ = best[: m[0] * nx].reshape(m)
+        d_ = drop[: m[0] * nx].reshape(m)
+        g_ = better[: m[0] * nx].reshape(m)
+        w_ = w[: m[0] * nx].reshape(m)
+        wh = which[y0:y1]
+        hs = h[y0:y1]
+        b_.fill(0.0)
+        wh.fill(-1)
+        for k, (dy, dx) in enumerate(NEIGHBOURS):
+            np.subtract(hs, hp[1 + y0 + dy : 1 + y1 + dy, 1 + dx : 1 + dx + nx], out=d_)
+            d_ *= _INV_DIST[k]
+            if ju is not None:
+                # A different byte per direction from the cell's one (multiply and add
+                # modulo 256), its weight from a table made for that direction.
+                np.take(_JITTER_TABLES[k], ju[y0:y1], out=w_)
+                d_ *= w_
+            # In place: no temporaries, and no boolean-index scatter (a masked copy is
+            # several times cheaper); best = max(best, drop) is the same as copying where
+            # better, the drops being finite or -inf.
+            np.greater(d_, b_, out=g_)
+            np.maximum(b_, d_, out=b_)
+            np.copyto(wh, np.int8(k), where=g_)
     which[outlet] = -1
-    flat = which.ravel()
-    has = flat >= 0
+    # Roots (which = -1) read the last entry of each table: no offset, distance 1.
+    code = which.ravel().astype(np.intp)
     rec = np.arange(ny * nx, dtype=np.int32)
-    k = flat[has]
-    rec[has] += _offsets(nx)[k]
-    dist = np.ones(ny * nx, dtype=np.float32)
-    dist[has] = _DIST[k]
+    rec += np.append(_offsets(nx), np.int32(0))[code]
+    dist = _DIST_OR_ONE[code]
     return rec, dist
 
 
@@ -172,24 +188,34 @@ def flow_stack(rec: np.ndarray, dist: np.ndarray, shape: tuple[int, int]) -> Flo
     # Counting sort of the donors by receiver (stable: donors stay in index order).
     donors = donors[np.argsort(r, kind="stable")]
     count = np.bincount(r, minlength=n).astype(np.int32)
-    start = np.zeros(n + 1, dtype=np.int64)
+    start = np.zeros(n + 1, dtype=np.int32)
     np.cumsum(count, out=start[1:])
     level = np.flatnonzero(root).astype(np.int32)
     parts = [level]
     sizes = [level.size]
-    while True:
-        c = count[level]
-        total = int(c.sum())
+    # Only cells with donors have children: most roots are the sea, which has none.
+    level = level[count[level] > 0]
+    c = count[level]
+    first = start[level]
+    # Each donor's own child count and first child, in the donors' order: a level's
+    # children are runs of consecutive donors, so these reads stay in the cache (reading
+    # count[level] and start[level] by cell would jump across the whole grid).
+    dcount = count[donors]
+    dstart = start[donors]
+    while c.size:
+        # Children of each cell of the level are donors[first[i]:first[i] + c[i]].
+        ends = np.cumsum(c)
+        total = int(ends[-1])
         if total == 0:
             break
-        # Children of each cell of the level are donors[start[i]:start[i] + c[i]].
-        first = start[level]
-        ends = np.cumsum(c)
-        shift = np.repeat(first - (ends - c), c)
-        shift += np.arange(total, dtype=np.int64)
-        level = donors[shift]
-        parts.append(level)
+        first -= ends
+        first += c
+        shift = np.repeat(first, c)
+        shift += np.arange(total, dtype=np.int32)
+        parts.append(donors[shift])
         sizes.append(total)
+        c = dcount[shift]
+        first = dstart[shift]
     order = np.concatenate(parts)
     bounds = np.zeros(len(sizes) + 1, dtype=np.int64)
     np.cumsum(sizes, out=bounds[1:])
