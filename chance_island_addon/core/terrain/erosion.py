@@ -43,6 +43,7 @@ M_EXPONENT = 0.5
 _MIN_SLOPE = 2e-3  # every cell drops at least this much per metre: nothing is flat
 _DIST = np.array([math.hypot(dy, dx) for dy, dx in NEIGHBOURS], dtype=np.float32)
 _COLLAPSE_MARGIN = 5.0  # degrees above the talus angle where faces collapse
+_STRIP_CELLS = 1 << 15  # cells per strip of rows in the collapse passes
 
 
 def fill_depressions(h: np.ndarray, outlet: np.ndarray) -> np.ndarray:
@@ -443,16 +444,27 @@ def thermal_erosion(
     tan_c = math.tan(math.radians(min(talus_deg + _COLLAPSE_MARGIN, 89.0)))
     limits = [np.float32(tan_c * cell * d) for d in _DIST]
     hp = np.full((ny + 2, nx + 2), np.inf, dtype=np.float32)
-    cap = np.empty_like(h)
-    tmp = np.empty_like(h)
+    # Each pass reads the heights as they were at its start (hp) and runs on strips of
+    # rows whose temporaries stay in the cache.
+    rows = max(1, _STRIP_CELLS // max(nx, 1))
+    cap = np.empty((min(rows, ny), nx), dtype=np.float32)
+    tmp = np.empty_like(cap)
+    over = np.empty(cap.shape, dtype=bool)
     for _ in range(ny + nx if collapse_passes is None else collapse_passes):
         hp[1:-1, 1:-1] = h
-        cap.fill(np.inf)
-        for k, (dy, dx) in enumerate(NEIGHBOURS):
-            np.add(hp[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx], limits[k], out=tmp)
-            np.minimum(cap, tmp, out=cap)
-        over = mask & (h > cap)
-        if not over.any():
+        changed = False
+        for y0 in range(0, ny, rows):
+            y1 = min(ny, y0 + rows)
+            c, t, o = cap[: y1 - y0], tmp[: y1 - y0], over[: y1 - y0]
+            c.fill(np.inf)
+            for k, (dy, dx) in enumerate(NEIGHBOURS):
+                np.add(hp[1 + y0 + dy : 1 + y1 + dy, 1 + dx : 1 + dx + nx], limits[k], out=t)
+                np.minimum(c, t, out=c)
+            np.greater(h[y0:y1], c, out=o)
+            o &= mask[y0:y1]
+            if o.any():
+                np.copyto(h[y0:y1], c, where=o)
+                changed = True
+        if not changed:
             break
-        h[over] = cap[over]
     return h

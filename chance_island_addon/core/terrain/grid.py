@@ -103,13 +103,20 @@ def box_sum_rows(a: np.ndarray, r: int) -> np.ndarray:
 def box_sum(a: np.ndarray, r: int) -> np.ndarray:
     """Sum over the ``(2r+1)²`` square around each cell, separably.
 
-    Cumulative sums down the columns of a C-ordered array are several times slower
-    than along rows, so the column pass runs on a transposed copy.
+    Rows first (:func:`box_sum_rows`), then the columns by one cumulative sum down the
+    whole array (the same running sums as along the rows of a transposed copy, without
+    the two transposes).
     """
     rows = box_sum_rows(a, r)
-    cols = box_sum_rows(np.ascontiguousarray(rows.T), r)
+    ny, nx = rows.shape
+    c = np.empty((ny + 2 * r + 1, nx), dtype=np.float64)
+    c[0] = 0.0
+    c[1 : r + 1] = rows[:1]
+    c[r + 1 : r + 1 + ny] = rows
+    c[r + 1 + ny :] = rows[-1:]
     del rows
-    return np.ascontiguousarray(cols.T)
+    np.cumsum(c, axis=0, out=c)
+    return np.subtract(c[2 * r + 1 :], c[:ny], dtype=np.float32)
 
 
 def smooth(h: np.ndarray, passes: int, r: int) -> np.ndarray:

@@ -76,30 +76,43 @@ def growth_pass(
     """
     ny, nx = land.shape
     u = rng.random(land.shape, dtype=np.float32)
-    # One zero-padded copy per quantity, then the 8 neighbours are plain slices.
-    lp = np.zeros((ny + 2, nx + 2), dtype=np.uint8)
+    # Only water cells with a land neighbour can grow (any other cell has no land to
+    # count, so its chance is 0): find them, then count their neighbours by gathering
+    # at them alone. The cost follows the coast, not the area.
+    lp = np.zeros((ny + 2, nx + 2), dtype=bool)
     lp[1:-1, 1:-1] = land
-    wp = np.zeros((ny + 2, nx + 2), dtype=np.uint8)
+    near = np.zeros((ny, nx), dtype=bool)
+    for dy, dx in _NEIGHBOURS:
+        near |= lp[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx]
+    near &= ~land
+    cy, cx = np.nonzero(near)
+    del near
+    new_land = land.copy()
+    new_dir = direction.astype(np.float32, copy=True)
+    if not cy.size:
+        return new_land, new_dir
+    w = nx + 2
+    c = (cy + 1) * w + (cx + 1)
+    lf = lp.ravel().view(np.uint8)
+    wp = np.zeros((ny + 2, nx + 2), dtype=bool)
     wp[1:-1, 1:-1] = land & (direction < 0.5)
+    wf = wp.ravel().view(np.uint8)
     dp = np.zeros((ny + 2, nx + 2), dtype=np.float32)
     np.multiply(direction, land, out=dp[1:-1, 1:-1])
-
-    def nb(a: np.ndarray, k: int) -> np.ndarray:
-        dy, dx = _NEIGHBOURS[k]
-        return a[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx]
-
-    cd = nb(lp, 0) + nb(lp, 1)
-    cw = nb(lp, 2) + nb(lp, 3)
-    cg = nb(lp, 4) + nb(lp, 5)
-    cg += nb(lp, 6)
-    cg += nb(lp, 7)
+    df = dp.ravel()
+    off = [dy * w + dx for dy, dx in _NEIGHBOURS]
+    cd = lf[c + off[0]] + lf[c + off[1]]
+    cw = lf[c + off[2]] + lf[c + off[3]]
+    cg = lf[c + off[4]] + lf[c + off[5]]
+    cg += lf[c + off[6]]
+    cg += lf[c + off[7]]
     total = cd + cw
     total += cg
-    nw = nb(wp, 0).copy()
-    dsum = nb(dp, 0).copy()
+    nw = wf[c + off[0]]
+    dsum = df[c + off[0]]
     for k in range(1, 8):
-        nw += nb(wp, k)
-        dsum += nb(dp, k)
+        nw += wf[c + off[k]]
+        dsum += df[c + off[k]]
     # lean: 1 where width-leaning neighbours are the majority, 2 where depth-leaning.
     nw2 = nw * np.uint8(2)
     idx = (nw2 > total).view(np.uint8) + (nw2 < total).view(np.uint8) * np.uint8(2)
@@ -109,14 +122,14 @@ def growth_pass(
     p = _growth_table(chance, bias)[idx]
     if falloff is not None:
         fy, fx = falloff
-        p *= fy[:, None]
-        p *= fx[None, :]
-    grow = u < p
-    grow &= ~land
-    new_land = land | grow
-    # Mean direction of the land neighbours (total > 0 wherever grow is True).
+        p *= fy[cy]
+        p *= fx[cx]
+    grow = u[cy, cx] < p
+    # Mean direction of the land neighbours (total > 0 at every candidate).
     inherited = dsum / np.maximum(total, 1).astype(np.float32)
-    new_dir = np.where(grow, inherited, direction).astype(np.float32, copy=False)
+    gy, gx = cy[grow], cx[grow]
+    new_land[gy, gx] = True
+    new_dir[gy, gx] = inherited[grow]
     return new_land, new_dir
 
 
@@ -212,12 +225,10 @@ def zoom(
     for those cells alone: the cost follows the coast length, not the area.
     """
     ny, nx = land.shape
-    big_l = np.empty((2 * ny, 2 * nx), dtype=bool)
-    big_d = np.empty((2 * ny, 2 * nx), dtype=np.float32)
-    for oy in (0, 1):
-        for ox in (0, 1):
-            big_l[oy::2, ox::2] = land
-            big_d[oy::2, ox::2] = direction
+    # Each cell becomes a 2x2 block: two repeats (contiguous copies) are cheaper than four
+    # strided writes.
+    big_l = np.repeat(np.repeat(land, 2, axis=1), 2, axis=0)
+    big_d = np.repeat(np.repeat(direction.astype(np.float32, copy=False), 2, axis=1), 2, axis=0)
     if jitter <= 0.0:
         return big_l, big_d
     lp = np.pad(land, 1, mode="edge")
