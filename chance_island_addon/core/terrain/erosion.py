@@ -136,7 +136,7 @@ def integrate_steady_state(
     s *= stack.distance[order]
     s *= cell
     hs = base.ravel()[order].astype(np.float64)
-    b, rp = stack.bounds, stack.recpos
+    b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(1, len(b) - 1):
         lo, hi = b[k], b[k + 1]
         np.add(hs[rp[lo:hi]], s[lo:hi], out=hs[lo:hi])
@@ -194,7 +194,7 @@ def incise(
     g = 1.0 / (1.0 + f)
     hs *= g
     f *= g
-    b, rp = stack.bounds, stack.recpos
+    b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(1, len(b) - 1):
         lo, hi = b[k], b[k + 1]
         hs[lo:hi] += f[lo:hi] * hs[rp[lo:hi]]

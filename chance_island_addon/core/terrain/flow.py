@@ -114,7 +114,8 @@ def receivers(
         wh.fill(-1)
         for k, (dy, dx) in enumerate(NEIGHBOURS):
             np.subtract(hs, hp[1 + y0 + dy : 1 + y1 + dy, 1 + dx : 1 + dx + nx], out=d_)
-            d_ *= _INV_DIST[k]
+            if _DIST[k] != 1.0:  # (a product with 1 changes nothing)
+                d_ *= _INV_DIST[k]
             if ju is not None:
                 # A different byte per direction from the cell's one (multiply and add
                 # modulo 256), its weight from a table made for that direction.
@@ -193,8 +194,14 @@ def flow_stack(rec: np.ndarray, dist: np.ndarray, shape: tuple[int, int]) -> Flo
     level = np.flatnonzero(root).astype(np.int32)
     parts = [level]
     sizes = [level.size]
+    # Each cell's receiver as a position in the order: the roots are their own, and the
+    # children of a level inherit their parent's position (no inverse permutation).
+    ramp = idx  # 0, 1, 2, ...: positions and run offsets are slices of it
+    rparts = [ramp[: level.size]]
     # Only cells with donors have children: most roots are the sea, which has none.
-    level = level[count[level] > 0]
+    has = count[level] > 0
+    pos = ramp[: level.size][has]
+    level = level[has]
     c = count[level]
     first = start[level]
     # Each donor's own child count and first child, in the donors' order: a level's
@@ -202,6 +209,7 @@ def flow_stack(rec: np.ndarray, dist: np.ndarray, shape: tuple[int, int]) -> Flo
     # count[level] and start[level] by cell would jump across the whole grid).
     dcount = count[donors]
     dstart = start[donors]
+    done = sizes[0]
     while c.size:
         # Children of each cell of the level are donors[first[i]:first[i] + c[i]].
         ends = np.cumsum(c)
@@ -211,17 +219,18 @@ def flow_stack(rec: np.ndarray, dist: np.ndarray, shape: tuple[int, int]) -> Flo
         first -= ends
         first += c
         shift = np.repeat(first, c)
-        shift += np.arange(total, dtype=np.int32)
+        shift += ramp[:total]
         parts.append(donors[shift])
+        rparts.append(np.repeat(pos, c))
         sizes.append(total)
+        pos = ramp[done : done + total]
+        done += total
         c = dcount[shift]
         first = dstart[shift]
     order = np.concatenate(parts)
+    recpos = np.concatenate(rparts)
     bounds = np.zeros(len(sizes) + 1, dtype=np.int64)
     np.cumsum(sizes, out=bounds[1:])
-    inv = np.empty(n, dtype=np.int32)
-    inv[order] = np.arange(order.size, dtype=np.int32)
-    recpos = inv[rec[order]]
     return FlowStack(
         receiver=rec, distance=dist, order=order, recpos=recpos, bounds=bounds, shape=shape
     )
@@ -239,7 +248,7 @@ def accumulate(stack: FlowStack, weight: np.ndarray) -> np.ndarray:
         Float64, the grid's shape.
     """
     acc = weight.ravel()[stack.order].astype(np.float64)
-    b, rp = stack.bounds, stack.recpos
+    b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(len(b) - 2, 0, -1):
         s, e, p = b[k], b[k + 1], b[k - 1]
         acc[p:s] += np.bincount(rp[s:e] - p, weights=acc[s:e], minlength=s - p)

@@ -89,9 +89,13 @@ def generate_terrain(params: TerrainParams, progress: ProgressFn | None = None) 
         (a ``ValueError``) when the working arrays would not fit into physical memory;
         the message gives the estimate.
     """
-    p = params
+    memory.check_memory(params.size)
+    with memory.small_pages():
+        return _generate(params, progress)
+
+
+def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
     n = p.size
-    memory.check_memory(n)
 
     def report(fraction: float, stage: str) -> None:
         if progress is not None:

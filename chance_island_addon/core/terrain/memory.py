@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
+import importlib
 import os
+from collections.abc import Iterator
 
 from .grid import BASE_SIZE, zoom_levels
 
-__all__ = ["TerrainTooLargeError", "check_memory", "estimate_memory_bytes"]
+__all__ = ["TerrainTooLargeError", "check_memory", "estimate_memory_bytes", "small_pages"]
 
 # Bytes per cell of the peak working set: tracemalloc measured about 40 B/cell at
 # 2048² (160 MiB) and 4096² (640 MiB); 56 leaves a 40 % margin for allocator slack.
@@ -63,3 +66,35 @@ def check_memory(size: int) -> None:
             f"TerrainParams.size = {size}: needs about {need / 2**30:.1f} GiB of memory, "
             f"but this machine has {have / 2**30:.1f} GiB; choose a smaller size"
         )
+
+
+def _hugepage_switch():
+    """numpy's switch of its huge-page advice for new arrays, or None where it has none."""
+    for name in ("numpy._core.multiarray", "numpy.core.multiarray"):
+        try:
+            module = importlib.import_module(name)
+        except ImportError:
+            continue
+        switch = getattr(module, "_set_madvise_hugepage", None)
+        if switch is not None:
+            return switch
+    return None
+
+
+@contextlib.contextmanager
+def small_pages() -> Iterator[None]:
+    """Within the block, numpy does not ask the kernel for huge pages for large arrays.
+
+    A generation allocates and frees many short-lived arrays of tens of MB at large sizes;
+    with huge-page advice (numpy's default on Linux) the kernel compacts memory to find a
+    free 2 MiB page for each first touch, which at 4096² cost 7-12 s of system time against
+    about 1 s with ordinary pages (the user time is the same). The previous setting comes
+    back afterwards; where numpy has no such switch nothing changes.
+    """
+    switch = _hugepage_switch()
+    previous = switch(False) if switch is not None else None
+    try:
+        yield
+    finally:
+        if switch is not None:
+            switch(bool(previous))
