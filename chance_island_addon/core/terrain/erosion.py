@@ -444,9 +444,14 @@ def thermal_erosion(
     tan_c = math.tan(math.radians(min(talus_deg + _COLLAPSE_MARGIN, 89.0)))
     limits = [np.float32(tan_c * cell * d) for d in _DIST]
     hp = np.full((ny + 2, nx + 2), np.inf, dtype=np.float32)
+    # The four axis neighbours share one rise, the four diagonal ones another, and
+    # min(a + r, b + r) is min(a, b) + r exactly (rounding keeps the order): the cap is
+    # min(lowest axis neighbour + r1, lowest diagonal neighbour + r2).
+    rise1, rise2 = limits[0], limits[4]  # NEIGHBOURS: the axis ones first, then diagonals
     # Each pass reads the heights as they were at its start (hp) and runs on strips of
     # rows whose temporaries stay in the cache.
     rows = max(1, _STRIP_CELLS // max(nx, 1))
+    side = np.empty((min(rows, ny) + 2, nx), dtype=np.float32)
     cap = np.empty((min(rows, ny), nx), dtype=np.float32)
     tmp = np.empty_like(cap)
     over = np.empty(cap.shape, dtype=bool)
@@ -455,11 +460,16 @@ def thermal_erosion(
         changed = False
         for y0 in range(0, ny, rows):
             y1 = min(ny, y0 + rows)
-            c, t, o = cap[: y1 - y0], tmp[: y1 - y0], over[: y1 - y0]
-            c.fill(np.inf)
-            for k, (dy, dx) in enumerate(NEIGHBOURS):
-                np.add(hp[1 + y0 + dy : 1 + y1 + dy, 1 + dx : 1 + dx + nx], limits[k], out=t)
-                np.minimum(c, t, out=c)
+            m = y1 - y0
+            c, t, o, sd = cap[:m], tmp[:m], over[:m], side[: m + 2]
+            # sd[i]: the lower of the left and right neighbours on padded row y0 + i.
+            np.minimum(hp[y0 : y1 + 2, :-2], hp[y0 : y1 + 2, 2:], out=sd)
+            np.minimum(sd[:-2], sd[2:], out=t)  # the diagonals
+            t += rise2
+            np.minimum(hp[y0:y1, 1:-1], hp[y0 + 2 : y1 + 2, 1:-1], out=c)  # above, below
+            np.minimum(c, sd[1:-1], out=c)  # and left, right
+            c += rise1
+            np.minimum(c, t, out=c)
             np.greater(h[y0:y1], c, out=o)
             o &= mask[y0:y1]
             if o.any():
