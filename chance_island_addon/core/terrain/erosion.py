@@ -124,17 +124,21 @@ def integrate_steady_state(
         Float32 heights, the grid's shape.
     """
     order = stack.order
-    a = area.ravel()[order]
+    # The slopes cell by cell in the grid's own order (contiguous), then one gather into
+    # the stack's order.
+    a = area.ravel().copy()
     a += area0
-    s = uplift.ravel()[order].astype(np.float64)
+    s = uplift.ravel().astype(np.float64)
     s /= erodibility * a**M_EXPONENT
     if hill_area > 0.0:
         np.minimum(s, talus_slope * np.sqrt(np.minimum(hill_area / a, 1.0)), out=s)
     else:
         np.minimum(s, talus_slope, out=s)
+    del a
     np.maximum(s, min_slope, out=s)
-    s *= stack.distance[order]
+    s *= stack.distance
     s *= cell
+    s = s[order]
     hs = base.ravel()[order].astype(np.float64)
     b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(1, len(b) - 1):
@@ -183,13 +187,15 @@ def incise(
         Float32 heights, the grid's shape.
     """
     order = stack.order
-    f = np.maximum(area.ravel()[order] - head_area, 0.0)
+    # F cell by cell in the grid's own order (contiguous), then one gather.
+    f = np.maximum(area.ravel() - head_area, 0.0)
     f /= gully_area
     np.sqrt(f, out=f)  # M_EXPONENT = 0.5
-    f /= stack.distance[order]
-    f[: stack.bounds[1]] = 0.0  # the roots keep their height
+    f /= stack.distance
     if where is not None:
-        f *= where.ravel()[order]
+        f *= where.ravel()
+    f = f[order]
+    f[: stack.bounds[1]] = 0.0  # the roots keep their height
     hs = h.ravel()[order].astype(np.float64)
     g = 1.0 / (1.0 + f)
     hs *= g

@@ -132,14 +132,16 @@ def shore_profile(
     # The profile is base(d) + cliff * extra(d): two table look-ups instead of
     # transcendental functions on every cell of a large map.
     xs, base, extra = _profile_tables(p)
-    # Beyond the tables' ends the profile is flat: look up only the band in between.
-    out = np.where(d > 0, np.float32(base[-1]), np.float32(base[0])).astype(np.float32)
-    out += cliff.astype(np.float32) * np.where(d > 0, np.float32(extra[-1]), np.float32(extra[0]))
-    band = (d > xs[0]) & (d < xs[-1])
-    dd = d[band]
-    out[band] = np.interp(dd, xs, base).astype(np.float32) + cliff[band].astype(
-        np.float32
-    ) * np.interp(dd, xs, extra).astype(np.float32)
+    # Beyond the tables' ends the profile is flat, which is what np.interp gives there
+    # (the end values): most of a map lies within them, so look up every cell rather
+    # than select the band (a mask, a gather and a scatter of the whole map).
+    d64 = np.asarray(d, dtype=np.float64)
+    out = np.interp(d64, xs, base).astype(np.float32)
+    part = np.interp(d64, xs, extra).astype(np.float32)
+    del d64
+    part *= np.asarray(cliff, dtype=np.float32)
+    out += part
+    del part
     if lagoon is not None and lagoon.any():
         # A lagoon is shallow all over: a few metres, whatever the open sea does.
         shallow = np.float32(-0.12 * p.sea_depth)
