@@ -39,42 +39,44 @@ def coast_distance(land: np.ndarray, cell_size: float = 1.0) -> np.ndarray:
     for dy, dx in _NEIGHBOURS[:4]:
         edge |= lp[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx] != land
     del lp
-    d = np.where(edge, np.float32(0.5), np.float32(np.inf)).astype(np.float32)
+    # One column of +inf either side: the diagonal terms of a row are then one minimum of
+    # two slices of the row before (min(a + r, b + r) = min(a, b) + r exactly).
+    dp = np.full((ny, nx + 2), np.inf, dtype=np.float32)
+    np.copyto(dp[:, 1:-1], np.float32(0.5), where=edge)
     del edge
     diag = np.float32(math.sqrt(2.0))
     ramp = np.arange(nx, dtype=np.float32)
     row = np.empty(nx, dtype=np.float32)
     tmp = np.empty(nx, dtype=np.float32)
+
+    def from_row(cur: np.ndarray, prev: np.ndarray) -> None:
+        np.minimum(prev[:-2], prev[2:], out=tmp)
+        np.add(tmp, diag, out=tmp)
+        np.minimum(cur, tmp, out=cur)
+        np.add(prev[1:-1], 1.0, out=tmp)
+        np.minimum(cur, tmp, out=cur)
+
     # Forward pass: top-left to bottom-right.
     for y in range(ny):
-        cur = d[y]
+        cur = dp[y, 1:-1]
         if y > 0:
-            prev = d[y - 1]
-            np.minimum(cur, prev + 1.0, out=cur)
-            np.add(prev[:-1], diag, out=tmp[1:])
-            np.minimum(cur[1:], tmp[1:], out=cur[1:])
-            np.add(prev[1:], diag, out=tmp[:-1])
-            np.minimum(cur[:-1], tmp[:-1], out=cur[:-1])
+            from_row(cur, dp[y - 1])
         np.subtract(cur, ramp, out=row)
         np.minimum.accumulate(row, out=row)
         row += ramp
         np.minimum(cur, row, out=cur)
     # Backward pass: bottom-right to top-left (the right-to-left chain on reversed views).
     for y in range(ny - 1, -1, -1):
-        cur = d[y]
+        cur = dp[y, 1:-1]
         if y < ny - 1:
-            nxt = d[y + 1]
-            np.minimum(cur, nxt + 1.0, out=cur)
-            np.add(nxt[:-1], diag, out=tmp[1:])
-            np.minimum(cur[1:], tmp[1:], out=cur[1:])
-            np.add(nxt[1:], diag, out=tmp[:-1])
-            np.minimum(cur[:-1], tmp[:-1], out=cur[:-1])
+            from_row(cur, dp[y + 1])
         rev = cur[::-1]
         np.subtract(rev, ramp, out=row)
         np.minimum.accumulate(row, out=row)
         row += ramp
         np.minimum(rev, row, out=rev)
-    d *= np.float32(cell_size)
+    d = np.multiply(dp[:, 1:-1], np.float32(cell_size))
+    del dp
     np.negative(d, out=d, where=~land)
     return d
 
