@@ -393,3 +393,30 @@ def test_too_large_sizes_are_refused_with_the_estimate(monkeypatch) -> None:
     assert isinstance(info.value, ValueError)
     # Small sizes still work on the same (pretend) small machine.
     generate_terrain(TerrainParams(size=32))
+
+
+def test_generation_asks_for_no_huge_pages_and_restores_the_setting() -> None:
+    # Huge-page advice made the kernel compact memory at the first touch of every large
+    # temporary (7-12 s of system time at 4096²): a generation runs without it, and the
+    # caller's setting comes back afterwards.
+    from chance_island_addon.core.terrain import memory
+
+    switch = memory._hugepage_switch()
+    if switch is None:
+        pytest.skip("this numpy has no huge-page switch")
+
+    def current() -> bool:
+        state = switch(False)
+        switch(state)
+        return bool(state)
+
+    seen: list[bool] = []
+    before = switch(True)
+    try:
+        terrain.generate_terrain(
+            terrain.TerrainParams(size=64), progress=lambda f, s: seen.append(current())
+        )
+        assert seen and not any(seen)
+        assert current() is True
+    finally:
+        switch(before)
