@@ -44,12 +44,15 @@ def high_water_bytes():
 
 
 rss0 = high_water_bytes()
-tracemalloc.start()
+if {trace}:
+    tracemalloc.start()
 t = time.perf_counter()
+c = time.process_time()
 terrain.generate_terrain(terrain.TerrainParams(size={size}))
+cpu = time.process_time() - c
 dt = time.perf_counter() - t
 _, peak = tracemalloc.get_traced_memory()
-print(dt, peak, high_water_bytes() - rss0)
+print(dt, peak, high_water_bytes() - rss0, cpu)
 """
 
 
@@ -93,19 +96,24 @@ def bench_heightmap(sizes: list[int]) -> list[dict]:
     return rows
 
 
-def bench_peak_memory(size: int) -> dict:
-    """Time and peak memory of one generation at ``size``, in a fresh process without bpy."""
+def bench_peak_memory(size: int, trace: bool = True) -> dict:
+    """Time and peak memory of one generation at ``size``, in a fresh process without bpy.
+
+    With ``trace`` the peak is tracemalloc's (which slows the run down); without it the
+    traced peak is 0 and the times are those of a plain run.
+    """
     out = subprocess.run(
-        [sys.executable, "-c", _PEAK_SCRIPT.format(root=ROOT, size=size)],
+        [sys.executable, "-c", _PEAK_SCRIPT.format(root=ROOT, size=size, trace=trace)],
         capture_output=True,
         text=True,
         check=True,
     ).stdout.split()
-    seconds, traced, rss = float(out[0]), int(out[1]), int(out[2])
+    seconds, traced, rss, cpu = float(out[0]), int(out[1]), int(out[2]), float(out[3])
     return {
         "work": "heightmap peak memory",
         "size": size,
         "seconds": seconds,
+        "cpu_seconds": cpu,
         "peak_bytes": traced,
         "rss_growth_bytes": rss,
     }
@@ -266,14 +274,22 @@ def bench_relief(quick: bool) -> list[dict]:
     1. The whole heightmap (relief and erosion included) at N = 1024 against Blender's own
        ``primitive_grid_add`` of the same size in the same process (target <= 1.0x).
     2. The heightmap at 4N = 4096 in a fresh process against the N = 1024 time (target
-       <= 20x; O(N²) would be 16x), with its peak memory (target <= 1.5 GB).
+       <= 20x; O(N²) would be 16x), with its peak memory (target <= 1.5 GB) from a second,
+       traced process. Both rows also give the CPU time (``time.process_time``), which
+       other load on a shared machine disturbs less than the wall time.
     """
     import bpy
 
     n, big = (256, 1024) if quick else (1024, 4096)
     params = terrain.TerrainParams(size=n)
     terrain.generate_terrain(params)  # warm caches and imports
-    heightmap = best_of(lambda: terrain.generate_terrain(params), 3)
+    walls, cpus = [], []
+    for _ in range(3):
+        t, c = time.perf_counter(), time.process_time()
+        terrain.generate_terrain(params)
+        cpus.append(time.process_time() - c)
+        walls.append(time.perf_counter() - t)
+    heightmap, heightmap_cpu = min(walls), min(cpus)
     bpy.ops.wm.read_homefile(use_empty=True)
 
     def grid() -> None:
@@ -281,27 +297,33 @@ def bench_relief(quick: bool) -> list[dict]:
 
     reference = best_of(grid, 2)
     bpy.ops.wm.read_homefile(use_empty=True)
+    # The time in a plain fresh process (tracemalloc would slow down only this side of
+    # the ratio), the peak memory in a traced one.
+    plain = bench_peak_memory(big, trace=False)
     large = bench_peak_memory(big)
     return [
         {
             "work": "relief heightmap / grid_add",
             "size": n,
             "seconds": heightmap,
+            "cpu_seconds": heightmap_cpu,
             "ratio": heightmap / reference,
             "note": (
                 f"primitive_grid_add {reference:.3f} s -> ratio {heightmap / reference:.2f}x "
-                "(target <= 1.0x)"
+                f"(target <= 1.0x); CPU {heightmap_cpu:.3f} s"
             ),
         },
         {
             "work": f"relief heightmap {big}/{n}",
             "size": big,
-            "seconds": large["seconds"],
-            "ratio": large["seconds"] / heightmap,
+            "seconds": plain["seconds"],
+            "cpu_seconds": plain["cpu_seconds"],
+            "ratio": plain["seconds"] / heightmap,
             "peak_bytes": large["peak_bytes"],
             "rss_growth_bytes": large["rss_growth_bytes"],
             "note": (
-                f"{large['seconds'] / heightmap:.1f}x the {n} time (target <= 20x), "
+                f"{plain['seconds'] / heightmap:.1f}x the {n} time (target <= 20x; by CPU "
+                f"{plain['cpu_seconds']:.2f} s, {plain['cpu_seconds'] / heightmap_cpu:.1f}x), "
                 f"peak {large['peak_bytes'] / 2**30:.2f} GiB traced, "
                 f"RSS +{large['rss_growth_bytes'] / 2**30:.2f} GiB (target 1.5 GB)"
             ),
