@@ -304,8 +304,17 @@ def _basin_edges(
     cu, cv = np.where(swap, cv, cu), np.where(swap, cu, cv)
     w = np.maximum(hf[cu], hf[cv])
     # The lowest pass of each basin pair (ties: the first cell pair, for determinism).
-    key = lu.astype(np.int64) * (ny * nx) + lv
-    o = np.lexsort((cu, w, key))
+    nodes = int(lv.max()) + 1
+    key = lu.astype(np.int64) * nodes + lv
+    if nodes * nodes < 2**31 and w.dtype == np.float32:
+        # Basin pair and pass height in one int64 (the float's bits made to sort as the
+        # float does; + 0.0 turns -0.0 into 0.0, which compare equal): one key less to
+        # sort by, the same order.
+        bits = (w + np.float32(0.0)).view(np.uint32).astype(np.int64)
+        bits = np.where(bits >= 2**31, (2**32 - 1) - bits, bits + 2**31)
+        o = np.lexsort((cu, (key << 32) | bits))
+    else:
+        o = np.lexsort((cu, w, key))
     key = key[o]
     first = np.ones(o.size, dtype=bool)
     first[1:] = key[1:] != key[:-1]
@@ -321,7 +330,7 @@ def _spanning_tree(nodes: int, lu: np.ndarray, lv: np.ndarray, w: np.ndarray) ->
     """
     comp = np.arange(nodes, dtype=np.int64)
     rank = np.empty(w.size, dtype=np.int64)
-    rank[np.lexsort((np.arange(w.size), w))] = np.arange(w.size)
+    rank[np.argsort(w, kind="stable")] = np.arange(w.size)
     chosen = []
     alive = np.arange(w.size)
     while alive.size:
@@ -333,7 +342,9 @@ def _spanning_tree(nodes: int, lu: np.ndarray, lv: np.ndarray, w: np.ndarray) ->
         # The cheapest edge leaving every component.
         ends = np.concatenate([cu, cv])
         ranks = np.concatenate([rank[alive], rank[alive]])
-        o = np.lexsort((ranks, ends))
+        # By end, then rank: the (end, rank) pairs are unique, so one sort of a combined
+        # key gives the same order.
+        o = np.argsort(ends * np.int64(w.size) + ranks)
         e_sorted = ends[o]
         head = np.ones(o.size, dtype=bool)
         head[1:] = e_sorted[1:] != e_sorted[:-1]
