@@ -138,12 +138,12 @@ def integrate_steady_state(
     np.maximum(s, min_slope, out=s)
     s *= stack.distance
     s *= cell
-    s = s[order]
-    hs = base.ravel()[order].astype(np.float64)
+    s = s.take(order)
+    hs = base.ravel().take(order).astype(np.float64)
     b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(1, len(b) - 1):
         lo, hi = b[k], b[k + 1]
-        np.add(hs[rp[lo:hi]], s[lo:hi], out=hs[lo:hi])
+        np.add(hs.take(rp[lo:hi]), s[lo:hi], out=hs[lo:hi])  # take: cheaper than []
     out = np.empty(hs.size, dtype=np.float32)
     out[order] = hs
     return out.reshape(stack.shape)
@@ -194,16 +194,16 @@ def incise(
     f /= stack.distance
     if where is not None:
         f *= where.ravel()
-    f = f[order]
+    f = f.take(order)
     f[: stack.bounds[1]] = 0.0  # the roots keep their height
-    hs = h.ravel()[order].astype(np.float64)
+    hs = h.ravel().take(order).astype(np.float64)
     g = 1.0 / (1.0 + f)
     hs *= g
     f *= g
     b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(1, len(b) - 1):
         lo, hi = b[k], b[k + 1]
-        hs[lo:hi] += f[lo:hi] * hs[rp[lo:hi]]
+        hs[lo:hi] += f[lo:hi] * hs.take(rp[lo:hi])
     out = np.empty(hs.size, dtype=np.float32)
     out[order] = hs
     return out.reshape(stack.shape)

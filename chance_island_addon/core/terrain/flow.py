@@ -185,7 +185,7 @@ def flow_stack(rec: np.ndarray, dist: np.ndarray, shape: tuple[int, int]) -> Flo
     idx = np.arange(n, dtype=np.int32)
     root = rec == idx
     donors = np.flatnonzero(~root).astype(np.int32)
-    r = rec[donors]
+    r = rec.take(donors)
     # Counting sort of the donors by receiver (stable: donors stay in index order).
     donors = donors[np.argsort(r, kind="stable")]
     count = np.bincount(r, minlength=n).astype(np.int32)
@@ -207,26 +207,28 @@ def flow_stack(rec: np.ndarray, dist: np.ndarray, shape: tuple[int, int]) -> Flo
     # Each donor's own child count and first child, in the donors' order: a level's
     # children are runs of consecutive donors, so these reads stay in the cache (reading
     # count[level] and start[level] by cell would jump across the whole grid).
-    dcount = count[donors]
-    dstart = start[donors]
+    dcount = count.take(donors)
+    dstart = start.take(donors)
     done = sizes[0]
     while c.size:
         # Children of each cell of the level are donors[first[i]:first[i] + c[i]].
-        ends = np.cumsum(c)
+        # (Array methods: the np.* wrappers cost a microsecond a call, and this loop
+        # turns once per level.)
+        ends = c.cumsum()
         total = int(ends[-1])
         if total == 0:
             break
         first -= ends
         first += c
-        shift = np.repeat(first, c)
+        shift = first.repeat(c)
         shift += ramp[:total]
-        parts.append(donors[shift])
-        rparts.append(np.repeat(pos, c))
+        parts.append(donors.take(shift))  # take: about half the cost of [] here
+        rparts.append(pos.repeat(c))
         sizes.append(total)
         pos = ramp[done : done + total]
         done += total
-        c = dcount[shift]
-        first = dstart[shift]
+        c = dcount.take(shift)
+        first = dstart.take(shift)
     order = np.concatenate(parts)
     recpos = np.concatenate(rparts)
     bounds = np.zeros(len(sizes) + 1, dtype=np.int64)
@@ -247,7 +249,7 @@ def accumulate(stack: FlowStack, weight: np.ndarray) -> np.ndarray:
     numpy.ndarray
         Float64, the grid's shape.
     """
-    acc = weight.ravel()[stack.order].astype(np.float64)
+    acc = weight.ravel().take(stack.order).astype(np.float64)
     b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(len(b) - 2, 0, -1):
         s, e, p = b[k], b[k + 1], b[k - 1]
