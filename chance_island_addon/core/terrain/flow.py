@@ -263,7 +263,7 @@ def basins(rec: np.ndarray) -> np.ndarray:
     """The root (pit or outlet) every cell drains to, by pointer jumping."""
     ptr = rec.copy()
     while True:
-        nxt = ptr[ptr]
+        nxt = ptr.take(ptr)
         if np.array_equal(nxt, ptr):
             return ptr
         ptr = nxt
