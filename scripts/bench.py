@@ -275,8 +275,9 @@ def bench_relief(quick: bool) -> list[dict]:
        ``primitive_grid_add`` of the same size in the same process (target <= 1.0x).
     2. The heightmap at 4N = 4096 in a fresh process against the N = 1024 time (target
        <= 20x; O(N²) would be 16x), with its peak memory (target <= 1.5 GB) from a second,
-       traced process. Both rows also give the CPU time (``time.process_time``), which
-       other load on a shared machine disturbs less than the wall time.
+       traced process (the time is the better of two plain fresh processes). Both rows also
+       give the CPU time (``time.process_time``), which other load on a shared machine
+       disturbs less than the wall time.
     """
     import bpy
 
@@ -297,9 +298,14 @@ def bench_relief(quick: bool) -> list[dict]:
 
     reference = best_of(grid, 2)
     bpy.ops.wm.read_homefile(use_empty=True)
-    # The time in a plain fresh process (tracemalloc would slow down only this side of
-    # the ratio), the peak memory in a traced one.
-    plain = bench_peak_memory(big, trace=False)
+    # The time in plain fresh processes (tracemalloc would slow down only this side of
+    # the ratio), the better of two as the 1024² side is the best of three; the peak
+    # memory in a traced one.
+    runs = [bench_peak_memory(big, trace=False) for _ in range(2)]
+    plain = {
+        "seconds": min(r["seconds"] for r in runs),
+        "cpu_seconds": min(r["cpu_seconds"] for r in runs),
+    }
     large = bench_peak_memory(big)
     return [
         {
