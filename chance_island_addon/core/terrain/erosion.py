@@ -43,6 +43,7 @@ M_EXPONENT = 0.5
 _MIN_SLOPE = 2e-3  # every cell drops at least this much per metre: nothing is flat
 _DIST = np.array([math.hypot(dy, dx) for dy, dx in NEIGHBOURS], dtype=np.float32)
 _COLLAPSE_MARGIN = 5.0  # degrees above the talus angle where faces collapse
+_STRIP_CELLS = 1 << 15  # cells per strip of rows in the collapse passes
 
 
 def fill_depressions(h: np.ndarray, outlet: np.ndarray) -> np.ndarray:
@@ -123,22 +124,26 @@ def integrate_steady_state(
         Float32 heights, the grid's shape.
     """
     order = stack.order
-    a = area.ravel()[order]
+    # The slopes cell by cell in the grid's own order (contiguous), then one gather into
+    # the stack's order.
+    a = area.ravel().copy()
     a += area0
-    s = uplift.ravel()[order].astype(np.float64)
+    s = uplift.ravel().astype(np.float64)
     s /= erodibility * a**M_EXPONENT
     if hill_area > 0.0:
         np.minimum(s, talus_slope * np.sqrt(np.minimum(hill_area / a, 1.0)), out=s)
     else:
         np.minimum(s, talus_slope, out=s)
+    del a
     np.maximum(s, min_slope, out=s)
-    s *= stack.distance[order]
+    s *= stack.distance
     s *= cell
-    hs = base.ravel()[order].astype(np.float64)
-    b, rp = stack.bounds, stack.recpos
+    s = s.take(order)
+    hs = base.ravel().take(order).astype(np.float64)
+    b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(1, len(b) - 1):
         lo, hi = b[k], b[k + 1]
-        np.add(hs[rp[lo:hi]], s[lo:hi], out=hs[lo:hi])
+        np.add(hs.take(rp[lo:hi]), s[lo:hi], out=hs[lo:hi])  # take: cheaper than []
     out = np.empty(hs.size, dtype=np.float32)
     out[order] = hs
     return out.reshape(stack.shape)
@@ -182,21 +187,23 @@ def incise(
         Float32 heights, the grid's shape.
     """
     order = stack.order
-    f = np.maximum(area.ravel()[order] - head_area, 0.0)
+    # F cell by cell in the grid's own order (contiguous), then one gather.
+    f = np.maximum(area.ravel() - head_area, 0.0)
     f /= gully_area
     np.sqrt(f, out=f)  # M_EXPONENT = 0.5
-    f /= stack.distance[order]
-    f[: stack.bounds[1]] = 0.0  # the roots keep their height
+    f /= stack.distance
     if where is not None:
-        f *= where.ravel()[order]
-    hs = h.ravel()[order].astype(np.float64)
+        f *= where.ravel()
+    f = f.take(order)
+    f[: stack.bounds[1]] = 0.0  # the roots keep their height
+    hs = h.ravel().take(order).astype(np.float64)
     g = 1.0 / (1.0 + f)
     hs *= g
     f *= g
-    b, rp = stack.bounds, stack.recpos
+    b, rp = stack.bounds.tolist(), stack.recpos  # Python ints: cheaper to slice with
     for k in range(1, len(b) - 1):
         lo, hi = b[k], b[k + 1]
-        hs[lo:hi] += f[lo:hi] * hs[rp[lo:hi]]
+        hs[lo:hi] += f[lo:hi] * hs.take(rp[lo:hi])
     out = np.empty(hs.size, dtype=np.float32)
     out[order] = hs
     return out.reshape(stack.shape)
@@ -443,16 +450,37 @@ def thermal_erosion(
     tan_c = math.tan(math.radians(min(talus_deg + _COLLAPSE_MARGIN, 89.0)))
     limits = [np.float32(tan_c * cell * d) for d in _DIST]
     hp = np.full((ny + 2, nx + 2), np.inf, dtype=np.float32)
-    cap = np.empty_like(h)
-    tmp = np.empty_like(h)
+    # The four axis neighbours share one rise, the four diagonal ones another, and
+    # min(a + r, b + r) is min(a, b) + r exactly (rounding keeps the order): the cap is
+    # min(lowest axis neighbour + r1, lowest diagonal neighbour + r2).
+    rise1, rise2 = limits[0], limits[4]  # NEIGHBOURS: the axis ones first, then diagonals
+    # Each pass reads the heights as they were at its start (hp) and runs on strips of
+    # rows whose temporaries stay in the cache.
+    rows = max(1, _STRIP_CELLS // max(nx, 1))
+    side = np.empty((min(rows, ny) + 2, nx), dtype=np.float32)
+    cap = np.empty((min(rows, ny), nx), dtype=np.float32)
+    tmp = np.empty_like(cap)
+    over = np.empty(cap.shape, dtype=bool)
     for _ in range(ny + nx if collapse_passes is None else collapse_passes):
         hp[1:-1, 1:-1] = h
-        cap.fill(np.inf)
-        for k, (dy, dx) in enumerate(NEIGHBOURS):
-            np.add(hp[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx], limits[k], out=tmp)
-            np.minimum(cap, tmp, out=cap)
-        over = mask & (h > cap)
-        if not over.any():
+        changed = False
+        for y0 in range(0, ny, rows):
+            y1 = min(ny, y0 + rows)
+            m = y1 - y0
+            c, t, o, sd = cap[:m], tmp[:m], over[:m], side[: m + 2]
+            # sd[i]: the lower of the left and right neighbours on padded row y0 + i.
+            np.minimum(hp[y0 : y1 + 2, :-2], hp[y0 : y1 + 2, 2:], out=sd)
+            np.minimum(sd[:-2], sd[2:], out=t)  # the diagonals
+            t += rise2
+            np.minimum(hp[y0:y1, 1:-1], hp[y0 + 2 : y1 + 2, 1:-1], out=c)  # above, below
+            np.minimum(c, sd[1:-1], out=c)  # and left, right
+            c += rise1
+            np.minimum(c, t, out=c)
+            np.greater(h[y0:y1], c, out=o)
+            o &= mask[y0:y1]
+            if o.any():
+                np.copyto(h[y0:y1], c, where=o)
+                changed = True
+        if not changed:
             break
-        h[over] = cap[over]
     return h
