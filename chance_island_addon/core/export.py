@@ -131,8 +131,11 @@ def resample(a: np.ndarray, n: int) -> np.ndarray:
     a64 = a.astype(np.float64)
     extra = (None,) * (a.ndim - 2)
     fxb = fx[(None, slice(None), *extra)]
-    top = a64[y0][:, x0] * (1 - fxb) + a64[y0][:, x1] * fxb
-    bottom = a64[y1][:, x0] * (1 - fxb) + a64[y1][:, x1] * fxb
+    # ``take`` keeps the rows C-ordered (``a[y0][:, x0]`` is Fortran-ordered, and every
+    # product after it would stride through memory).
+    rows0, rows1 = a64.take(y0, axis=0), a64.take(y1, axis=0)
+    top = rows0.take(x0, axis=1) * (1 - fxb) + rows0.take(x1, axis=1) * fxb
+    bottom = rows1.take(x0, axis=1) * (1 - fxb) + rows1.take(x1, axis=1) * fxb
     fyb = fy[(slice(None), None, *extra)]
     return (top * (1 - fyb) + bottom * fyb).astype(a.dtype)
 
