@@ -61,11 +61,15 @@ class GenerationReport:
         return f"Island seed {self.seed}, {self.size}², land {self.land_fraction:.0%} ({times})"
 
 
+MapsSource = Callable[[], "TerrainMaps | None"]
+"""A heightmap being computed elsewhere: called once, returns it (None: compute it here)."""
+
+
 def generate_island(
     scene: bpy.types.Scene,
     params: IslandParams,
     progress: ProgressFn | None = None,
-    maps: TerrainMaps | None = None,
+    maps: TerrainMaps | MapsSource | None = None,
 ) -> GenerationReport:
     """Build (or rebuild) the island of ``scene`` from ``params``.
 
@@ -83,8 +87,10 @@ def generate_island(
     progress:
         Optional ``progress(fraction, stage)`` callback.
     maps:
-        The heightmap of ``params.terrain``, when it was computed elsewhere (the command
-        line computes it in a worker process while Blender starts); None computes it.
+        The heightmap of ``params.terrain``, when it was computed elsewhere; None computes
+        it. Or a function returning it (or None: computed here then), called once the
+        steps that need no heightmap (:data:`PREPARE_STEPS`) are built: the command line
+        computes the heightmap in a worker process meanwhile.
 
     Returns
     -------
@@ -136,7 +142,8 @@ class IslandBuild:
     poll:
         With ``threaded``, seconds each resume waits for the worker before yielding.
     maps:
-        A heightmap of ``params.terrain`` computed elsewhere, used instead of computing it.
+        A heightmap of ``params.terrain`` computed elsewhere, used instead of computing it,
+        or a function returning one (see :func:`generate_island`).
     """
 
     HEIGHTMAP_SHARE = 0.8
@@ -149,7 +156,7 @@ class IslandBuild:
         progress: ProgressFn | None = None,
         threaded: bool = False,
         poll: float = 0.05,
-        maps: TerrainMaps | None = None,
+        maps: TerrainMaps | MapsSource | None = None,
     ) -> None:
         self.scene = scene
         self._given_maps = maps
@@ -173,12 +180,25 @@ class IslandBuild:
         """Ask a running heightmap thread to stop at its next stage."""
         self._cancel.set()
 
+    def _checked(self, maps: TerrainMaps) -> TerrainMaps:
+        if maps.params != self.params.terrain:
+            raise ValueError("the given heightmap was made with other terrain settings")
+        return maps
+
+    def _pending_maps(self) -> TerrainMaps:
+        """The heightmap of a :data:`MapsSource` (computed here when it gives none)."""
+        source, self._given_maps = self._given_maps, None
+        maps = source()
+        if maps is None:
+            for _ in self._heightmap():
+                pass
+            return self._maps
+        return self._checked(maps)
+
     def _heightmap(self) -> Iterator[tuple[float, str]]:
         share = self.HEIGHTMAP_SHARE
         if self._given_maps is not None:
-            if self._given_maps.params != self.params.terrain:
-                raise ValueError("the given heightmap was made with other terrain settings")
-            self._maps = self._given_maps
+            self._maps = self._checked(self._given_maps)
             return
         if not self.threaded:
             self._maps = generate_terrain(
@@ -225,14 +245,25 @@ class IslandBuild:
         """
         params, scene = self.params, self.scene
         timings: dict[str, float] = {}
-        t0 = time.perf_counter()
-        yield self._report(0.0, "heightmap")
-        yield from self._heightmap()
-        maps: TerrainMaps = self._maps
-        self.heightmap_done = True
-        timings["heightmap"] = time.perf_counter() - t0
+        # A heightmap still being computed elsewhere is asked for only after the steps
+        # that need none: they are built meanwhile.
+        pending = callable(self._given_maps)
+        maps: TerrainMaps | None = None
+        if not pending:
+            t0 = time.perf_counter()
+            yield self._report(0.0, "heightmap")
+            yield from self._heightmap()
+            maps = self._maps
+            self.heightmap_done = True
+            timings["heightmap"] = time.perf_counter() - t0
 
-        steps: list[tuple[str, BuildStep]] = [("terrain mesh", _build_terrain_step)]
+        steps: list[tuple[str, BuildStep]] = [
+            (stage, lambda scene, params, maps, step=step: step(scene, params))
+            for stage, step in PREPARE_STEPS
+        ]
+        if pending:
+            steps.append(("heightmap", None))
+        steps.append(("terrain mesh", _build_terrain_step))
         steps += list(BUILD_STEPS)
         cull: list = []
 
@@ -253,6 +284,11 @@ class IslandBuild:
                 share = self.HEIGHTMAP_SHARE
                 yield self._report(share + (1.0 - share) * index / len(steps), stage)
                 t0 = time.perf_counter()
+                if step is None:  # the pending heightmap: wait for it here
+                    maps = self._pending_maps()
+                    self.heightmap_done = True
+                    timings[stage] = time.perf_counter() - t0
+                    continue
                 try:
                     result = step(scene, params, maps)
                 except (ValueError, MemoryError):
@@ -301,22 +337,49 @@ def _build_post(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps)
     render_engine.apply_render(scene, params.render)
 
 
+def _prepare_shared_data(scene: bpy.types.Scene, params: IslandParams) -> None:
+    # The materials and node groups the later steps use, made (or appended from the node
+    # cache) before the heightmap is there; those steps find them current and reuse them.
+    from . import nodes
+    from .scene import materials
+
+    materials.ensure_material("terrain")  # and the packed normal maps
+    if params.water.enabled:
+        materials.ensure_material("water")
+        nodes.build_group(water.MODIFIER)
+    if params.rivers.enabled:
+        materials.named_material(*rivers.MATERIAL)
+    if params.hierarchy.enabled:
+        for kind in hierarchy.MATERIALS:
+            hierarchy.material(kind)
+    nodes.build_group(lighting.GROUP)
+
+
+PrepareStep = Callable[[bpy.types.Scene, IslandParams], None]
+
+PREPARE_STEPS: list[tuple[str, PrepareStep]] = [
+    ("sky", lambda scene, params: sky.build_sky(scene, params.sky)),
+    ("materials and node groups", _prepare_shared_data),
+    ("scatter prototypes", scatter.build_scatter_objects),
+]
+"""Stage name → builder of a part that needs no heightmap, run first (in order)."""
+
 BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
 
 BUILD_STEPS: list[tuple[str, BuildStep]] = [
-    ("sky", lambda scene, params, maps: sky.build_sky(scene, params.sky)),
     ("water", lambda scene, params, maps: water.build_water(scene, params.water, maps)),
     ("rivers and lakes", rivers.build_rivers),
     ("camera", camera.build_camera),
     ("hierarchy", hierarchy.build_hierarchy),
-    ("scatter", scatter.build_scatter),
+    ("scatter", scatter.place_scatter),
     (
         "lighting",
         lambda scene, params, maps: lighting.build_lighting(scene, params.lighting, maps),
     ),
     ("rain, effects and minimap", _build_post),
 ]
-"""Stage name → builder, run in order after the terrain mesh. A part adds one line here."""
+"""Stage name → builder, run in order after the :data:`PREPARE_STEPS` and the terrain mesh.
+A part adds one line here (and its heightmap-free part to :data:`PREPARE_STEPS`)."""
 
 
 def apply_live(scene: bpy.types.Scene, part: str) -> None:

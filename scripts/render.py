@@ -564,28 +564,38 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
     history = tempfile.mkdtemp(prefix="ci_trail_")
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
+    computed = []
+    maps_source = None
     if worker is not None:
-        # The terrain's grid needs no heightmap: built while the worker still computes it.
-        from chance_island_addon.scene import terrain_mesh
+        # The terrain's grid needs no heightmap: built while the worker still computes it,
+        # and so are the island's parts that need none (api.PREPARE_STEPS).
+        from chance_island_addon.scene import rivers, terrain_mesh
 
         terrain_mesh.prepare_grid(params.terrain.size)
-    computed = finish_heightmap_worker(worker)
-    if computed:
-        from chance_island_addon.scene import rivers
 
-        rivers.prime(computed[0], params, computed[2])
-    report = api.generate_island(scene, params, maps=computed[0] if computed else None)
+        def maps_source():
+            result = finish_heightmap_worker(worker)
+            if result is None:
+                return None  # the worker died: the island computes its own
+            computed.append(result)
+            rivers.prime(result[0], params, result[2])
+            return result[0]
+
+    report = api.generate_island(scene, params, maps=maps_source)
     api.apply_look(scene)
     terrain = params.terrain
     print(
         f"render.py: seed {terrain.seed}, size {terrain.size}x{terrain.size}, "
         f"land {report.land_fraction:.1%}"
     )
+    waited = None
     if computed:
-        report.timings["heightmap"] = computed[1]
+        waited = report.timings["heightmap"]
+        report.timings["heightmap"] = computed[0][1]
     for stage, seconds in report.timings.items():
-        worker_made = computed and stage == "heightmap"
-        where = " (worker process, while Blender started)" if worker_made else ""
+        where = ""
+        if waited is not None and stage == "heightmap":
+            where = f" (worker process, while Blender started; waited for it {waited:.3f} s)"
         print(f"render.py: {stage}: {seconds:.3f} s{where}")
 
     exports = exports or {}

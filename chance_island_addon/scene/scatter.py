@@ -89,7 +89,18 @@ def build_scatter(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
     """Create the scatter object (all points; culling trims them later) or remove it.
 
     The settings used are stored on the object, so :func:`write_points` can
-    regenerate the same candidates when the rendered frames change.
+    regenerate the same candidates when the rendered frames change. The same as
+    :func:`build_scatter_objects` then :func:`place_scatter`.
+    """
+    build_scatter_objects(scene, params)
+    place_scatter(scene, params, maps)
+
+
+def build_scatter_objects(scene: bpy.types.Scene, params: IslandParams) -> None:
+    """The scatter object, its settings, modifier and prototypes, still without points.
+
+    Needs no heightmap (an island build makes them while it is computed); removes the
+    scatter when it is off. :func:`place_scatter` adds the points.
     """
     p = params.scatter
     if not p.enabled:
@@ -112,6 +123,16 @@ def build_scatter(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
     materials = {key: named_material(*MATERIALS[key]) for key in MATERIALS}
     for i, name in enumerate(PROTO_NAMES):
         compat.set_modifier_input(mod, items[name].identifier, _prototype(scene, i, materials))
+
+
+def place_scatter(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
+    """Write the scatter points of ``maps`` into the object of :func:`build_scatter_objects`."""
+    if not params.scatter.enabled:
+        return
+    ob = collections.find_object(scene, ROLE)
+    if ob is None:
+        build_scatter_objects(scene, params)
+        ob = collections.find_object(scene, ROLE)
     write_points(ob, candidates(scene, maps))
 
 

@@ -197,3 +197,48 @@ def test_regenerating_keeps_object_identity_and_no_copies_remain(clean_scene):
     assert next(o for o in clean_scene.objects if o.get("ci_role") == "terrain") == terrain
     assert terrain.data == mesh
     assert transaction.scene_fingerprint(clean_scene)["counts"] == counts
+
+
+def test_a_pending_heightmap_is_asked_for_after_the_parts_that_need_none(clean_scene):
+    # The command line's worker process computes the heightmap while Blender starts; the
+    # build makes the sky, the materials and the scatter prototypes meanwhile, and asks
+    # for the maps only then. The island is the one built from the same maps given.
+    from chance_island_addon.core.terrain import generate_terrain
+
+    p = params(seed=11, size=48)
+    maps = generate_terrain(p.terrain)
+    seen = {}
+
+    def source():
+        seen["materials"] = set(bpy.data.materials.keys())
+        seen["objects"] = {o.get("ci_role") for o in clean_scene.objects}
+        seen["world"] = clean_scene.world.name if clean_scene.world else None
+        return maps
+
+    report = api.generate_island(clean_scene, p, maps=source)
+    assert report.maps is maps
+    assert {"CI Terrain", "CI Water", "CI River", "CI Scatter Foliage"} <= seen["materials"]
+    assert {"sun", "scatter", "scatter_palm_1"} <= seen["objects"]
+    assert "terrain" not in seen["objects"]
+    assert seen["world"] == "CI Sky"
+    built = fingerprint(clean_scene)
+    api.generate_island(clean_scene, params(seed=12, size=40))
+    api.generate_island(clean_scene, p, maps=maps)
+    assert fingerprint(clean_scene) == built
+
+
+def test_a_pending_heightmap_that_is_not_there_is_computed_or_its_error_keeps_the_island(
+    clean_scene,
+):
+    p = params(seed=13, size=40)
+    api.generate_island(clean_scene, p, maps=lambda: None)  # the worker died: made here
+    computed = fingerprint(clean_scene)
+    api.generate_island(clean_scene, p)
+    assert fingerprint(clean_scene) == computed
+
+    def broken():
+        raise ValueError("size too large for this machine")
+
+    with pytest.raises(ValueError, match="too large"):
+        api.generate_island(clean_scene, params(seed=14, size=48), maps=broken)
+    assert fingerprint(clean_scene) == computed
