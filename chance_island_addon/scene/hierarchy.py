@@ -332,11 +332,17 @@ def _lighthouse_site(scene, maps, bounds):
     """The lighthouse's foot and outward direction (:func:`..core.gimbal.lighthouse_site`,
     facing the island camera where it is now)."""
     cam = collections.find_object(scene, "camera")
-    if cam is not None:
+    if cam is None:
+        toward = bounds.centre
+    elif culling.is_animated(cam) or cam.parent is not None:
         # A camera placed in this build has a stale matrix_world until the view layer is
         # evaluated; without this the first build of a file faced another way.
         scene.view_layers[0].update()
-    toward = np.array(cam.matrix_world.translation) if cam is not None else bounds.centre
+        toward = np.array(cam.matrix_world.translation)
+    else:
+        # A still camera's world matrix is its own: no evaluation of the whole layer
+        # (the sea's modifiers, the terrain: about 0.05 s at 1024²).
+        toward = np.array(cam.matrix_basis.translation)
     return gimbal.lighthouse_site(maps, bounds, toward)
 
 

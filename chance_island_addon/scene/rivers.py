@@ -68,6 +68,15 @@ def prime(maps: TerrainMaps, params: IslandParams, result: tuple[RiverMaps, Land
     _LAST[:] = [maps, params.rivers, params.cover, result]
 
 
+def built_cover(maps: TerrainMaps) -> dict[str, np.ndarray] | None:
+    """The land cover and wet ground of the latest :func:`waters` when it was of this very
+    ``maps`` (what :func:`terrain_attributes` gave the terrain mesh), else None."""
+    if not _LAST or _LAST[0] is not maps:
+        return None
+    rivers, cover = _LAST[3]
+    return {"forest": cover.forest, "rock": cover.rock, "scree": cover.scree, "wet": rivers.wet}
+
+
 def terrain_attributes(maps: TerrainMaps, params: IslandParams) -> dict[str, np.ndarray]:
     """The land-cover and wet-ground point attributes of the terrain mesh, by name."""
     rivers, cover = waters(maps, params)

@@ -22,6 +22,7 @@ from ..core import scatter as core_scatter
 from ..core.island import IslandParams
 from ..core.terrain import TerrainMaps, TerrainParams
 from . import collections
+from . import rivers as rivers_scene
 from .collections import PREFIX
 from .materials import named_material
 
@@ -153,15 +154,20 @@ def candidates(
     re-culling for other frames needs no regeneration.
     """
     ob = collections.find_object(scene, ROLE)
+    given = maps is not None
     if maps is None:
         maps = maps_from_terrain(scene)
     beach = float(ob.get("ci_beach_width", maps.params.beach_width))
     params, seed = settings(ob), int(ob["ci_seed"])
     # Culling asks again right after the build (and on every re-cull): the points depend
     # only on these settings and the terrain's maps, so reuse them while both are unchanged.
-    cover = cover_from_terrain(scene)
+    # The build's own land cover (what it just wrote on the terrain mesh, the same
+    # float32 values) when it is at hand; else read back from the mesh.
+    cover = rivers_scene.built_cover(maps) if given else None
+    if cover is None:
+        cover = cover_from_terrain(scene)
     key = (params, seed, beach, maps.params.size, maps.params.extent, _maps_digest(maps))
-    key += tuple(zlib.crc32(np.ascontiguousarray(v).data) for v in cover.values())
+    key += _cover_digest(cover)
     cached = _CANDIDATES.get(ob.as_pointer())
     if cached is not None and cached[0] == key:
         return cached[1]
@@ -198,6 +204,24 @@ def _maps_digest(maps: TerrainMaps) -> tuple[int, ...]:
 
 _DIGEST: list = []
 """A weak reference to the last maps digested, and their digest (one island at a time)."""
+
+
+def _cover_digest(cover: dict[str, np.ndarray]) -> tuple[int, ...]:
+    """CRC-32 of each land-cover map (the build's own arrays are digested once)."""
+    held = _COVER_DIGEST
+    if (
+        held
+        and len(held[0]) == len(cover)
+        and all(ref() is v for ref, v in zip(held[0], cover.values(), strict=True))
+    ):
+        return held[1]
+    digest = tuple(zlib.crc32(np.ascontiguousarray(v).data) for v in cover.values())
+    _COVER_DIGEST[:] = [[weakref.ref(v) for v in cover.values()], digest]
+    return digest
+
+
+_COVER_DIGEST: list = []
+"""Weak references to the last land-cover maps digested, and their digest."""
 
 
 def cover_from_terrain(scene: bpy.types.Scene) -> dict[str, np.ndarray]:

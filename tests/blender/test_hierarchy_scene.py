@@ -421,3 +421,15 @@ def test_gimbal_is_in_the_picture(clean_scene, tmp_path):
     win = (slice(max(y - 4, 0), y + 5), slice(max(x - 4, 0), x + 5))
     rest = np.abs(a - b).mean()
     assert np.abs(a[win] - b[win]).mean() > 0.05 > rest
+
+
+@pytest.mark.parametrize("move", ["still", "orbit"])
+def test_first_build_of_a_file_faces_the_lighthouse_as_a_rebuild_does(clean_scene, move):
+    # The lighthouse faces the island camera where it stands in this build; in a new file
+    # the camera was only just placed (its world matrix not evaluated yet).
+    roles = ("lighthouse", "lighthouse_head")
+    build(clean_scene, camera={"move": move})
+    first = [np.array(obj(clean_scene, role).matrix_basis) for role in roles]
+    build(clean_scene, camera={"move": move})
+    again = [np.array(obj(clean_scene, role).matrix_basis) for role in roles]
+    np.testing.assert_array_equal(first, again)
