@@ -263,7 +263,6 @@ class IslandBuild:
         ]
         if pending:
             steps.append(("heightmap", None))
-        steps.append(("terrain mesh", _build_terrain_step))
         steps += list(BUILD_STEPS)
         cull: list = []
 
@@ -367,10 +366,13 @@ PREPARE_STEPS: list[tuple[str, PrepareStep]] = [
 BuildStep = Callable[[bpy.types.Scene, IslandParams, TerrainMaps], None]
 
 BUILD_STEPS: list[tuple[str, BuildStep]] = [
+    # The heightmap alone first; the terrain mesh and what follows need its land cover
+    # too (rivers.waters), which the command line's worker computes meanwhile.
     ("water", lambda scene, params, maps: water.build_water(scene, params.water, maps)),
-    ("rivers and lakes", rivers.build_rivers),
     ("camera", camera.build_camera),
     ("hierarchy", hierarchy.build_hierarchy),
+    ("terrain mesh", _build_terrain_step),
+    ("rivers and lakes", rivers.build_rivers),
     ("scatter", scatter.place_scatter),
     (
         "lighting",
@@ -378,8 +380,8 @@ BUILD_STEPS: list[tuple[str, BuildStep]] = [
     ),
     ("rain, effects and minimap", _build_post),
 ]
-"""Stage name → builder, run in order after the :data:`PREPARE_STEPS` and the terrain mesh.
-A part adds one line here (and its heightmap-free part to :data:`PREPARE_STEPS`)."""
+"""Stage name → builder, run in order after the :data:`PREPARE_STEPS`. A part adds one line
+here (and its heightmap-free part to :data:`PREPARE_STEPS`)."""
 
 
 def apply_live(scene: bpy.types.Scene, part: str) -> None:

@@ -439,30 +439,56 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
     return out
 
 
-def _heightmap_worker(params, conn) -> None:
-    """Worker process: compute the heightmap of ``params`` (an IslandParams) and send it back
-    on ``conn``, with its rivers and land cover (numpy too: they overlap Blender's start-up).
+def _send(conn, kind: str, value, seconds: float) -> None:
+    """Send ``value`` on ``conn``: its pickle, then each array's bytes as one message.
 
-    The arrays' bytes go through the pipe one message each, straight from the arrays and
-    (in the parent) straight into new arrays (pickle protocol 5, out-of-band buffers):
-    never through one ~60 MB pickle at 1024², which both processes copied and paged in.
+    The arrays go straight from their memory into the pipe and (:func:`_receive`) straight
+    into new arrays (pickle protocol 5, out-of-band buffers): never through one ~60 MB
+    pickle at 1024², which both processes copied and paged in.
     """
     import pickle
 
+    buffers: list = []
+    data = pickle.dumps(value, protocol=5, buffer_callback=buffers.append)
+    raws = [buffer.raw() for buffer in buffers]
+    conn.send((kind, (data, [raw.nbytes for raw in raws]), seconds))
+    for raw in raws:
+        conn.send_bytes(raw)
+
+
+def _receive(conn):
+    """``(kind, value, seconds)`` of the next :func:`_send` (or of an error) on ``conn``."""
+    import pickle
+
+    import numpy as np
+
+    kind, value, seconds = conn.recv()
+    if kind == "error":
+        return kind, value, seconds
+    data, sizes = value
+    buffers = []
+    for size in sizes:  # each array's bytes, read into memory numpy owns
+        buffer = np.empty(size, np.uint8)
+        conn.recv_bytes_into(buffer)
+        buffers.append(buffer)
+    return kind, pickle.loads(data, buffers=buffers), seconds
+
+
+def _heightmap_worker(params, conn) -> None:
+    """Worker process: compute the heightmap of ``params`` (an IslandParams) and send it back
+    on ``conn``, then its rivers and land cover (numpy too: they overlap Blender's start-up
+    and the island's first steps, which need the heightmap only).
+    """
     try:
         from chance_island_addon.core.landcover import waters_and_cover
         from chance_island_addon.core.terrain import generate_terrain
 
         t0 = time.perf_counter()
         maps = generate_terrain(params.terrain)
+        _send(conn, "maps", maps, time.perf_counter() - t0)
+        t0 = time.perf_counter()
         waters = waters_and_cover(maps, params.rivers, params.cover)
-        seconds = time.perf_counter() - t0
-        buffers: list = []
-        data = pickle.dumps((maps, waters), protocol=5, buffer_callback=buffers.append)
-        raws = [buffer.raw() for buffer in buffers]
-        conn.send(("maps", (data, [raw.nbytes for raw in raws]), seconds))
-        for raw in raws:
-            conn.send_bytes(raw)
+        _send(conn, "waters", waters, time.perf_counter() - t0)
     except BaseException as err:  # handed to the parent, raised there
         conn.send(("error", err, 0.0))
     finally:
@@ -473,7 +499,7 @@ def start_heightmap_worker(params):
     """Start computing the heightmap in a worker process, to overlap Blender's start-up.
 
     ``import bpy`` takes most of a second on one core; the heightmap (numpy, no bpy)
-    takes about half a second at 1024² and can use another core meanwhile. Inside the
+    takes about as long at 1024² and can use another core meanwhile. Inside the
     ``blender`` binary (bpy is already up), with ``CHANCE_ISLAND_HEIGHTMAP_WORKER=0``, or
     where no worker process can start, there is nothing to overlap: None, and the island
     computes its heightmap itself as before.
@@ -508,40 +534,35 @@ def start_heightmap_worker(params):
         return None
 
 
-def finish_heightmap_worker(worker):
-    """The worker's ``(maps, seconds, waters)``; None when it died (the island computes its own).
+def finish_heightmap_worker(worker, kind: str = "maps"):
+    """The worker's next result, ``kind`` ``"maps"`` then ``"waters"``: ``(value, seconds)``.
 
-    ``waters`` is the rivers and land cover of ``maps`` (``core.landcover.waters_and_cover``).
+    ``maps`` is the heightmap (a TerrainMaps), ``waters`` its rivers and land cover
+    (``core.landcover.waters_and_cover``). None when the worker died (the island computes
+    its own); the worker is done with after its waters or a failure.
 
     Errors of the heightmap itself (bad settings, too large for the memory) are raised
     here as they would be in this process.
     """
     if worker is None:
         return None
-    import pickle
-
-    import numpy as np
-
     process, conn = worker
+    done = True
     try:
-        kind, value, seconds = conn.recv()
-        if kind == "maps":
-            data, sizes = value
-            buffers = []
-            for size in sizes:  # each array's bytes, read into memory numpy owns
-                buffer = np.empty(size, np.uint8)
-                conn.recv_bytes_into(buffer)
-                buffers.append(buffer)
+        got, value, seconds = _receive(conn)
+        done = got != "maps"
     except (EOFError, OSError) as err:
         print(f"render.py: the heightmap worker failed ({err!r}); computing it in this process")
         return None
     finally:
-        conn.close()
-        process.join()
-    if kind == "error":
+        if done:
+            conn.close()
+            process.join()
+    if got == "error":
         raise value
-    maps, waters = pickle.loads(data, buffers=buffers)
-    return maps, seconds, waters
+    if got != kind:  # never: the worker sends the maps, then the waters
+        raise RuntimeError(f"the heightmap worker sent {got!r}, expected {kind!r}")
+    return value, seconds
 
 
 def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
@@ -564,24 +585,36 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
     history = tempfile.mkdtemp(prefix="ci_trail_")
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
-    computed = []
+    computed: dict[str, float] = {}
     maps_source = None
     if worker is not None:
         # The terrain's grid needs no heightmap: built while the worker still computes it,
-        # and so are the island's parts that need none (api.PREPARE_STEPS).
+        # and so are the island's parts that need none (api.PREPARE_STEPS); the worker's
+        # rivers and land cover come while the parts that need only the heightmap build.
         from chance_island_addon.scene import rivers, terrain_mesh
 
         terrain_mesh.prepare_grid(params.terrain.size)
 
-        def maps_source():
-            result = finish_heightmap_worker(worker)
+        def waters_source():
+            result = finish_heightmap_worker(worker, "waters")
             if result is None:
-                return None  # the worker died: the island computes its own
-            computed.append(result)
-            rivers.prime(result[0], params, result[2])
+                return None  # the worker died: the island computes them
+            computed["rivers and cover"] = result[1]
             return result[0]
 
-    report = api.generate_island(scene, params, maps=maps_source)
+        def maps_source():
+            result = finish_heightmap_worker(worker, "maps")
+            if result is None:
+                return None  # the worker died: the island computes its own
+            computed["heightmap"] = result[1]
+            rivers.prime(result[0], params, waters_source)
+            return result[0]
+
+    try:
+        report = api.generate_island(scene, params, maps=maps_source)
+    finally:
+        if worker is not None and worker[0].is_alive():
+            worker[0].terminate()  # the build failed before it took everything
     api.apply_look(scene)
     terrain = params.terrain
     print(
@@ -589,13 +622,15 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
         f"land {report.land_fraction:.1%}"
     )
     waited = None
-    if computed:
+    if "heightmap" in computed:
         waited = report.timings["heightmap"]
-        report.timings["heightmap"] = computed[0][1]
+        report.timings["heightmap"] = computed["heightmap"]
     for stage, seconds in report.timings.items():
         where = ""
         if waited is not None and stage == "heightmap":
             where = f" (worker process, while Blender started; waited for it {waited:.3f} s)"
+            if "rivers and cover" in computed:
+                where += f"; its rivers and land cover {computed['rivers and cover']:.3f} s"
         print(f"render.py: {stage}: {seconds:.3f} s{where}")
 
     exports = exports or {}

@@ -11,6 +11,8 @@ point attributes for the ``CI River`` material.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import bpy
 import numpy as np
 
@@ -47,13 +49,22 @@ def waters(maps: TerrainMaps, params: IslandParams) -> tuple[RiverMaps, LandCove
     (RiverMaps, LandCover)
     """
     if _LAST and _LAST[0] is maps and _LAST[1] == params.rivers and _LAST[2] == params.cover:
-        return _LAST[3]
+        if not callable(_LAST[3]):
+            return _LAST[3]
+        result = _LAST[3]()  # being computed elsewhere: wait for it (None: compute here)
+        if result is not None:
+            _LAST[3] = result
+            return result
     result = waters_and_cover(maps, params.rivers, params.cover)
     _LAST[:] = [maps, params.rivers, params.cover, result]
     return result
 
 
-def prime(maps: TerrainMaps, params: IslandParams, result: tuple[RiverMaps, LandCover]) -> None:
+def prime(
+    maps: TerrainMaps,
+    params: IslandParams,
+    result: tuple[RiverMaps, LandCover] | Callable[[], tuple[RiverMaps, LandCover] | None],
+) -> None:
     """Hand :func:`waters` a result computed elsewhere (the command line's worker process).
 
     Parameters
@@ -63,7 +74,8 @@ def prime(maps: TerrainMaps, params: IslandParams, result: tuple[RiverMaps, Land
     params:
         The island's settings it was computed with.
     result:
-        What :func:`~..core.landcover.waters_and_cover` returned for them.
+        What :func:`~..core.landcover.waters_and_cover` returned for them, or a function
+        returning it once it is there (called when first needed; None: computed here).
     """
     _LAST[:] = [maps, params.rivers, params.cover, result]
 
@@ -71,7 +83,7 @@ def prime(maps: TerrainMaps, params: IslandParams, result: tuple[RiverMaps, Land
 def built_cover(maps: TerrainMaps) -> dict[str, np.ndarray] | None:
     """The land cover and wet ground of the latest :func:`waters` when it was of this very
     ``maps`` (what :func:`terrain_attributes` gave the terrain mesh), else None."""
-    if not _LAST or _LAST[0] is not maps:
+    if not _LAST or _LAST[0] is not maps or callable(_LAST[3]):
         return None
     rivers, cover = _LAST[3]
     return {"forest": cover.forest, "rock": cover.rock, "scree": cover.scree, "wet": rivers.wet}

@@ -138,13 +138,22 @@ def test_cli_exports_16_bit_heightmap_that_reads_back(tmp_path):
 
 
 def _terrain_positions(blend) -> np.ndarray:
+    return _terrain_attributes(blend)["position"]
+
+
+def _terrain_attributes(blend, names=("position",)) -> dict[str, np.ndarray]:
     with bpy.data.libraries.load(str(blend)) as (src, dst):
         dst.meshes = [name for name in src.meshes if name == "CI Terrain"]
     me = dst.meshes[0]
-    co = np.empty(len(me.vertices) * 3, dtype=np.float32)
-    me.attributes["position"].data.foreach_get("vector", co)
+    out = {}
+    for name in names:
+        attr = me.attributes[name]
+        width = 3 if attr.data_type == "FLOAT_VECTOR" else 1
+        values = np.empty(len(me.vertices) * width, dtype=np.float32)
+        attr.data.foreach_get("vector" if width == 3 else "value", values)
+        out[name] = values.reshape(-1, 3) if width == 3 else values
     bpy.data.meshes.remove(me)
-    return co.reshape(-1, 3)
+    return out
 
 
 def test_cli_heightmap_worker_gives_the_same_island(tmp_path):
@@ -168,6 +177,12 @@ def test_cli_heightmap_worker_gives_the_same_island(tmp_path):
     bpy.ops.wm.read_homefile(use_empty=True)
     for blend in ("w.blend", "l.blend"):
         np.testing.assert_array_equal(_terrain_positions(tmp_path / blend)[:, 2], expected)
+    # The rivers and land cover come from the worker in a message of their own.
+    names = ("rock", "scree", "forest", "wet", "flow")
+    local = _terrain_attributes(tmp_path / "l.blend", names)
+    for name, values in _terrain_attributes(tmp_path / "w.blend", names).items():
+        np.testing.assert_array_equal(values, local[name], err_msg=name)
+    assert np.count_nonzero(local["forest"]) and np.count_nonzero(local["wet"])
 
 
 def test_cli_takes_arguments_after_double_dash_as_blender_passes_them(tmp_path):

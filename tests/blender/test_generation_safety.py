@@ -242,3 +242,35 @@ def test_a_pending_heightmap_that_is_not_there_is_computed_or_its_error_keeps_th
     with pytest.raises(ValueError, match="too large"):
         api.generate_island(clean_scene, params(seed=14, size=48), maps=broken)
     assert fingerprint(clean_scene) == computed
+
+
+def test_rivers_still_being_computed_are_waited_for_or_computed_here(clean_scene):
+    # The command line's worker sends the heightmap first and its rivers and land cover
+    # after: the build asks for them when the terrain mesh needs them (None: made here).
+    from chance_island_addon.core.landcover import waters_and_cover
+    from chance_island_addon.core.terrain import generate_terrain
+    from chance_island_addon.scene import rivers
+
+    p = params(seed=15, size=48)
+    api.generate_island(clean_scene, p)
+    expected = fingerprint(clean_scene)
+    for computed_elsewhere in (True, False):
+        maps = generate_terrain(p.terrain)
+        asked = []
+
+        def waters(maps=maps, computed_elsewhere=computed_elsewhere, asked=asked):
+            asked.append({o.get("ci_role") for o in clean_scene.objects})
+            if computed_elsewhere:
+                return waters_and_cover(maps, p.rivers, p.cover)
+            return None
+
+        def source(maps=maps):
+            rivers.prime(maps, p, waters)
+            return maps
+
+        api.remove_island(clean_scene)
+        api.generate_island(clean_scene, p, maps=source)
+        assert len(asked) == 1
+        # Asked for once the parts that need only the heightmap stand, before the mesh.
+        assert {"sea", "camera", "lighthouse"} <= asked[0] and "terrain" not in asked[0]
+        assert fingerprint(clean_scene) == expected
