@@ -51,7 +51,7 @@ def build_terrain(
     ob = collections.find_object(scene, ROLE)
     me = ob.data if ob is not None else None
     if not terrain_mesh.matches_grid(me, n):
-        me = terrain_mesh.build_grid_mesh(f"{collections.PREFIX}Terrain", n)
+        me = terrain_mesh.build_grid_mesh(f"{collections.PREFIX}Terrain", n, prepared=True)
     data = {**point_data(maps), **(extra or {})}
     terrain_mesh.write_heights(me, maps.heights, maps.params.extent, data)
     seconds = time.perf_counter() - t0

@@ -171,14 +171,20 @@ def prepare_grid(n: int) -> None:
 
 
 def _take_spare(n: int, keep: bool = False) -> bpy.types.Mesh | None:
-    """The prepared grid of size ``n`` when it is still there and unused (else None)."""
+    """The prepared grid of size ``n`` when it is still there and unused (else None).
+
+    A spare of another size is of no use any more: removed.
+    """
     if not _SPARE:
         return None
     me = _SPARE[0]
     try:
-        usable = me.name == SPARE_NAME and me.users == 0 and matches_grid(me, n)
+        alive = me.name == SPARE_NAME and me.users == 0
     except ReferenceError:  # removed (a new file was loaded)
-        usable = False
+        alive = False
+    usable = alive and matches_grid(me, n)
+    if alive and not usable:
+        bpy.data.meshes.remove(me)
     if not usable:
         _SPARE.clear()
         return None
@@ -187,12 +193,13 @@ def _take_spare(n: int, keep: bool = False) -> bpy.types.Mesh | None:
     return me
 
 
-def build_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
+def build_grid_mesh(name: str, n: int, prepared: bool = False) -> bpy.types.Mesh:
     """Create a new ``n × n`` smooth-shaded grid mesh with a ``UVMap``, all heights zero.
 
-    A grid made ahead by :func:`prepare_grid` is taken (and named ``name``) when there.
+    With ``prepared`` (the terrain's grid), a grid made ahead by :func:`prepare_grid` is
+    taken (and named ``name``) when there; other grids (the sea's) never take it.
     """
-    me = _take_spare(n)
+    me = _take_spare(n) if prepared else None
     if me is not None:
         me.name = name
         return me

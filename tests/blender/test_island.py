@@ -141,6 +141,20 @@ def test_regenerating_same_size_reuses_topology(clean_scene):
     assert len(terrain_object(clean_scene).data.vertices) == 41 * 41
 
 
+def test_a_grid_prepared_ahead_becomes_the_terrain_and_leaves_no_spare(clean_scene):
+    # The command line makes the terrain's grid while its worker computes the heightmap;
+    # the build makes the sea's grid (another size) first and must not lose that one.
+    terrain_mesh.prepare_grid(40)  # a size no build asks for: replaced by the next one
+    terrain_mesh.prepare_grid(48)
+    spare = next(me for me in bpy.data.meshes if me.name == terrain_mesh.SPARE_NAME)
+    uid = spare.session_uid
+    assert len(spare.vertices) == 48 * 48
+    api.generate_island(clean_scene, IslandParams.from_values({"terrain": {"size": 48}}))
+    me = terrain_object(clean_scene).data
+    assert me.session_uid == uid and me.name == "CI Terrain"
+    assert not [m.name for m in bpy.data.meshes if m.users == 0]
+
+
 def test_remove_island_leaves_no_orphans(clean_scene):
     before = data_counts()
     bpy.ops.chance_island.generate(size=32, seed=4)
