@@ -12,6 +12,7 @@ Exit codes: 0 done, 2 bad arguments or an output that exists (without --overwrit
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import shutil
 import sys
@@ -566,6 +567,17 @@ def finish_heightmap_worker(worker, kind: str = "maps"):
 
 
 def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
+    # Blender's start-up and the build make hundreds of thousands of Python objects and
+    # leave almost no reference cycles: the cyclic collector's passes over them cost about
+    # 0.05 s of CPU at 1024² for nothing. Off until the renders start.
+    gc.disable()
+    try:
+        return _build_and_render(args, params, resolution, outputs, blend, heightmap, exports)
+    finally:
+        gc.enable()
+
+
+def _build_and_render(args, params, resolution, outputs, blend, heightmap, exports) -> int:
     worker = start_heightmap_worker(params)
     import bpy
 
@@ -680,6 +692,10 @@ def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, expo
         os.makedirs(os.path.dirname(blend), exist_ok=True)
         bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False, copy=True)
         print(f"render.py: saved {blend}")
+    # Renders may run long: the collector is back for them, without a first pass over
+    # everything made so far (it lives as long as the scene: frozen, never scanned).
+    gc.freeze()
+    gc.enable()
     if outputs:
         first = scene.frame_current if outputs[0][0] is None else outputs[0][0]
         if len(outputs) == 1:
