@@ -50,6 +50,7 @@ __all__ = [
     "significant_height",
     "peak_wavelength",
     "ocean_tiles",
+    "CAP_NOISE",
     "whitecap_coverage",
     "whitecap_threshold",
     "far_roughness",
@@ -430,12 +431,21 @@ def whitecap_coverage(wind: float, whitecaps: float) -> float:
     return float(min(3.84e-6 * wind**3.41 * whitecaps, 0.3))
 
 
-def whitecap_threshold(coverage: float, height: float) -> tuple[float, float]:
-    """Crest height above which the sea is white, and the ramp's sharpness (1/m).
+CAP_NOISE = 0.35
+"""Standard deviation of the lace noise the water material adds to the crest height
+before it thresholds the whitecaps, in standard deviations of the sea's height: it
+breaks the caps into patches finer than the sea grid."""
 
-    The heights of a wind sea are nearly Gaussian with ``sigma = Hs / 4``: the crests
-    above ``t sigma`` with ``P(z > t sigma) = coverage`` cover that share of the
-    surface. The foam ramps up over half a sigma above the threshold.
+
+def whitecap_threshold(
+    coverage: float, height: float, noise: float = CAP_NOISE
+) -> tuple[float, float]:
+    """Crest height above which the sea is white (m), and one over the sea's sigma (1/m).
+
+    The heights of a wind sea are nearly Gaussian with ``sigma = Hs / 4``; the water
+    material whitens where ``z / sigma + noise * n`` (``n`` about standard normal, the
+    lace) is over ``threshold / sigma``, which covers ``coverage`` of the surface when
+    ``P(N(0, sqrt(1 + noise^2)) > threshold / sigma) = coverage``.
 
     Parameters
     ----------
@@ -443,10 +453,13 @@ def whitecap_threshold(coverage: float, height: float) -> tuple[float, float]:
         From :func:`whitecap_coverage`.
     height:
         Significant wave height (m).
+    noise:
+        The lace noise's standard deviation in sigmas (:data:`CAP_NOISE`).
     """
     sigma = height / 4.0
     if coverage <= 0.0 or sigma <= 0.0:
-        return 1.0e6, 0.0
+        # Far below any crest: (z - threshold) * 1 is never near zero.
+        return 1.0e6, 1.0
     # Inverse of the normal tail by bisection on erfc (stdlib only, 40 steps: exact enough).
     lo, hi = -6.0, 6.0
     for _ in range(40):
@@ -455,7 +468,7 @@ def whitecap_threshold(coverage: float, height: float) -> tuple[float, float]:
             lo = mid
         else:
             hi = mid
-    return 0.5 * (lo + hi) * sigma, 2.0 / sigma
+    return 0.5 * (lo + hi) * sigma * math.sqrt(1.0 + noise * noise), 1.0 / sigma
 
 
 def far_roughness(wind: float) -> float:

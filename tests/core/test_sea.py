@@ -41,11 +41,21 @@ def test_whitecaps_cover_what_the_wind_says():
     # Gaussian heights: the share above the threshold is the coverage.
     rng = np.random.default_rng(1)
     z = rng.normal(0.0, 0.5, 400_000)  # Hs = 2 m
+    lace = rng.normal(0.0, 1.0, z.size)  # the material's noise, in sigmas
     for cov in (0.005, 0.04, 0.2):
-        thr, sharp = w.whitecap_threshold(cov, 2.0)
-        assert (z > thr).mean() == pytest.approx(cov, rel=0.05)
-        assert sharp == pytest.approx(4.0)
-    assert w.whitecap_threshold(0.0, 2.0)[0] > 1e5  # none
+        thr, per_sigma = w.whitecap_threshold(cov, 2.0)
+        assert per_sigma == pytest.approx(2.0)  # 1 / sigma
+        # White where the crest plus the lace is over the threshold, in sigmas.
+        white = (z - thr) * per_sigma + w.CAP_NOISE * lace > 0.0
+        assert white.mean() == pytest.approx(cov, rel=0.05)
+        assert (z > thr).mean() < cov  # the lace spreads the caps: the crest alone is fewer
+        bare, _ = w.whitecap_threshold(cov, 2.0, noise=0.0)
+        assert (z > bare).mean() == pytest.approx(cov, rel=0.05)
+    # Golden: 7.3 % at 18 m/s over Hs 5.82 m: 1.45 sigma, x sqrt(1 + 0.35^2).
+    thr, per_sigma = w.whitecap_threshold(w.whitecap_coverage(18.0, 1.0), 5.82)
+    assert thr == pytest.approx(2.236, abs=0.01) and per_sigma == pytest.approx(4 / 5.82)
+    thr, per_sigma = w.whitecap_threshold(0.0, 2.0)  # none: far below any crest
+    assert thr > 1e5 and per_sigma == 1.0
 
 
 def test_spectral_concentration_tells_sine_trains_from_a_wind_sea():
