@@ -433,25 +433,45 @@ def _waves() -> dict:
     link(*crest, "b_band", "Value")
     brk_f = math_("break", "MULTIPLY", surf, ("b_band", "Result"), (-250, -900), "breaking foam")
 
-    # Whitecaps: how far the drawn crest (the Ocean's height at its share and the
-    # vertex's gain) stands over the height the wind's coverage sets (core.water), in
-    # standard deviations of the sea, signed and unclamped: it interpolates smoothly
-    # across the faces, and the material thresholds it per pixel (with a lace noise),
-    # so the caps are patches on the crests, not the grid's cells. Calm, a lagoon or a
-    # coarse grid (gain 0): far below the threshold.
+    # Whitecaps: how far the crest stands over the height the wind's coverage sets
+    # (core.water), in standard deviations of the sea, signed and unclamped: it
+    # interpolates smoothly across the faces, and the material thresholds it per pixel
+    # (with a lace noise), so the caps are patches on the crests, not the grid's cells.
+    # The crest is the Ocean's height where it is drawn; where the refracted swell takes
+    # over (share s) the wind still breaks the sea, so there it is 0.7 of the swell
+    # plus 0.7 of the Ocean's (about one sigma still): caps on the swell's crests where
+    # the wind sea's meet them. The wind breaks the sea over the shelf too, so the
+    # crests are not lowered by the gain (the drawn crests are where these are); only
+    # where the gain falls under 0.3 (a lagoon, behind a reef, a coarse grid, a calm)
+    # they sink up to 6 sigmas under the threshold: none there.
     node("disp_z", "ShaderNodeSeparateXYZ", loc=(-1100, 300))
     link("disp", "Vector", "disp_z", "Vector")
-    cap_g = math_("cap_g", "MULTIPLY", ("disp_z", "Z"), gain, (-950, 250), "crest x gain")
-    cap_k = math_("cap_k", "MULTIPLY", cap_g, keep, (-800, 250), "x the Ocean's share")
+    part = math_(
+        "cap_s", "MULTIPLY_ADD", sw_w, None, (-1100, 150), "1 - 0.3 s", {"1": -0.3, "2": 1.0}
+    )
+    cap_o = math_(
+        "cap_o", "MULTIPLY", ("disp_z", "Z"), part, (-950, 250), "Ocean's crest x (1 - 0.3 s)"
+    )
+    cap_k = math_("cap_k", "MULTIPLY_ADD", sw_z2, None, (-800, 250), "+ 0.7 swell", {"1": 0.7})
+    link(*cap_o, "cap_k", 2)
     over = math_("cap_over", "SUBTRACT", cap_k, (gi, "Whitecap Height"), (-650, 250))
+    node(
+        "cap_gate",
+        "ShaderNodeMapRange",
+        inputs={"From Min": 0.05, "From Max": 0.3, "To Min": -6.0, "To Max": 0.0},
+        loc=(-650, 100),
+        label="-6 sigma under gain 0.05, 0 from 0.3",
+    )
+    link(*gain, "cap_gate", "Value")
     cap = math_(
         "cap",
-        "MULTIPLY",
+        "MULTIPLY_ADD",
         over,
         (gi, "Whitecap Sharpness"),
-        (-500, 250),
-        "whitecaps: (z - threshold) / sigma",
+        (-350, 250),
+        "whitecaps: (z - threshold) / sigma + gate",
     )
+    link("cap_gate", "Result", "cap", 2)
 
     geo = (gi, "Geometry")
     stores = [("ci_break", brk_f), ("ci_cap", cap)]
