@@ -37,6 +37,9 @@ ROLE = "sea"
 FAR_ROLE = "sea_far"
 MODIFIER = "CI Sea Waves"
 OCEANS = ("CI Ocean A", "CI Ocean B")
+CAP_RESOLVED = 0.1
+"""The whitecaps' resolution bounds as a share of the far waves': a cap is about a tenth
+of the peak wavelength."""
 SEA_SCALE = 3.0
 """Half-width of the sea in map extents: far enough that the camera sees water to the horizon."""
 
@@ -341,9 +344,8 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
     lam = core_water.peak_wavelength(params.wind_speed, params.fetch, params.spectrum)
     seed = int(ob.get("ci_ocean_seed", 0))
     tiles = core_water.ocean_tiles(params.wind_speed, params.fetch, params.spectrum)
-    cap = core_water.whitecap_threshold(
-        core_water.whitecap_coverage(params.wind_speed, params.whitecaps), hs
-    )
+    coverage = core_water.whitecap_coverage(params.wind_speed, params.whitecaps)
+    cap = core_water.whitecap_threshold(coverage, hs)
     seeds = [seed * 2 + i for i in range(len(OCEANS))]
     sigmas = _ocean_scales(tiles, params, seeds) if hs > 0.0 else [1.0] * len(OCEANS)
     for name, tile, tile_seed, sigma in zip(OCEANS, tiles, seeds, sigmas, strict=True):
@@ -397,6 +399,13 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         nt["far_bump"].inputs["Distance"].default_value = far["distance"]
         nt["resolved"].inputs["From Min"].default_value = far["resolved"][0]
         nt["resolved"].inputs["From Max"].default_value = far["resolved"][1]
+        # Whitecaps: past the grid the far waves' crests carry them (the same height in
+        # sigmas); once a pixel spans a tenth of what it spans when the far waves fade
+        # (the caps are about a tenth of a wavelength), their mean coverage instead.
+        nt["cap_sigmas"].outputs[0].default_value = cap[0] * cap[1]
+        nt["cap_mean"].outputs[0].default_value = coverage
+        nt["cap_res"].inputs["From Min"].default_value = CAP_RESOLVED * far["resolved"][0]
+        nt["cap_res"].inputs["From Max"].default_value = CAP_RESOLVED * far["resolved"][1]
         # The far waves drift with the sea's (a simple expression: plays without Python).
         for axis, speed in enumerate(far["velocity"]):
             drivers.set_driver(
