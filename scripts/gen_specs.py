@@ -438,21 +438,22 @@ def _waves() -> dict:
     # interpolates smoothly across the faces, and the material thresholds it per pixel
     # (with a lace noise), so the caps are patches on the crests, not the grid's cells.
     # The crest is the Ocean's height where it is drawn; where the refracted swell takes
-    # over (share s) the wind still breaks the sea, so there it is 0.7 of the swell
-    # plus 0.7 of the Ocean's (about one sigma still): caps on the swell's crests where
-    # the wind sea's meet them. The wind breaks the sea over the shelf too, so the
-    # crests are not lowered by the gain (the drawn crests are where these are); only
-    # where the gain falls under 0.3 (a lagoon, behind a reef, a coarse grid, a calm)
-    # they sink up to 6 sigmas under the threshold: none there.
+    # over (share s) the wind still breaks the sea, so there it is 0.5 of the swell plus
+    # 0.85 of the Ocean's (about one sigma still; more of the swell drew a white line on
+    # each of its crests): caps on the swell's crests where the wind sea's meet them. The
+    # wind breaks the sea over the shelf too, so the crests are not lowered by the gain
+    # (the drawn crests are where these are); only where the gain falls under 0.3 (a
+    # lagoon, behind a reef, a coarse grid, a calm) they sink up to 6 sigmas under the
+    # threshold: none there.
     node("disp_z", "ShaderNodeSeparateXYZ", loc=(-1100, 300))
     link("disp", "Vector", "disp_z", "Vector")
     part = math_(
-        "cap_s", "MULTIPLY_ADD", sw_w, None, (-1100, 150), "1 - 0.3 s", {"1": -0.3, "2": 1.0}
+        "cap_s", "MULTIPLY_ADD", sw_w, None, (-1100, 150), "1 - 0.15 s", {"1": -0.15, "2": 1.0}
     )
     cap_o = math_(
-        "cap_o", "MULTIPLY", ("disp_z", "Z"), part, (-950, 250), "Ocean's crest x (1 - 0.3 s)"
+        "cap_o", "MULTIPLY", ("disp_z", "Z"), part, (-950, 250), "Ocean's crest x (1 - 0.15 s)"
     )
-    cap_k = math_("cap_k", "MULTIPLY_ADD", sw_z2, None, (-800, 250), "+ 0.7 swell", {"1": 0.7})
+    cap_k = math_("cap_k", "MULTIPLY_ADD", sw_z2, None, (-800, 250), "+ 0.5 swell", {"1": 0.5})
     link(*cap_o, "cap_k", 2)
     over = math_("cap_over", "SUBTRACT", cap_k, (gi, "Whitecap Height"), (-650, 250))
     node(

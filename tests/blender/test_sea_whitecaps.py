@@ -62,8 +62,8 @@ def test_whitecaps_grow_with_the_wind_to_monahans_cover(clean_scene, tmp_path):
     """Open water seen straight down (area-true pixels) at 10 h: the share of whitecap
     pixels is about nothing in a calm, grows with the wind, and at 18 m/s over 400 km
     (Monahan: 7 % of the surface) lies within 2-12 % over the outer shelf and over deep
-    water alike (the wind breaks the sea over both). Measured: 0.04 % calm, 0.14 % at the
-    default 8 m/s (Monahan 0.5 %), 4.7 % (shelf) and 5.2 % (deep) at 18 m/s. Before, with
+    water alike (the wind breaks the sea over both). Measured: 0.04 % calm, 0.10 % at the
+    default 8 m/s (Monahan 0.5 %), 4.8 % (shelf) and 5.2 % (deep) at 18 m/s. Before, with
     the caps the crests over the threshold at the vertices times the gain and the
     Ocean's share, 1.9 % and 3.9 %, as the grid's cells (squares). Broken (whitecaps 0,
     live): under 0.5 %."""
