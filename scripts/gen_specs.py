@@ -51,31 +51,36 @@ class _Graph:
         """Link output ``sa`` of node ``a`` to input ``sb`` of node ``b``."""
         self.links.append([a, sa, b, sb])
 
+    def math(self, key, op, a, b=None, loc=(0, 0), label=None, inputs=None, clamp=False) -> str:
+        """A Math node ``op`` on the outputs ``a`` and ``b`` (``(node, socket)`` or None)."""
+        props = {"operation": op}
+        if clamp:
+            props["use_clamp"] = True
+        self.node(key, "ShaderNodeMath", props, inputs, loc, label)
+        if a is not None:
+            self.link(*a, key, 0)
+        if b is not None:
+            self.link(*b, key, 1)
+        return key
+
+    def vmath(self, key, op, a, b=None, loc=(0, 0), label=None, scale=None, c=None) -> str:
+        """A Vector Math node ``op`` on ``a``, ``b`` and ``c`` (its third input), or scaled."""
+        self.node(key, "ShaderNodeVectorMath", {"operation": op}, loc=loc, label=label)
+        if a is not None:
+            self.link(*a, key, 0)
+        if b is not None:
+            self.link(*b, key, 1)
+        if c is not None:
+            self.link(*c, key, 2)
+        if scale is not None:
+            self.link(*scale, key, "Scale")
+        return key
+
 
 def _terms(name: str, tree_type: str) -> dict:
     graph = _Graph()
     nodes, links, node, link = graph.nodes, graph.links, graph.node, graph.link
-
-    def vmath(key, op, a, b=None, loc=(0, 0), label=None, scale=None):
-        node(key, "ShaderNodeVectorMath", {"operation": op}, loc=loc, label=label)
-        if a is not None:
-            link(*a, key, 0)
-        if b is not None:
-            link(*b, key, 1)
-        if scale is not None:
-            link(*scale, key, "Scale")
-        return key
-
-    def math(key, op, a, b=None, loc=(0, 0), label=None, inputs=None, clamp=False):
-        props = {"operation": op}
-        if clamp:
-            props["use_clamp"] = True
-        node(key, "ShaderNodeMath", props, inputs=inputs, loc=loc, label=label)
-        if a is not None:
-            link(*a, key, 0)
-        if b is not None:
-            link(*b, key, 1)
-        return key
+    vmath, math = graph.vmath, graph.math
 
     gi = "group_input"
     node("k", "ShaderNodeSeparateXYZ", loc=(-1200, -900), label="Ambient, specular, shininess")
@@ -293,15 +298,7 @@ def _waves() -> dict:
     gi = "group_input"
 
     def math_(key, op, a, b=None, loc=(0, 0), label=None, inputs=None, clamp=False):
-        props = {"operation": op}
-        if clamp:
-            props["use_clamp"] = True
-        node(key, "ShaderNodeMath", props, inputs, loc, label)
-        if a is not None:
-            link(*a, key, 0)
-        if b is not None:
-            link(*b, key, 1)
-        return (key, "Value")
+        return (graph.math(key, op, a, b, loc, label, inputs, clamp), "Value")
 
     def attr(key, name, kind, loc):
         node(
@@ -392,32 +389,27 @@ def _waves() -> dict:
     node("detail", "ShaderNodeCombineXYZ", loc=(150, 700))
     link(*prev, "detail", "Z")
     # position = rest + gain * (ocean displacement + detail)
-    node("disp", "ShaderNodeVectorMath", {"operation": "SUBTRACT"}, loc=(-1300, 300))
-    link("pos", "Position", "disp", 0)
-    link(*rest, "disp", 1)
-    node(
+    vmath = graph.vmath
+    vmath("disp", "SUBTRACT", ("pos", "Position"), rest, (-1300, 300))
+    vmath(
         "ocean_kept",
-        "ShaderNodeVectorMath",
-        {"operation": "MULTIPLY_ADD"},
-        loc=(150, 400),
-        label="ocean x its share + swell",
+        "MULTIPLY_ADD",
+        ("disp", "Vector"),
+        keep,
+        (150, 400),
+        "ocean x its share + swell",
+        c=("swell", "Vector"),
     )
-    link("disp", "Vector", "ocean_kept", 0)
-    link(*keep, "ocean_kept", 1)
-    link("swell", "Vector", "ocean_kept", 2)
-    node("disp_all", "ShaderNodeVectorMath", {"operation": "ADD"}, loc=(300, 400))
-    link("ocean_kept", "Vector", "disp_all", 0)
-    link("detail", "Vector", "disp_all", 1)
-    node(
+    vmath("disp_all", "ADD", ("ocean_kept", "Vector"), ("detail", "Vector"), (300, 400))
+    vmath(
         "scaled",
-        "ShaderNodeVectorMath",
-        {"operation": "MULTIPLY_ADD"},
-        loc=(450, 300),
-        label="rest + gain * displacement",
+        "MULTIPLY_ADD",
+        ("disp_all", "Vector"),
+        gain,
+        (450, 300),
+        "rest + gain * displacement",
+        c=rest,
     )
-    link("disp_all", "Vector", "scaled", 0)
-    link(*gain, "scaled", 1)
-    link(*rest, "scaled", 2)
 
     # Breaking lines: the refracted swell's crests where the water is shallower than
     # 1.6 Hs, on the open sea side of any reef.
