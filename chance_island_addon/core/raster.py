@@ -3,7 +3,8 @@
 Rivers, banks, scree and crests reach a number of *metres*, so their windows grow in cells
 with the map's resolution; a filter whose cost grew with the window would make a 4096² map
 far dearer per cell than a 256² one. Running sums (:func:`box_mean`, :func:`dilate`) cost
-a few passes per cell at any radius, over the bounding box of what they grow.
+a few passes per cell at any radius, over the bounding box of what they grow. Also the
+smooth ramp the maps and the node trees share (:func:`smoothstep`).
 """
 
 from __future__ import annotations
@@ -202,3 +203,17 @@ def labels(mask: np.ndarray) -> np.ndarray:
     _, dense = np.unique(lab, return_inverse=True)
     out[idx] = dense.reshape(-1).astype(np.int32)
     return out.reshape(mask.shape)
+
+
+def smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
+    """Blender's Map Range SMOOTHSTEP from ``edge0`` to ``edge1`` (either order), 0..1.
+
+    Parameters
+    ----------
+    edge0, edge1:
+        Where the ramp is 0 and where it is 1 (``edge1 < edge0`` falls instead); not equal.
+    x:
+        Values (as float64).
+    """
+    t = np.clip((np.asarray(x, float) - edge0) / (edge1 - edge0), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)

@@ -42,6 +42,7 @@ import numpy as np
 
 from .params import param, validate_fields
 from .rain import SUN_HIDDEN, sun_through_clouds
+from .raster import smoothstep
 
 __all__ = [
     "SkyParams",
@@ -273,11 +274,6 @@ def sun_azimuth(
     return np.arctan2(v[..., 0], v[..., 1])
 
 
-def _smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
-    t = np.clip((np.asarray(x, float) - edge0) / (edge1 - edge0), 0.0, 1.0)
-    return t * t * (3.0 - 2.0 * t)
-
-
 def sun_strength(
     elevation: float | np.ndarray, strength: float, overcast: float = 0.0
 ) -> np.ndarray:
@@ -286,7 +282,7 @@ def sun_strength(
     ``overcast`` (rain's clouds, 0-1) takes ``SUN_HIDDEN * overcast`` of it
     (:func:`.rain.sun_through_clouds`).
     """
-    return strength * _smoothstep(0.0, SUN_FADE, elevation) * sun_through_clouds(overcast)
+    return strength * smoothstep(0.0, SUN_FADE, elevation) * sun_through_clouds(overcast)
 
 
 def sun_colour(elevation: float | np.ndarray) -> np.ndarray:
@@ -301,7 +297,7 @@ def sun_colour(elevation: float | np.ndarray) -> np.ndarray:
 
 def moon_strength(elevation: float | np.ndarray, strength: float) -> np.ndarray:
     """Moon light strength for a *sun* elevation: it takes over when the sun is down."""
-    return strength * _smoothstep(0.0, MOON_FADE, -np.asarray(elevation, float))
+    return strength * smoothstep(0.0, MOON_FADE, -np.asarray(elevation, float))
 
 
 def moon_disc_range(size_deg: float) -> tuple[float, float]:
@@ -323,19 +319,19 @@ def moon_vector(
 
 def night_factor(elevation: float | np.ndarray) -> np.ndarray:
     """0 by day, 1 at night: how much the stars show."""
-    return _smoothstep(0.0, NIGHT_FADE, -np.asarray(elevation, float))
+    return smoothstep(0.0, NIGHT_FADE, -np.asarray(elevation, float))
 
 
 def twilight_factor(elevation: float | np.ndarray) -> np.ndarray:
     """0 by day and deep night, 1 in the blue hour (sun 1-7 deg below the horizon)."""
     below = -np.asarray(elevation, float)
-    rise = _smoothstep(0.0, TWILIGHT[0], below)
-    return rise * (1.0 - _smoothstep(TWILIGHT[1], TWILIGHT[2], below))
+    rise = smoothstep(0.0, TWILIGHT[0], below)
+    return rise * (1.0 - smoothstep(TWILIGHT[1], TWILIGHT[2], below))
 
 
 def lamp_factor(elevation: float | np.ndarray) -> np.ndarray:
     """Share of their power the hierarchy's lamps give: :data:`LAMP_DAY` by day, 1 at night."""
-    on = _smoothstep(LAMP_ON[0], LAMP_ON[1], -np.asarray(elevation, float))
+    on = smoothstep(LAMP_ON[0], LAMP_ON[1], -np.asarray(elevation, float))
     return LAMP_DAY + (1.0 - LAMP_DAY) * on
 
 

@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from .params import param, validate_fields
-from .raster import box_mean
+from .raster import box_mean, smoothstep
 
 __all__ = [
     "WaterParams",
@@ -668,8 +668,7 @@ def sea_vertex_maps(
     # Towards the grid's border every wave fades out (smoothly over its outer
     # EDGE_TAPER, so no line shows where the displaced grid meets the flat far sea).
     reach = np.abs(np.asarray(axis, np.float64))
-    taper = np.clip((reach.max() - reach) / (EDGE_TAPER * reach.max()), 0.0, 1.0)
-    taper = taper * taper * (3.0 - 2.0 * taper)
+    taper = smoothstep(0.0, EDGE_TAPER * reach.max(), reach.max() - reach)
     out["edge"] = np.minimum(taper[:, None], taper[None, :])
     return {k: v.astype(np.float32).ravel() for k, v in out.items()}
 
@@ -910,16 +909,9 @@ def sea_phase(
         xs = axis[lo:hi]
         rows = np.array([np.interp(xs, axis[sub], r) for r in phi])  # [len(sub), len(xs)]
         phase[lo:hi, lo:hi] = np.array([np.interp(xs, axis[sub], c) for c in rows.T]).T
-        edge = np.clip((half - np.abs(axis)) / (SWELL_TAPER * half), 0.0, 1.0)
-        edge = edge * edge * (3.0 - 2.0 * edge)
+        edge = smoothstep(0.0, SWELL_TAPER * half, half - np.abs(axis))
         window = edge[:, None] * edge[None, :]
     return phase.astype(np.float32).ravel(), window.astype(np.float32).ravel()
-
-
-def _smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
-    """Blender's Map Range SMOOTHSTEP from ``edge0`` to ``edge1`` (either order), 0..1."""
-    t = np.clip((x - edge0) / (edge1 - edge0), 0.0, 1.0)
-    return t * t * (3.0 - 2.0 * t)
 
 
 def wave_gains(
@@ -969,13 +961,13 @@ def wave_gains(
     grid = np.clip((hi - rel) / (hi - lo), 0.0, 1.0)
     fade = grid * np.asarray(edge, np.float64)
     gain = shoal * np.asarray(shelter, np.float64) * fade
-    swell = _smoothstep(2.0 * math.pi * SWELL_DEEP, 2.0 * math.pi * SWELL_FULL, kd) * np.asarray(
+    swell = smoothstep(2.0 * math.pi * SWELL_DEEP, 2.0 * math.pi * SWELL_FULL, kd) * np.asarray(
         window, np.float64
     )
     # Waves break from 1.6 Hs + 0.3 m deep, or where the swell has taken over (on a
     # steep beach the first is a strip a vertex wide); all of them by 0.4 of that depth.
     top = max(1.6 * height + 0.3, SWELL_FULL * 2.0 * math.pi / wavenumber)
-    surf = _smoothstep(top, 0.4 * top, depth) * np.asarray(shelter, np.float64)
+    surf = smoothstep(top, 0.4 * top, depth) * np.asarray(shelter, np.float64)
     if height <= 0.02:
         surf = np.zeros_like(surf)
     return {
