@@ -168,14 +168,8 @@ def build_water(
         # The oceans first, then the gain: the lighting step (added later) must see
         # the displaced surface.
         ob.modifiers.move(ob.modifiers.find(name), i)
-        # The ocean's time in seconds: frame / fps (a simple expression: no Python).
-        drivers.set_driver(
-            ob,
-            f'modifiers["{name}"].time',
-            -1,
-            "frame * base / fps",
-            [("fps", scene, "render.fps"), ("base", scene, "render.fps_base")],
-        )
+        # The ocean's time in seconds.
+        _drive_by_seconds(ob, f'modifiers["{name}"].time', -1, scene)
     group = nodes.build_group(MODIFIER)
     mod = ob.modifiers.get(MODIFIER)
     if mod is None:
@@ -193,6 +187,16 @@ def build_water(
         far.data.materials[0] = mat
     apply_water(scene, params)
     return ob
+
+
+def _drive_by_seconds(
+    owner: bpy.types.ID, path: str, index: int, scene: bpy.types.Scene, speed: float | None = None
+) -> None:
+    # The scene time in seconds (frame / fps), times ``speed``: a simple expression, so a
+    # saved file plays without Python.
+    expression = "frame * base / fps" + ("" if speed is None else f" * {speed:.4f}")
+    variables = [("fps", scene, "render.fps"), ("base", scene, "render.fps_base")]
+    drivers.set_driver(owner, path, index, expression, variables)
 
 
 def _socket(group: bpy.types.NodeTree, name: str) -> str:
@@ -408,11 +412,7 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         nt["cap_res"].inputs["From Max"].default_value = CAP_RESOLVED * far["resolved"][1]
         # The far waves drift with the sea's (a simple expression: plays without Python).
         for axis, speed in enumerate(far["velocity"]):
-            drivers.set_driver(
-                mat.node_tree,
-                'nodes["far_map"].inputs[1].default_value',
-                axis,
-                f"frame * base / fps * {speed:.4f}",
-                [("fps", scene, "render.fps"), ("base", scene, "render.fps_base")],
+            _drive_by_seconds(
+                mat.node_tree, 'nodes["far_map"].inputs[1].default_value', axis, scene, speed
             )
     ob.update_tag()
