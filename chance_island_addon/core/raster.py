@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["shift", "bounding_box", "box_mean", "dilate", "labels"]
+__all__ = ["shift", "bounding_box", "box_mean", "dilate", "labels", "smoothstep"]
 
 
 def shift(a: np.ndarray, dy: int, dx: int, fill) -> np.ndarray:
