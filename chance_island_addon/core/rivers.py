@@ -33,6 +33,7 @@ import numpy as np
 
 from .params import param, validate_fields
 from .raster import dilate, labels, shift
+from .terrain.flow import outlets
 
 __all__ = [
     "LAKE_GRID",
@@ -205,8 +206,7 @@ def _lakes(heights: np.ndarray, cell: float, p: RiverParams):
     n = max(heights.shape)
     block = max(1, math.ceil(n / LAKE_GRID))
     coarse = _block_min(heights, block)
-    outlet = coarse <= 0.0
-    outlet[0, :] = outlet[-1, :] = outlet[:, 0] = outlet[:, -1] = True
+    outlet = outlets(coarse <= 0.0)
     level = fill_levels(coarse, outlet)
     pool = (level - coarse > 1e-4) & ~outlet
     ids = labels(pool)

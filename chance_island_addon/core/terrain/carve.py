@@ -34,7 +34,7 @@ from .erosion import (
     talus,
     thermal_erosion,
 )
-from .flow import FlowStack, accumulate, route
+from .flow import FlowStack, accumulate, outlets, route
 from .grid import RELIEF_SIZE, resample_linear
 from .params import ProgressFn, TerrainParams
 from .relief import Relief
@@ -344,9 +344,7 @@ def cone_drainage(h: np.ndarray, land: np.ndarray, cell: float) -> tuple[np.ndar
     Used where the heights are built rather than carved (a volcano's cone): the water
     is routed on the very surface the map keeps.
     """
-    outlet = ~land
-    outlet[0, :] = outlet[-1, :] = True
-    outlet[:, 0] = outlet[:, -1] = True
+    outlet = outlets(~land)
     area = accumulate(route(h, outlet), np.full(h.shape, cell * cell, dtype=np.float32))
     return area, alluvium(h, area, cell)
 

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ..raster import bounding_box
-from .flow import FlowStack, accumulate, fill_levels, route
+from .flow import FlowStack, accumulate, fill_levels, outlets, route
 from .grid import NEIGHBOURS, box_sum
 
 __all__ = [
@@ -247,9 +247,7 @@ def cut_gullies(
     tuple
         Float32 heights and float64 drainage area in m² of the last routing.
     """
-    outlet = ~land
-    outlet[0, :] = outlet[-1, :] = True
-    outlet[:, 0] = outlet[:, -1] = True
+    outlet = outlets(~land)
     weight = rain.astype(np.float32) * np.float32(cell * cell)
     area = weight.astype(np.float64)
     for _ in range(max(1, passes)):
@@ -337,9 +335,7 @@ def solve_steady_state(
         Float32 heights (0 off land), float64 drainage area in m² (the grid's shape),
         the ``K`` of the last sweep and the flow stack the last sweep integrated on.
     """
-    outlet = ~land
-    outlet[0, :] = outlet[-1, :] = True
-    outlet[:, 0] = outlet[:, -1] = True
+    outlet = outlets(~land)
     base = np.zeros(h.shape, dtype=np.float32)
     weight = rain.astype(np.float32) * np.float32(cell * cell)
     h = np.where(outlet, np.float32(0.0), h).astype(np.float32)

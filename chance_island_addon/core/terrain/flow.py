@@ -41,6 +41,7 @@ __all__ = [
     "basins",
     "fill_levels",
     "flow_stack",
+    "outlets",
     "receivers",
     "resolve_sinks",
     "route",
@@ -491,6 +492,25 @@ def fill_levels(h: np.ndarray, outlet: np.ndarray) -> np.ndarray:
         spill[kid] = np.maximum(pass_h[kid], spill[parent[kid]])
     level = spill[label].reshape(h.shape)
     return np.maximum(h, level)
+
+
+def outlets(water: np.ndarray) -> np.ndarray:
+    """Where water leaves a grid: the cells of ``water`` (the sea) and the grid's border.
+
+    Parameters
+    ----------
+    water:
+        Bool ``(ny, nx)``; not changed.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new bool array, the outlet mask of :func:`route` and :func:`fill_levels`.
+    """
+    out = np.array(water, dtype=bool)
+    out[0, :] = out[-1, :] = True
+    out[:, 0] = out[:, -1] = True
+    return out
 
 
 def route(h: np.ndarray, outlet: np.ndarray, jitter: np.ndarray | None = None) -> FlowStack:

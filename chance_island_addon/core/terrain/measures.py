@@ -13,6 +13,7 @@ import numpy as np
 
 from ..raster import labels
 from .erosion import fill_depressions
+from .flow import outlets
 
 __all__ = [
     "CarvingMeasures",
@@ -109,9 +110,7 @@ def measure_relief(
     hl = h[land].astype(np.float64)
     lo, hi = float(hl.min()), float(hl.max())
     hyps = (float(hl.mean()) - lo) / (hi - lo) if hi > lo else math.nan
-    outlet = water.copy()
-    outlet[0, :] = outlet[-1, :] = True
-    outlet[:, 0] = outlet[:, -1] = True
+    outlet = outlets(water)
     filled = fill_depressions(h, outlet)
     pit = (filled - h > np.float32(depth_tolerance)) & land
     return ReliefMeasures(
@@ -324,9 +323,7 @@ def measure_carving(h: np.ndarray, land: np.ndarray | None = None) -> CarvingMea
     top = float(h[land].max())
     upland = land & (h > 0.2 * top)
     t = tpi(h, 0.02 * max(h.shape))
-    outlet = ~land
-    outlet[0, :] = outlet[-1, :] = True
-    outlet[:, 0] = outlet[:, -1] = True
+    outlet = outlets(~land)
     area = accumulate(route(h, outlet), np.ones(h.shape, dtype=np.float32))
     channel = upland & (area >= 0.002 * land.sum())
     return CarvingMeasures(
