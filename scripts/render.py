@@ -440,63 +440,188 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
     return out
 
 
-def _send(conn, kind: str, value, seconds: float) -> None:
-    """Send ``value`` on ``conn``: its pickle, then each array's bytes as one message.
+WORKER_PRODUCTS = ("maps", "sea", "waters", "scatter")
+"""What the worker process sends, in this order: the heightmap, the sea grid's maps, the
+rivers and land cover, the scatter points (each numpy only; the sea and the scatter only
+when that part is on)."""
 
-    The arrays go straight from their memory into the pipe and (:func:`_receive`) straight
-    into new arrays (pickle protocol 5, out-of-band buffers): never through one ~60 MB
-    pickle at 1024², which both processes copied and paged in.
+ARENA_BYTES_PER_CELL = 160
+"""Shared memory reserved per heightmap cell for the worker's arrays (about 90 used)."""
+
+
+def _arena(size: int):
+    """Anonymous shared memory for the worker's arrays, mapped before it forks (or None).
+
+    Only reserved: pages are made as the worker writes them. Where it cannot be mapped
+    (no ``fork``, a strict overcommit policy) the arrays go through the pipe instead.
     """
-    import pickle
+    import mmap
 
-    buffers: list = []
-    data = pickle.dumps(value, protocol=5, buffer_callback=buffers.append)
-    raws = [buffer.raw() for buffer in buffers]
-    conn.send((kind, (data, [raw.nbytes for raw in raws]), seconds))
-    for raw in raws:
-        conn.send_bytes(raw)
+    if not hasattr(mmap, "MAP_SHARED"):
+        return None
+    nbytes = ARENA_BYTES_PER_CELL * size * size + (16 << 20)
+    try:
+        return mmap.mmap(-1, nbytes, flags=mmap.MAP_SHARED | getattr(mmap, "MAP_NORESERVE", 0))
+    except (OSError, ValueError, OverflowError):
+        return None
 
 
-def _receive(conn):
-    """``(kind, value, seconds)`` of the next :func:`_send` (or of an error) on ``conn``."""
+class _WorkerChannel:
+    """The worker's side: each result's pickle on the pipe, its arrays in the arena.
+
+    The arrays are copied once, into shared memory the parent maps too, and the parent
+    reads them there (:func:`_receive`): never through the pipe, which both processes
+    copied (60 MB at 1024^2) while the parent waited. An array that does not fit goes
+    through the pipe after the pickle.
+    """
+
+    def __init__(self, conn, arena) -> None:
+        self.conn, self.arena, self.offset = conn, arena, 0
+
+    def send(self, kind: str, value, seconds: float) -> None:
+        """Send ``value`` (a result named ``kind``, computed in ``seconds``)."""
+        import pickle
+
+        buffers: list = []
+        data = pickle.dumps(value, protocol=5, buffer_callback=buffers.append)
+        places, piped = [], []
+        for buffer in buffers:
+            raw = buffer.raw()
+            start = -(-self.offset // 64) * 64  # cache-line aligned
+            if self.arena is not None and start + raw.nbytes <= len(self.arena):
+                self.arena[start : start + raw.nbytes] = raw
+                self.offset = start + raw.nbytes
+                places.append((start, raw.nbytes))
+            else:
+                places.append((-1, raw.nbytes))
+                piped.append(raw)
+        self.conn.send((kind, (data, places), seconds))
+        for raw in piped:
+            self.conn.send_bytes(raw)
+
+
+def _receive(conn, arena):
+    """``(kind, value, seconds)`` of the next :meth:`_WorkerChannel.send` on ``conn``
+    (or of an error, or the end); arrays from ``arena`` are views of it, never copies."""
     import pickle
 
     import numpy as np
 
     kind, value, seconds = conn.recv()
-    if kind == "error":
+    if kind in ("error", "end"):
         return kind, value, seconds
-    data, sizes = value
+    data, places = value
     buffers = []
-    for size in sizes:  # each array's bytes, read into memory numpy owns
-        buffer = np.empty(size, np.uint8)
-        conn.recv_bytes_into(buffer)
-        buffers.append(buffer)
+    view = memoryview(arena) if arena is not None else None
+    for start, size in places:
+        if start >= 0:
+            buffers.append(view[start : start + size])
+        else:  # through the pipe: read into memory numpy owns
+            buffer = np.empty(size, np.uint8)
+            conn.recv_bytes_into(buffer)
+            buffers.append(buffer)
     return kind, pickle.loads(data, buffers=buffers), seconds
 
 
-def _heightmap_worker(params, conn) -> None:
-    """Worker process: compute the heightmap of ``params`` (an IslandParams) and send it back
-    on ``conn``, then its rivers and land cover (numpy too: they overlap Blender's start-up
-    and the island's first steps, which need the heightmap only).
+def _heightmap_worker(params, conn, arena) -> None:
+    """Worker process: compute the heightmap of ``params`` (an IslandParams) and send it
+    back on ``conn``, then what else of the island is numpy only, in the order the island
+    needs it (:data:`WORKER_PRODUCTS`): it overlaps Blender's start-up and the island's
+    steps in the parent process.
     """
+    channel = _WorkerChannel(conn, arena)
+    stage = "maps"
     try:
-        from chance_island_addon.core.landcover import waters_and_cover
+        from chance_island_addon.core import water
+        from chance_island_addon.core.landcover import cover_layers, waters_and_cover
+        from chance_island_addon.core.scatter import scatter_points
         from chance_island_addon.core.terrain import generate_terrain
 
         t0 = time.perf_counter()
         maps = generate_terrain(params.terrain)
-        _send(conn, "maps", maps, time.perf_counter() - t0)
-        t0 = time.perf_counter()
+        channel.send(stage, maps, time.perf_counter() - t0)
+        if params.water.enabled:
+            stage, t0 = "sea", time.perf_counter()
+            grid = water.sea_grid(
+                maps.heights, maps.coast_distance, maps.params.extent, params.water
+            )
+            channel.send(stage, grid, time.perf_counter() - t0)
+        stage, t0 = "waters", time.perf_counter()
         waters = waters_and_cover(maps, params.rivers, params.cover)
-        _send(conn, "waters", waters, time.perf_counter() - t0)
-    except BaseException as err:  # handed to the parent, raised there
-        conn.send(("error", err, 0.0))
+        channel.send(stage, waters, time.perf_counter() - t0)
+        if params.scatter.enabled:
+            stage, t0 = "scatter", time.perf_counter()
+            points = scatter_points(
+                maps,
+                params.scatter,
+                params.terrain.seed,
+                params.terrain.beach_width,
+                cover=cover_layers(*waters),
+            )
+            channel.send(stage, points, time.perf_counter() - t0)
+        conn.send(("end", None, 0.0))
+    except BaseException as err:  # handed to the parent
+        conn.send(("error", (stage, err), 0.0))
     finally:
         conn.close()
 
 
-def start_heightmap_worker(params):
+class HeightmapWorker:
+    """The parent's side of the worker process: its results, taken by name.
+
+    Parameters
+    ----------
+    process:
+        The worker (``multiprocessing.Process``).
+    conn:
+        The pipe's reading end.
+    arena:
+        The shared memory its arrays are in (None: all through the pipe).
+    """
+
+    def __init__(self, process, conn, arena) -> None:
+        self.process, self.conn, self.arena = process, conn, arena
+        self._results: dict[str, tuple] = {}
+        self._open = True
+
+    def take(self, kind: str):
+        """The worker's result ``kind`` (one of :data:`WORKER_PRODUCTS`): ``(value, seconds)``.
+
+        Reads on until it comes; None when it never does (the worker skipped it, failed
+        or died: the island computes it itself). An error of the heightmap itself (bad
+        settings, too large for the memory) is raised here as in this process.
+        """
+        while kind not in self._results and self._open:
+            try:
+                got, value, seconds = _receive(self.conn, self.arena)
+            except (EOFError, OSError) as err:
+                print(f"render.py: the heightmap worker failed ({err!r}); computing the rest here")
+                self._close()
+                break
+            if got == "end":
+                self._close()
+            elif got == "error":
+                self._close()
+                stage, err = value
+                if stage == "maps":
+                    raise err
+                print(f"render.py: the heightmap worker failed at its {stage} ({err!r})")
+            else:
+                self._results[got] = (value, seconds)
+        return self._results.pop(kind, None)
+
+    def _close(self) -> None:
+        self._open = False
+        self.conn.close()
+        self.process.join()
+
+    def stop(self) -> None:
+        """End the worker when the build no longer needs it (it failed, or is done)."""
+        if self.process.is_alive():
+            self.process.terminate()
+
+
+def start_heightmap_worker(params) -> HeightmapWorker | None:
     """Start computing the heightmap in a worker process, to overlap Blender's start-up.
 
     ``import bpy`` takes most of a second on one core; the heightmap (numpy, no bpy)
@@ -504,66 +629,33 @@ def start_heightmap_worker(params):
     ``blender`` binary (bpy is already up), with ``CHANCE_ISLAND_HEIGHTMAP_WORKER=0``, or
     where no worker process can start, there is nothing to overlap: None, and the island
     computes its heightmap itself as before.
-
-    Returns
-    -------
-    tuple of (multiprocessing.Process, Connection) or None
     """
     if "bpy" in sys.modules or os.environ.get("CHANCE_ISLAND_HEIGHTMAP_WORKER") == "0":
         return None
     import multiprocessing
 
     # fork on Linux: the worker starts at once with numpy and the core already imported
-    # (it runs numpy only: no BLAS, no bpy, no threads of its own). spawn elsewhere.
-    method = "fork" if sys.platform.startswith("linux") else "spawn"
+    # (it runs numpy only: no BLAS, no bpy, no threads of its own), and shares the arena.
+    # spawn elsewhere (everything through the pipe).
+    fork = sys.platform.startswith("linux")
+    arena = _arena(params.terrain.size) if fork else None
     sys.stdout.flush()  # a forked worker must not print our buffered lines a second time
     sys.stderr.flush()
     try:
-        context = multiprocessing.get_context(method)
+        context = multiprocessing.get_context("fork" if fork else "spawn")
         parent, child = context.Pipe(duplex=False)
         process = context.Process(
             target=_heightmap_worker,
-            args=(params, child),
+            args=(params, child, arena),
             name="ci-heightmap",
             daemon=True,
         )
         process.start()
         child.close()
-        return process, parent
+        return HeightmapWorker(process, parent, arena)
     except (OSError, RuntimeError, ValueError, AttributeError, TypeError) as err:
         print(f"render.py: no heightmap worker ({err}); computing it in this process")
         return None
-
-
-def finish_heightmap_worker(worker, kind: str = "maps"):
-    """The worker's next result, ``kind`` ``"maps"`` then ``"waters"``: ``(value, seconds)``.
-
-    ``maps`` is the heightmap (a TerrainMaps), ``waters`` its rivers and land cover
-    (``core.landcover.waters_and_cover``). None when the worker died (the island computes
-    its own); the worker is done with after its waters or a failure.
-
-    Errors of the heightmap itself (bad settings, too large for the memory) are raised
-    here as they would be in this process.
-    """
-    if worker is None:
-        return None
-    process, conn = worker
-    done = True
-    try:
-        got, value, seconds = _receive(conn)
-        done = got != "maps"
-    except (EOFError, OSError) as err:
-        print(f"render.py: the heightmap worker failed ({err!r}); computing it in this process")
-        return None
-    finally:
-        if done:
-            conn.close()
-            process.join()
-    if got == "error":
-        raise value
-    if got != kind:  # never: the worker sends the maps, then the waters
-        raise RuntimeError(f"the heightmap worker sent {got!r}, expected {kind!r}")
-    return value, seconds
 
 
 def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
@@ -602,31 +694,35 @@ def _build_and_render(args, params, resolution, outputs, blend, heightmap, expor
     if worker is not None:
         # The terrain's grid needs no heightmap: built while the worker still computes it,
         # and so are the island's parts that need none (api.PREPARE_STEPS); the worker's
-        # rivers and land cover come while the parts that need only the heightmap build.
-        from chance_island_addon.scene import rivers, terrain_mesh
+        # other results are handed to the steps that use them, which wait for each when
+        # they need it (or compute it when it never comes).
+        from chance_island_addon.scene import rivers, scatter, terrain_mesh, water
 
         terrain_mesh.prepare_grid(params.terrain.size)
 
-        def waters_source():
-            result = finish_heightmap_worker(worker, "waters")
-            if result is None:
-                return None  # the worker died: the island computes them
-            computed["rivers and cover"] = result[1]
-            return result[0]
+        def taken(kind: str, label: str):
+            def source():
+                result = worker.take(kind)
+                if result is None:
+                    return None
+                computed[label] = result[1]
+                return result[0]
+
+            return source
 
         def maps_source():
-            result = finish_heightmap_worker(worker, "maps")
-            if result is None:
-                return None  # the worker died: the island computes its own
-            computed["heightmap"] = result[1]
-            rivers.prime(result[0], params, waters_source)
-            return result[0]
+            maps = taken("maps", "heightmap")()
+            if maps is not None:
+                rivers.prime(maps, params, taken("waters", "rivers and land cover"))
+                water.prime(maps, params.water, taken("sea", "sea grid"))
+                scatter.prime(maps, params, taken("scatter", "scatter points"))
+            return maps
 
     try:
         report = api.generate_island(scene, params, maps=maps_source)
     finally:
-        if worker is not None and worker[0].is_alive():
-            worker[0].terminate()  # the build failed before it took everything
+        if worker is not None:
+            worker.stop()  # everything taken, or the build failed before it took it all
     api.apply_look(scene)
     terrain = params.terrain
     print(
@@ -641,8 +737,9 @@ def _build_and_render(args, params, resolution, outputs, blend, heightmap, expor
         where = ""
         if waited is not None and stage == "heightmap":
             where = f" (worker process, while Blender started; waited for it {waited:.3f} s)"
-            if "rivers and cover" in computed:
-                where += f"; its rivers and land cover {computed['rivers and cover']:.3f} s"
+            others = [f"{k} {v:.3f} s" for k, v in computed.items() if k != "heightmap"]
+            if others:
+                where += f"; its {', '.join(others)}"
         print(f"render.py: {stage}: {seconds:.3f} s{where}")
 
     exports = exports or {}

@@ -39,6 +39,7 @@ __all__ = [
     "LandCover",
     "land_cover",
     "waters_and_cover",
+    "cover_layers",
     "CREST_RADIUS",
     "FACE_SIZE",
     "HILLSIDE_SCALE",
@@ -230,3 +231,22 @@ def waters_and_cover(maps, rivers_params, cover_params):
         flow=maps.flow,
     )
     return rivers, cover
+
+
+def cover_layers(rivers, cover: LandCover) -> dict[str, np.ndarray]:
+    """The land cover and wet ground the terrain mesh carries, by attribute name.
+
+    Parameters
+    ----------
+    rivers:
+        :class:`~.rivers.RiverMaps` of :func:`waters_and_cover`.
+    cover:
+        Its :class:`LandCover`.
+
+    Returns
+    -------
+    dict
+        ``forest``, ``rock``, ``scree``, ``wet``: in the order the scatter reads them back
+        from the mesh (its cache key is their digests in this order).
+    """
+    return {"forest": cover.forest, "rock": cover.rock, "scree": cover.scree, "wet": rivers.wet}

@@ -56,6 +56,10 @@ __all__ = [
     "far_roughness",
     "fade_roughness",
     "far_waves",
+    "SEA_SCALE",
+    "sea_axis",
+    "sea_wave",
+    "sea_grid",
     "sea_vertex_maps",
     "spectral_concentration",
     "local_wavenumber",
@@ -974,3 +978,75 @@ def wave_gains(
         k: v.astype(np.float32)
         for k, v in (("gain", gain), ("fade", fade), ("swell", swell), ("surf", surf))
     }
+
+
+SEA_SCALE = 3.0
+"""Half-width of the sea in map extents: far enough that the camera sees water to the horizon."""
+
+
+def sea_axis(resolution: int, extent: float) -> np.ndarray:
+    """Vertex coordinates along one side of the sea grid, dense at the island.
+
+    ``x = R * (0.3 u + 0.7 u^3)`` for ``u`` in [-1, 1] and ``R = SEA_SCALE * extent``:
+    the spacing at the centre is 0.3 of a uniform grid's and grows slowly out to about
+    one extent (where the island's waves are seen), then faster towards the far sea,
+    where the waves fade (:func:`sea_vertex_maps`: ``spacing``).
+    """
+    u = np.linspace(-1.0, 1.0, resolution)
+    return (SEA_SCALE * extent * (0.3 * u + 0.7 * u**3)).astype(np.float32)
+
+
+def sea_wave(params: WaterParams) -> tuple[float, float]:
+    """The wind sea the sea grid is drawn for: ``(wavelength, height)`` in metres.
+
+    The spectrum's peak wavelength, not shorter than the shortest detail wave of
+    :data:`WAVES` (the grid must carry those too), and the significant wave height.
+    """
+    lam = peak_wavelength(params.wind_speed, params.fetch, params.spectrum)
+    height = significant_height(params.wind_speed, params.fetch, params.spectrum)
+    return max(lam, min(w[1] for w in WAVES)), height
+
+
+def sea_grid(
+    heights: np.ndarray, coast_distance: np.ndarray | None, extent: float, params: WaterParams
+) -> dict[str, np.ndarray]:
+    """Every per-vertex map of the sea grid for one island and one wind sea.
+
+    What the sea's builder writes on its mesh, in one call (the command line computes it
+    in its worker process): :func:`sea_vertex_maps` on the grid of :func:`sea_axis`, the
+    refracted swell's :func:`sea_phase` for :func:`sea_wave`, and :func:`wave_gains`.
+
+    Parameters
+    ----------
+    heights, coast_distance:
+        The island's heightmap and coast distance (m), as for :func:`sea_vertex_maps`.
+    extent:
+        Side of the map, m.
+    params:
+        The water settings (``resolution`` and the wind sea).
+
+    Returns
+    -------
+    dict
+        Float32 arrays of ``resolution**2`` values: ``depth``, ``shelter``, ``spacing``,
+        ``edge``, ``phase``, ``window``, ``gain``, ``fade``, ``swell``, ``surf``.
+    """
+    axis = sea_axis(params.resolution, extent)
+    out = sea_vertex_maps(heights, extent, axis, coast_distance)
+    del out["shore"]  # the gains' input, not the grid's
+    wavelength, height = sea_wave(params)
+    out["phase"], out["window"] = sea_phase(
+        out["depth"], axis, extent, wavelength, math.radians(params.wind_direction)
+    )
+    out.update(
+        wave_gains(
+            out["depth"],
+            out["shelter"],
+            out["spacing"],
+            out["edge"],
+            out["window"],
+            2.0 * math.pi / wavelength,
+            height,
+        )
+    )
+    return out

@@ -17,7 +17,7 @@ import bpy
 import numpy as np
 
 from ..core.island import IslandParams
-from ..core.landcover import LandCover, waters_and_cover
+from ..core.landcover import LandCover, cover_layers, waters_and_cover
 from ..core.raster import dilate
 from ..core.rivers import RiverMaps
 from ..core.terrain import TerrainMaps
@@ -85,18 +85,12 @@ def built_cover(maps: TerrainMaps) -> dict[str, np.ndarray] | None:
     ``maps`` (what :func:`terrain_attributes` gave the terrain mesh), else None."""
     if not _LAST or _LAST[0] is not maps or callable(_LAST[3]):
         return None
-    return _cover_layers(*_LAST[3])
+    return cover_layers(*_LAST[3])
 
 
 def terrain_attributes(maps: TerrainMaps, params: IslandParams) -> dict[str, np.ndarray]:
     """The land-cover and wet-ground point attributes of the terrain mesh, by name."""
-    return _cover_layers(*waters(maps, params))
-
-
-def _cover_layers(rivers: RiverMaps, cover: LandCover) -> dict[str, np.ndarray]:
-    # In the order the scatter reads them back from the mesh (its cache key is their
-    # digests in this order).
-    return {"forest": cover.forest, "rock": cover.rock, "scree": cover.scree, "wet": rivers.wet}
+    return cover_layers(*waters(maps, params))
 
 
 def water_faces(rivers: RiverMaps, heights: np.ndarray) -> np.ndarray:

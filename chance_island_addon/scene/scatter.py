@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import weakref
 import zlib
+from collections.abc import Callable
 
 import bpy
 import numpy as np
@@ -171,10 +172,51 @@ def candidates(
     cached = _CANDIDATES.get(ob.as_pointer())
     if cached is not None and cached[0] == key:
         return cached[1]
-    pts = core_scatter.scatter_points(maps, params, seed, beach, cover=cover)
+    pts = _given_points(maps, (params, seed, beach)) if given else None
+    if pts is None:
+        pts = core_scatter.scatter_points(maps, params, seed, beach, cover=cover)
     _CANDIDATES.clear()  # one island at a time: keep no stale point sets alive
     _CANDIDATES[ob.as_pointer()] = (key, pts)
     return pts
+
+
+_GIVEN: list = []
+"""``[maps, (scatter settings, seed, beach width), points or a function giving them]``."""
+
+
+def prime(
+    maps: TerrainMaps,
+    params: IslandParams,
+    result: core_scatter.ScatterPoints | Callable[[], core_scatter.ScatterPoints | None],
+) -> None:
+    """Hand the next :func:`place_scatter` of ``maps`` its points computed elsewhere.
+
+    The command line's worker process computes them (numpy only) while this process
+    builds the terrain mesh.
+
+    Parameters
+    ----------
+    maps:
+        The terrain they were computed from (the build must use this very object).
+    params:
+        The island's settings: the points are :func:`~..core.scatter.scatter_points` of
+        ``maps`` with ``params.scatter``, the terrain's seed and beach width, and the
+        land cover of :func:`~..core.landcover.waters_and_cover` for ``params``.
+    result:
+        The points, or a function returning them once they are there (called when the
+        scatter is placed; None: computed here).
+    """
+    key = (params.scatter, int(params.terrain.seed), float(params.terrain.beach_width))
+    _GIVEN[:] = [maps, key, result]
+
+
+def _given_points(maps: TerrainMaps, key: tuple) -> core_scatter.ScatterPoints | None:
+    """The primed points of this very ``maps`` and settings (taken once), or None."""
+    if not _GIVEN or _GIVEN[0] is not maps or _GIVEN[1] != key:
+        return None
+    result = _GIVEN[2]
+    _GIVEN.clear()
+    return result() if callable(result) else result
 
 
 _CANDIDATES: dict[int, tuple[tuple, core_scatter.ScatterPoints]] = {}

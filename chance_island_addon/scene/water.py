@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Callable
 
 import bpy
 import numpy as np
@@ -28,7 +29,15 @@ import numpy as np
 from .. import compat
 from ..core import water as core_water
 from ..core.terrain import TerrainMaps
-from ..core.water import FAR_SEA, NORMAL_SCROLL, NORMAL_TURN, WaterParams, far_sea_rings
+from ..core.water import (
+    FAR_SEA,
+    NORMAL_SCROLL,
+    NORMAL_TURN,
+    SEA_SCALE,
+    WaterParams,
+    far_sea_rings,
+    sea_axis,
+)
 from . import collections, drivers, images, terrain_mesh
 from .collections import PREFIX
 from .materials import ensure_material
@@ -40,20 +49,6 @@ OCEANS = ("CI Ocean A", "CI Ocean B")
 CAP_RESOLVED = 0.1
 """The whitecaps' resolution bounds as a share of the far waves': a cap is about a tenth
 of the peak wavelength."""
-SEA_SCALE = 3.0
-"""Half-width of the sea in map extents: far enough that the camera sees water to the horizon."""
-
-
-def sea_axis(resolution: int, extent: float) -> np.ndarray:
-    """Vertex coordinates along one side of the sea grid, dense at the island.
-
-    ``x = R * (0.3 u + 0.7 u^3)`` for ``u`` in [-1, 1] and ``R = SEA_SCALE * extent``:
-    the spacing at the centre is 0.3 of a uniform grid's and grows slowly out to about
-    one extent (where the island's waves are seen), then faster towards the far sea,
-    where the waves fade (:func:`..core.water.sea_vertex_maps`: ``spacing``).
-    """
-    u = np.linspace(-1.0, 1.0, resolution)
-    return (SEA_SCALE * extent * (0.3 * u + 0.7 * u**3)).astype(np.float32)
 
 
 def _set_point(me: bpy.types.Mesh, name: str, kind: str, values: np.ndarray) -> None:
@@ -61,7 +56,45 @@ def _set_point(me: bpy.types.Mesh, name: str, kind: str, values: np.ndarray) -> 
     attr.data.foreach_set("vector" if kind == "FLOAT_VECTOR" else "value", values.ravel())
 
 
-def _sea_mesh(resolution: int, maps: TerrainMaps) -> bpy.types.Mesh:
+_GIVEN: list = []
+"""``[maps, water params, sea grid maps or a function giving them]`` of :func:`prime`."""
+
+
+def prime(
+    maps: TerrainMaps,
+    params: WaterParams,
+    result: dict[str, np.ndarray] | Callable[[], dict[str, np.ndarray] | None],
+) -> None:
+    """Hand the next :func:`build_water` its sea grid's maps computed elsewhere.
+
+    The command line's worker process computes them (numpy only) while this process
+    builds the parts before the sea.
+
+    Parameters
+    ----------
+    maps:
+        The terrain they were computed from (the build must use this very object).
+    params:
+        The water settings they were computed with.
+    result:
+        What :func:`~..core.water.sea_grid` returned for them, or a function returning it
+        once it is there (called when the sea is built; None: computed here).
+    """
+    _GIVEN[:] = [maps, params, result]
+
+
+def _given_grid(maps: TerrainMaps, params: WaterParams) -> dict[str, np.ndarray] | None:
+    """The primed sea grid maps of this very ``maps`` and ``params`` (taken once), or None."""
+    if not _GIVEN or _GIVEN[0] is not maps or _GIVEN[1] != params:
+        return None
+    result = _GIVEN[2]
+    _GIVEN.clear()
+    return result() if callable(result) else result
+
+
+def _sea_mesh(
+    resolution: int, maps: TerrainMaps, grid: dict[str, np.ndarray] | None = None
+) -> bpy.types.Mesh:
     extent = maps.params.extent
     name = f"{PREFIX}Sea"
     me = bpy.data.meshes.get(name)
@@ -76,7 +109,9 @@ def _sea_mesh(resolution: int, maps: TerrainMaps) -> bpy.types.Mesh:
     new.attributes["position"].data.foreach_set("vector", co.ravel())
     # What the waves know of the water under each vertex (CI Sea Waves reads them).
     _set_point(new, "ci_rest", "FLOAT_VECTOR", co)
-    info = core_water.sea_vertex_maps(maps.heights, extent, axis, maps.coast_distance)
+    info = grid
+    if info is None:
+        info = core_water.sea_vertex_maps(maps.heights, extent, axis, maps.coast_distance)
     for attr in ("depth", "shelter", "spacing", "edge"):
         _set_point(new, f"ci_{attr}", "FLOAT", info[attr])
     new.update()
@@ -149,7 +184,8 @@ def build_water(
         return None
     images.ensure_normal_maps()
     images.ensure_depth_image(maps)
-    me = _sea_mesh(params.resolution, maps)
+    grid = _given_grid(maps, params)
+    me = _sea_mesh(params.resolution, maps, grid)
     ob = collections.ensure_object(scene, "Water", ROLE, f"{PREFIX}Sea", me)
     ob.location = (0.0, 0.0, 0.0)
     ob.scale = (1.0, 1.0, 1.0)
@@ -185,7 +221,7 @@ def build_water(
         far.data.materials.append(mat)
     elif far.data.materials[0] is not mat:
         far.data.materials[0] = mat
-    apply_water(scene, params)
+    apply_water(scene, params, grid)
     return ob
 
 
@@ -285,40 +321,54 @@ def _read_point(me: bpy.types.Mesh, name: str) -> np.ndarray | None:
     return out
 
 
-def _wave_attributes(ob: bpy.types.Object, wavelength: float, height: float, direction: float):
+def _wave_attributes(
+    ob: bpy.types.Object,
+    wavelength: float,
+    height: float,
+    direction: float,
+    grid: dict[str, np.ndarray] | None = None,
+):
     """Write what the sea's vertices do to the current wind sea on its mesh: the
     refracted swell's phase (``ci_phase``) and share (``ci_swell``), the waves' gain
     (``ci_wave_gain``), the grid's fade (``ci_fade``, the material's too) and the surf
     zone (``ci_surf``), from the mesh's own depth, shelter, spacing and edge; only when
     the wave or the mesh changed (:func:`..core.water.sea_phase` takes about 0.07 s at
-    the default 384^2, the rest a few ms)."""
+    the default 384^2, the rest a few ms). ``grid``: all of them computed for this wave
+    already (:func:`..core.water.sea_grid`)."""
     me = ob.data
-    maps = {k: _read_point(me, f"ci_{k}") for k in ("depth", "shelter", "spacing", "edge")}
-    if any(v is None for v in maps.values()):
-        return
+    maps = grid
+    if maps is None:
+        maps = {k: _read_point(me, f"ci_{k}") for k in ("depth", "shelter", "spacing", "edge")}
+        if any(v is None for v in maps.values()):
+            return
     base = me.get("ci_sea", "")
     extent = float(ob.get("ci_extent", 1000.0))
     key = f"{base} {wavelength:.3f} {direction:.4f}"
-    window = _read_point(me, "ci_window")
+    window = _read_point(me, "ci_window") if grid is None else grid["window"]
     if me.get("ci_phase_key") != key or window is None:
-        n = int(round(math.sqrt(len(me.vertices))))
-        phase, window = core_water.sea_phase(
-            maps["depth"], sea_axis(n, extent), extent, wavelength, direction
-        )
+        if grid is not None:
+            phase = grid["phase"]
+        else:
+            n = int(round(math.sqrt(len(me.vertices))))
+            phase, window = core_water.sea_phase(
+                maps["depth"], sea_axis(n, extent), extent, wavelength, direction
+            )
         _set_point(me, "ci_phase", "FLOAT", phase)
         _set_point(me, "ci_window", "FLOAT", window)
         me["ci_phase_key"] = key
     gain_key = f"{key} {height:.4f}"
     if me.get("ci_gain_key") != gain_key:
-        gains = core_water.wave_gains(
-            maps["depth"],
-            maps["shelter"],
-            maps["spacing"],
-            maps["edge"],
-            window,
-            2.0 * math.pi / wavelength,
-            height,
-        )
+        gains = grid
+        if gains is None:
+            gains = core_water.wave_gains(
+                maps["depth"],
+                maps["shelter"],
+                maps["spacing"],
+                maps["edge"],
+                window,
+                2.0 * math.pi / wavelength,
+                height,
+            )
         for name, attr in (
             ("gain", "ci_wave_gain"),
             ("fade", "ci_fade"),
@@ -339,13 +389,18 @@ def _fade_spacing(ob: bpy.types.Object) -> float:
     return float(np.interp(start, axis[n // 2 :], step[n // 2 :]))
 
 
-def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
-    """Push the live water settings into the oceans, the modifier and the material."""
+def apply_water(
+    scene: bpy.types.Scene, params: WaterParams, grid: dict[str, np.ndarray] | None = None
+) -> None:
+    """Push the live water settings into the oceans, the modifier and the material.
+
+    ``grid``: the sea grid's maps for ``params`` when already computed
+    (:func:`..core.water.sea_grid`).
+    """
     ob = collections.find_object(scene, ROLE)
     if ob is None:
         return
-    hs = core_water.significant_height(params.wind_speed, params.fetch, params.spectrum)
-    lam = core_water.peak_wavelength(params.wind_speed, params.fetch, params.spectrum)
+    lam, hs = core_water.sea_wave(params)
     seed = int(ob.get("ci_ocean_seed", 0))
     tiles = core_water.ocean_tiles(params.wind_speed, params.fetch, params.spectrum)
     coverage = core_water.whitecap_coverage(params.wind_speed, params.whitecaps)
@@ -363,9 +418,7 @@ def apply_water(scene: bpy.types.Scene, params: WaterParams) -> None:
         _configure(ocean, tile, params, tile_seed)
         # Each tile carries its share of the variance of the wanted sea (Hs = 4 sigma).
         ocean.wave_scale = (hs / 4.0) * math.sqrt(tile["share"]) / max(sigma, 1e-6)
-    # Not shorter than the shortest detail wave: the grid must carry those too.
-    lam = max(lam, min(w[1] for w in core_water.WAVES))
-    _wave_attributes(ob, lam, hs, math.radians(params.wind_direction))
+    _wave_attributes(ob, lam, hs, math.radians(params.wind_direction), grid)
     mod = ob.modifiers.get(MODIFIER)
     if mod is not None and mod.node_group is not None:
         g = mod.node_group

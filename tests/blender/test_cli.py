@@ -141,15 +141,18 @@ def _terrain_positions(blend) -> np.ndarray:
     return _terrain_attributes(blend)["position"]
 
 
-def _terrain_attributes(blend, names=("position",)) -> dict[str, np.ndarray]:
+def _terrain_attributes(
+    blend, names=("position",), mesh: str = "CI Terrain"
+) -> dict[str, np.ndarray]:
     with bpy.data.libraries.load(str(blend)) as (src, dst):
-        dst.meshes = [name for name in src.meshes if name == "CI Terrain"]
+        dst.meshes = [name for name in src.meshes if name == mesh]
     me = dst.meshes[0]
     out = {}
     for name in names:
         attr = me.attributes[name]
         width = 3 if attr.data_type == "FLOAT_VECTOR" else 1
-        values = np.empty(len(me.vertices) * width, dtype=np.float32)
+        dtype = np.int32 if attr.data_type == "INT" else np.float32
+        values = np.empty(len(me.vertices) * width, dtype=dtype)
         attr.data.foreach_get("vector" if width == 3 else "value", values)
         out[name] = values.reshape(-1, 3) if width == 3 else values
     bpy.data.meshes.remove(me)
@@ -177,12 +180,19 @@ def test_cli_heightmap_worker_gives_the_same_island(tmp_path):
     bpy.ops.wm.read_homefile(use_empty=True)
     for blend in ("w.blend", "l.blend"):
         np.testing.assert_array_equal(_terrain_positions(tmp_path / blend)[:, 2], expected)
-    # The rivers and land cover come from the worker in a message of their own.
-    names = ("rock", "scree", "forest", "wet", "flow")
-    local = _terrain_attributes(tmp_path / "l.blend", names)
-    for name, values in _terrain_attributes(tmp_path / "w.blend", names).items():
-        np.testing.assert_array_equal(values, local[name], err_msg=name)
-    assert np.count_nonzero(local["forest"]) and np.count_nonzero(local["wet"])
+    # The rivers and land cover, the sea grid's maps and the scatter points come from the
+    # worker too, each in a message of its own, and are the island's own.
+    for label in ("sea grid", "rivers and land cover", "scatter points"):
+        assert re.search(rf"its .*{label} [\d.]+ s", worker.stdout), (label, worker.stdout)
+    for mesh, names, some in (
+        ("CI Terrain", ("rock", "scree", "forest", "wet", "flow"), ("forest", "wet")),
+        ("CI Sea", ("ci_depth", "ci_shelter", "ci_phase", "ci_window", "ci_wave_gain"), ()),
+        ("CI Scatter Points", ("position", "kind", "scale"), ("position", "scale")),
+    ):
+        local = _terrain_attributes(tmp_path / "l.blend", names, mesh)
+        for name, values in _terrain_attributes(tmp_path / "w.blend", names, mesh).items():
+            np.testing.assert_array_equal(values, local[name], err_msg=f"{mesh} {name}")
+        assert all(np.count_nonzero(local[name]) for name in some or names), mesh
 
 
 def test_cli_takes_arguments_after_double_dash_as_blender_passes_them(tmp_path):
@@ -215,3 +225,60 @@ def test_cli_args_split_for_blender_binary():
     assert module.cli_args(argv) == ["--seed", "7"]
     # Inside Blender (bpy imported) without "--": Blender's own arguments are not ours.
     assert module.cli_args(["blender", "-b", "--python", "scripts/render.py"]) == []
+
+
+def _render_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("render_cli", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the arena needs fork")
+@pytest.mark.filterwarnings("ignore:This process .* is multi-threaded")
+def test_worker_results_come_through_shared_memory_or_the_pipe_in_any_order(capsys):
+    import multiprocessing
+
+    render = _render_module()
+    arena = render._arena(16)  # 16 MB and a little: the big array does not fit
+    small = {"a": np.arange(10.0), "b": np.ones((3, 4), np.float32)}
+    big = np.arange(5_000_000, dtype=np.float32)
+    context = multiprocessing.get_context("fork")
+
+    def start(*messages):
+        parent, child = context.Pipe(duplex=False)
+
+        def target():
+            channel = render._WorkerChannel(child, arena)
+            for kind, value in messages:
+                if kind == "error":
+                    child.send(("error", value, 0.0))
+                else:
+                    channel.send(kind, value, 0.25)
+            child.close()
+
+        process = context.Process(target=target, daemon=True)
+        process.start()
+        child.close()
+        return render.HeightmapWorker(process, parent, arena)
+
+    worker = start(("maps", small), ("sea", big), ("error", ("waters", ValueError("no rivers"))))
+    sea, seconds = worker.take("sea")  # read on past the maps, which are kept
+    np.testing.assert_array_equal(sea, big)
+    assert seconds == 0.25
+    maps, _ = worker.take("maps")
+    shared = np.frombuffer(arena, np.uint8)
+    for name, values in small.items():
+        np.testing.assert_array_equal(maps[name], values)
+        assert np.shares_memory(maps[name], shared), name  # a view of the arena, no copy
+    assert not np.shares_memory(sea, shared)  # too big for it: through the pipe
+    # A failure after the heightmap: that result never comes, the island makes its own.
+    assert worker.take("waters") is None and worker.take("scatter") is None
+    assert "failed at its waters (ValueError('no rivers'))" in capsys.readouterr().out
+    assert not worker.process.is_alive()
+    # A failure of the heightmap itself is raised, as it would be in this process.
+    worker = start(("error", ("maps", MemoryError("too large"))))
+    with pytest.raises(MemoryError, match="too large"):
+        worker.take("maps")

@@ -274,3 +274,85 @@ def test_rivers_still_being_computed_are_waited_for_or_computed_here(clean_scene
         # Asked for once the parts that need only the heightmap stand, before the mesh.
         assert {"sea", "camera", "lighthouse"} <= asked[0] and "terrain" not in asked[0]
         assert fingerprint(clean_scene) == expected
+
+
+def _sea_and_scatter(scene) -> dict[str, bytes]:
+    """The sea grid's per-vertex maps and the scatter points, as bytes by name."""
+    out = {}
+    for role, names in (
+        ("sea", ("ci_depth", "ci_shelter", "ci_phase", "ci_window", "ci_wave_gain", "ci_surf")),
+        ("scatter", ("position", "scale", "rotation")),
+    ):
+        me = next(o for o in scene.objects if o.get("ci_role") == role).data
+        for name in names:
+            attr = me.attributes[name]
+            width = 3 if attr.data_type == "FLOAT_VECTOR" else 1
+            values = np.empty(len(me.vertices) * width, np.float32)
+            attr.data.foreach_get("vector" if width == 3 else "value", values)
+            out[f"{role} {name}"] = values.tobytes()
+    return out
+
+
+def test_sea_grid_and_scatter_points_from_elsewhere_are_used_or_computed_here(clean_scene):
+    # The command line's worker also computes the sea grid's maps and the scatter points
+    # (numpy only): the build takes each when it needs it (None: made here), and never
+    # one primed for other settings.
+    from chance_island_addon.core import water as core_water
+    from chance_island_addon.core.island import IslandParams
+    from chance_island_addon.core.landcover import cover_layers, waters_and_cover
+    from chance_island_addon.core.scatter import scatter_points
+    from chance_island_addon.core.terrain import generate_terrain
+    from chance_island_addon.scene import rivers, scatter, water
+
+    p = params(seed=15, size=48)
+    api.generate_island(clean_scene, p)
+    expected = _sea_and_scatter(clean_scene)
+    assert len(set(expected.values())) == len(expected)  # none empty or alike
+    other = IslandParams.from_values(
+        {
+            "terrain": {"size": 48, "seed": 15},
+            "water": {"wind_speed": 14.0},
+            "scatter": {"seed": 7},
+        }
+    )
+    for case in ("elsewhere", "none", "other settings"):
+        maps = generate_terrain(p.terrain)
+        waters = waters_and_cover(maps, p.rivers, p.cover)
+        made = other if case == "other settings" else p
+        asked = []
+
+        def roles():
+            return {o.get("ci_role") for o in clean_scene.objects}
+
+        def sea(maps=maps, case=case, made=made, asked=asked):
+            asked.append(("sea", roles()))
+            if case == "none":
+                return None
+            return core_water.sea_grid(
+                maps.heights, maps.coast_distance, maps.params.extent, made.water
+            )
+
+        def points(maps=maps, case=case, made=made, asked=asked, waters=waters):
+            asked.append(("scatter", roles()))
+            if case == "none":
+                return None
+            terrain = made.terrain
+            return scatter_points(
+                maps, made.scatter, terrain.seed, terrain.beach_width, cover=cover_layers(*waters)
+            )
+
+        def source(maps=maps, made=made, waters=waters):
+            rivers.prime(maps, p, waters)
+            water.prime(maps, made.water, sea)
+            scatter.prime(maps, made, points)
+            return maps
+
+        api.remove_island(clean_scene)
+        api.generate_island(clean_scene, p, maps=source)
+        if case == "other settings":
+            assert asked == []  # made for another wind and another scatter seed: not taken
+        else:
+            assert [k for k, _ in asked] == ["sea", "scatter"]
+            # Asked for when their step comes: the sea first, the points after the terrain.
+            assert "sea" not in asked[0][1] and "terrain" in asked[1][1]
+        assert _sea_and_scatter(clean_scene) == expected, case

@@ -264,3 +264,43 @@ def test_far_waves_match_the_grid_and_fade_before_a_pixel_aliases_them():
         args = {"height": hs, "wavelength": lam, "direction": 0.0, "spacing": 20.8, **bad}
         with pytest.raises(ValueError, match=next(iter(bad))):
             w.far_waves(**args)
+
+
+def test_sea_grid_is_the_sea_builders_maps_in_one_call():
+    # What the sea's builder writes on its mesh, step by step, and what the command line's
+    # worker computes at once for it: the same arrays.
+    h, extent = _atoll()
+    params = w.WaterParams(resolution=64, wind_speed=12.0, wind_direction=30.0)
+    coast = np.where(h > 0, 10.0, -10.0)
+    grid = w.sea_grid(h, coast, extent, params)
+    axis = w.sea_axis(64, extent)
+    assert axis[0] == -w.SEA_SCALE * extent and np.all(np.diff(axis) > 0)
+    info = w.sea_vertex_maps(h, extent, axis, coast)
+    lam, hs = w.sea_wave(params)
+    assert hs == w.significant_height(12.0, params.fetch, params.spectrum)
+    assert lam == max(w.peak_wavelength(12.0, params.fetch), min(x[1] for x in w.WAVES))
+    phase, window = w.sea_phase(info["depth"], axis, extent, lam, math.radians(30.0))
+    gains = w.wave_gains(
+        info["depth"],
+        info["shelter"],
+        info["spacing"],
+        info["edge"],
+        window,
+        2 * math.pi / lam,
+        hs,
+    )
+    steps = {**info, "phase": phase, "window": window, **gains}
+    del steps["shore"]
+    assert sorted(grid) == sorted(steps)
+    for name, values in steps.items():
+        assert grid[name].dtype == np.float32 and grid[name].shape == (64 * 64,), name
+        np.testing.assert_array_equal(grid[name], values, err_msg=name)
+    # The wind's direction turns the swell's phase.
+    turned = w.sea_grid(
+        h, coast, extent, w.WaterParams(resolution=64, wind_speed=12.0, wind_direction=120.0)
+    )
+    assert not np.array_equal(turned["phase"], grid["phase"])
+    # A calm sea is drawn for the shortest detail wave, with no surf.
+    calm = w.sea_grid(h, coast, extent, w.WaterParams(resolution=64, wind_speed=0.0))
+    assert w.sea_wave(w.WaterParams(wind_speed=0.0)) == (min(x[1] for x in w.WAVES), 0.0)
+    assert calm["surf"].max() == 0.0
