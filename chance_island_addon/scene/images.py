@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import node_cache
 from ..core import normalmap
+from ..core.export import png_rgba8_bytes
 from ..core.terrain import TerrainMaps
 from .collections import PREFIX
 
@@ -34,21 +35,30 @@ def _is_current(img: bpy.types.Image | None, stamp: str) -> bool:
 
 
 def _packed_image(name: str, pixels: np.ndarray, stamp: str) -> bpy.types.Image:
+    """The packed 8-bit PNG image ``name`` of RGBA ``pixels`` (0–1, Blender's row order).
+
+    The PNG is encoded here (``core.export``): Blender's own ``pack()`` of a generated
+    image took 0.05 s for a 256² one, most of a fresh sea's image work. The pixels are
+    what Blender's pack stores (``round(255 v)``). A stale image is replaced by the new one
+    wherever it is used.
+    """
     h, w = pixels.shape[:2]
     img = bpy.data.images.get(name)
     if _is_current(img, stamp):
         return img
-    if img is not None and tuple(img.size) != (w, h):
+    levels = np.floor(np.clip(np.asarray(pixels, np.float32), 0.0, 1.0) * 255.0 + 0.5)
+    png = png_rgba8_bytes(np.ascontiguousarray(levels.astype(np.uint8)[::-1]))  # top row first
+    new = bpy.data.images.new(f"{name} new", w, h, alpha=False, float_buffer=False)
+    new.source = "FILE"
+    new.pack(data=png, data_len=len(png))
+    new.buffers_free()  # the blank generated buffer: the packed PNG is read when used
+    new.colorspace_settings.name = "Non-Color"
+    new[STAMP] = stamp
+    if img is not None:
+        img.user_remap(new)
         bpy.data.images.remove(img)
-        img = None
-    if img is None:
-        img = bpy.data.images.new(name, w, h, alpha=False, float_buffer=False)
-    img.colorspace_settings.name = "Non-Color"
-    img.pixels.foreach_set(np.ascontiguousarray(pixels, np.float32).ravel())
-    img.file_format = "PNG"
-    img.pack()
-    img[STAMP] = stamp
-    return img
+    new.name = name
+    return new
 
 
 def ensure_normal_maps() -> list[bpy.types.Image]:

@@ -193,20 +193,22 @@ def _take_spare(n: int, keep: bool = False) -> bpy.types.Mesh | None:
     return me
 
 
-def build_grid_mesh(name: str, n: int, prepared: bool = False) -> bpy.types.Mesh:
-    """Create a new ``n × n`` smooth-shaded grid mesh with a ``UVMap``, all heights zero.
+def build_grid_mesh(name: str, n: int, prepared: bool = False, uv: bool = True) -> bpy.types.Mesh:
+    """Create a new ``n × n`` smooth-shaded grid mesh, all heights zero.
 
     With ``prepared`` (the terrain's grid), a grid made ahead by :func:`prepare_grid` is
-    taken (and named ``name``) when there; other grids (the sea's) never take it.
+    taken (and named ``name``) when there; other grids (the sea's) never take it. With
+    ``uv`` it has a ``UVMap`` (the terrain's materials use it; the sea's do not: its
+    normal maps follow coordinates its modifier writes).
     """
-    me = _take_spare(n) if prepared else None
+    me = _take_spare(n) if prepared and uv else None
     if me is not None:
         me.name = name
         return me
-    return _new_grid_mesh(name, n)
+    return _new_grid_mesh(name, n, uv)
 
 
-def _new_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
+def _new_grid_mesh(name: str, n: int, uv: bool = True) -> bpy.types.Mesh:
     m = n - 1
     n_verts, n_faces = n * n, m * m
     me = bpy.data.meshes.new(name)
@@ -217,14 +219,15 @@ def _new_grid_mesh(name: str, n: int) -> bpy.types.Mesh:
     attrs = me.attributes
     # One scratch buffer for all of it: the UVs need 8 floats a face, the most of any
     # array, and each index array is handed to Blender before the next overwrites it.
-    scratch = np.empty(max(8 * n_faces, 4 * n * m), dtype=np.float32)
+    scratch = np.empty(max(8 * n_faces if uv else 0, 4 * n * m), dtype=np.float32)
     for key, values in iter_grid_topology(n, out=scratch.view(np.int32)):
         if key == "loop_start":
             me.polygons.foreach_set("loop_start", values)
         else:
             attrs[f".{key}"].data.foreach_set("value", values)
-    uv = attrs.new("UVMap", "FLOAT2", "CORNER")
-    uv.data.foreach_set("vector", grid_uvs(n, out=scratch))
+    if uv:
+        layer = attrs.new("UVMap", "FLOAT2", "CORNER")
+        layer.data.foreach_set("vector", grid_uvs(n, out=scratch))
     # A mesh built with polygons.add() has no sharp_face attribute: it is smooth already.
     # The selection layers the adds made (all False: 4 MB at 1024²) say nothing that no
     # layer does not, and cost their share of every compressed save.

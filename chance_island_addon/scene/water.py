@@ -102,7 +102,7 @@ def _sea_mesh(
     key = f"3 {resolution} {extent} {crc}"  # 3: the refracted swell's attributes
     if me is not None and me.get("ci_sea") == key:
         return me
-    new = terrain_mesh.build_grid_mesh(f"{name} new", resolution)
+    new = terrain_mesh.build_grid_mesh(f"{name} new", resolution, uv=False)
     axis = sea_axis(resolution, extent)
     xx, yy = np.meshgrid(axis, axis)
     co = np.stack([xx, yy, np.zeros_like(xx)], axis=-1).astype(np.float32)
@@ -281,7 +281,7 @@ def _ocean_scales(tiles: list[dict], params: WaterParams, seeds: list[int]) -> l
     made = []
     try:
         for tile, seed in zip(tiles, seeds, strict=True):
-            me = terrain_mesh.build_grid_mesh(f"{PREFIX}ocean probe", n)
+            me = terrain_mesh.build_grid_mesh(f"{PREFIX}ocean probe", n, uv=False)
             axis = (np.arange(n) * (tile["spatial_size"] / n)).astype(np.float32)
             xx, yy = np.meshgrid(axis, axis)
             co = np.stack([xx, yy, np.zeros_like(xx)], axis=-1)
