@@ -248,3 +248,36 @@ def test_waves_shorten_and_turn_along_the_depth_contours_near_the_shore(clean_sc
     me.update()
     ratio, across, reference = measure()
     assert ratio < 1.2 and across < reference + 0.05, (ratio, across, reference)
+
+
+def test_the_packed_depth_image_holds_the_islands_depths_and_follows_a_new_island(
+    clean_scene, tmp_path
+):
+    from chance_island_addon.scene import images
+
+    def expected(params):
+        maps = generate_terrain(params.terrain)
+        levels = np.floor(np.clip(images.depth_pixels(maps), 0, 1) * 255 + 0.5) / 255
+        return levels.astype(np.float32).ravel()
+
+    def depth_node_image():
+        sea = collections.find_object(clean_scene, water_scene.ROLE)
+        return sea.data.materials[0].node_tree.nodes["depth_img"].image
+
+    for seed in (3, 4):  # the second island replaces the first's image where it is used
+        params = island(clean_scene, {"seed": seed})
+        img = bpy.data.images[f"{collections.PREFIX}Sea Depth"]
+        assert img.packed_file is not None and depth_node_image() == img
+        assert sum(i.name.startswith(img.name) for i in bpy.data.images) == 1
+        pixels = np.empty(len(img.pixels), np.float32)
+        img.pixels.foreach_get(pixels)
+        np.testing.assert_allclose(pixels, expected(params), atol=1e-6)
+        assert np.ptp(pixels) > 0.5  # shallows and deep water
+    # The saved file carries it: the same pixels without the add-on's help.
+    path = str(tmp_path / "depth.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    img = bpy.data.images[f"{collections.PREFIX}Sea Depth"]
+    again = np.empty(len(img.pixels), np.float32)
+    img.pixels.foreach_get(again)
+    np.testing.assert_array_equal(again, pixels)
