@@ -787,7 +787,12 @@ def _build_and_render(args, params, resolution, outputs, blend, heightmap, expor
         print(f"render.py: splat map {exports['splat']} (RGBA = sand, grass, rock, snow)")
     if blend:
         os.makedirs(os.path.dirname(blend), exist_ok=True)
-        bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False, copy=True)
+        # A file never saved has no relative paths to remap; the remap would still tag
+        # every datablock with a path, and the save then evaluates the sea once more.
+        remap = bool(bpy.data.filepath)
+        bpy.ops.wm.save_as_mainfile(
+            filepath=blend, check_existing=False, copy=True, relative_remap=remap
+        )
         print(f"render.py: saved {blend}")
     # Renders may run long: the collector is back for them, without a first pass over
     # everything made so far (it lives as long as the scene: frozen, never scanned).

@@ -113,7 +113,8 @@ def _cullable(scene: bpy.types.Scene) -> list[bpy.types.Object]:
 def _pause_geometry_nodes(
     scene: bpy.types.Scene, cullable: list[bpy.types.Object]
 ) -> list[bpy.types.Modifier]:
-    """Switch off (viewport) the node modifiers of island objects whose bounds don't matter."""
+    """Switch off (viewport) the node and ocean modifiers of island objects whose bounds
+    don't matter (the sea's two ocean simulations were most of a still camera's culling)."""
     root = collections.island_root(scene, create=False)
     keep = set(cullable)
     paused = []
@@ -121,7 +122,7 @@ def _pause_geometry_nodes(
         if ob in keep:
             continue
         for mod in ob.modifiers:
-            if mod.type == "NODES" and mod.show_viewport:
+            if mod.type in ("NODES", "OCEAN") and mod.show_viewport:
                 mod.show_viewport = False
                 paused.append(mod)
     return paused
