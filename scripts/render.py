@@ -445,21 +445,26 @@ WORKER_PRODUCTS = ("maps", "sea", "waters", "scatter")
 rivers and land cover, the scatter points (each numpy only; the sea and the scatter only
 when that part is on)."""
 
-ARENA_BYTES_PER_CELL = 160
-"""Shared memory reserved per heightmap cell for the worker's arrays (about 90 used)."""
+ARENA_BYTES = (64, 48)
+"""Shared memory reserved for the worker's arrays: bytes per heightmap cell (the maps 28,
+the rivers and land cover 27, the scatter points up to 4) and per sea-grid vertex (40)."""
 
 
-def _arena(size: int):
+def _arena(params: IslandParams):
     """Anonymous shared memory for the worker's arrays, mapped before it forks (or None).
 
     Only reserved: pages are made as the worker writes them. Where it cannot be mapped
-    (no ``fork``, a strict overcommit policy) the arrays go through the pipe instead.
+    (no ``fork``, a strict overcommit policy) the arrays go through the pipe instead, as
+    does any array that would not fit.
     """
     import mmap
 
     if not hasattr(mmap, "MAP_SHARED"):
         return None
-    nbytes = ARENA_BYTES_PER_CELL * size * size + (16 << 20)
+    per_cell, per_vertex = ARENA_BYTES
+    nbytes = (
+        per_cell * params.terrain.size**2 + per_vertex * params.water.resolution**2 + (16 << 20)
+    )
     try:
         return mmap.mmap(-1, nbytes, flags=mmap.MAP_SHARED | getattr(mmap, "MAP_NORESERVE", 0))
     except (OSError, ValueError, OverflowError):
@@ -638,7 +643,7 @@ def start_heightmap_worker(params) -> HeightmapWorker | None:
     # (it runs numpy only: no BLAS, no bpy, no threads of its own), and shares the arena.
     # spawn elsewhere (everything through the pipe).
     fork = sys.platform.startswith("linux")
-    arena = _arena(params.terrain.size) if fork else None
+    arena = _arena(params) if fork else None
     sys.stdout.flush()  # a forked worker must not print our buffered lines a second time
     sys.stderr.flush()
     try:

@@ -242,7 +242,10 @@ def test_worker_results_come_through_shared_memory_or_the_pipe_in_any_order(caps
     import multiprocessing
 
     render = _render_module()
-    arena = render._arena(16)  # 16 MB and a little: the big array does not fit
+    from chance_island_addon.core.island import IslandParams
+
+    small_island = IslandParams.from_values({"terrain": {"size": 32}, "water": {"resolution": 32}})
+    arena = render._arena(small_island)  # 16 MB and a little: the big array does not fit
     small = {"a": np.arange(10.0), "b": np.ones((3, 4), np.float32)}
     big = np.arange(5_000_000, dtype=np.float32)
     context = multiprocessing.get_context("fork")
