@@ -72,6 +72,13 @@ def _join(parts: list[tuple[np.ndarray, np.ndarray, int]]) -> Prototype:
 
 def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
     """Unit icosphere: ``(verts (n, 3), triangles (m, 3))``, ``subdivisions`` times split."""
+    # The 24 prototypes ask for a few spheres 42 times: split each once per process.
+    verts, faces = _icosphere(subdivisions)
+    return verts.copy(), faces.copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
     t = (1 + 5**0.5) / 2
     verts = np.array(
         [
