@@ -319,7 +319,11 @@ class IslandBuild:
 
 
 def _build_terrain_step(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> float:
-    _, seconds = terrain.build_terrain(scene, maps, rivers.terrain_attributes(maps, params))
+    # The land cover last: the heightmap's own attributes are written while it may still
+    # be being computed elsewhere (the command line's worker).
+    _, seconds = terrain.build_terrain(
+        scene, maps, lambda: rivers.terrain_attributes(maps, params)
+    )
     return seconds
 
 

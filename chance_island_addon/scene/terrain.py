@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import bpy
 import numpy as np
@@ -25,7 +26,9 @@ def point_data(maps: TerrainMaps) -> dict[str, np.ndarray]:
 
 
 def build_terrain(
-    scene: bpy.types.Scene, maps: TerrainMaps, extra: dict[str, np.ndarray] | None = None
+    scene: bpy.types.Scene,
+    maps: TerrainMaps,
+    extra: dict[str, np.ndarray] | Callable[[], dict[str, np.ndarray]] | None = None,
 ) -> tuple[bpy.types.Object, float]:
     """Create or update the terrain object of ``scene`` from ``maps``.
 
@@ -39,7 +42,9 @@ def build_terrain(
     maps:
         Generated heightmap and derived maps.
     extra:
-        Further point attributes by name (land cover and wet ground, ``scene/rivers.py``).
+        Further point attributes by name (land cover and wet ground, ``scene/rivers.py``),
+        or a function giving them: called once the heightmap's own are written (the
+        command line's worker may still be computing them meanwhile).
 
     Returns
     -------
@@ -52,8 +57,7 @@ def build_terrain(
     me = ob.data if ob is not None else None
     if not terrain_mesh.matches_grid(me, n):
         me = terrain_mesh.build_grid_mesh(f"{collections.PREFIX}Terrain", n, prepared=True)
-    data = {**point_data(maps), **(extra or {})}
-    terrain_mesh.write_heights(me, maps.heights, maps.params.extent, data)
+    terrain_mesh.write_heights(me, maps.heights, maps.params.extent, point_data(maps), extra)
     seconds = time.perf_counter() - t0
     ob = collections.ensure_object(scene, "Terrain", ROLE, f"{collections.PREFIX}Terrain", me)
     mat = ensure_material("terrain")

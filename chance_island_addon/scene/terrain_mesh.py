@@ -9,7 +9,7 @@ and per-point attributes of the existing mesh: topology and UVs stay as they are
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import bpy
 import numpy as np
@@ -245,6 +245,7 @@ def write_heights(
     heights: np.ndarray,
     extent: float,
     point_data: dict[str, np.ndarray] | None = None,
+    more: dict[str, np.ndarray] | Callable[[], dict[str, np.ndarray]] | None = None,
 ) -> None:
     """Write positions and per-point float attributes into a grid mesh of matching size.
 
@@ -258,16 +259,24 @@ def write_heights(
         Width of the map in metres.
     point_data:
         Name → ``(n, n)`` array, stored as FLOAT point attributes (created when missing).
+    more:
+        Further attributes like ``point_data``, written after it; or a function giving
+        them, called only then (they may still be being computed elsewhere meanwhile).
     """
     me.attributes["position"].data.foreach_set("vector", grid_positions(heights, extent))
-    for attr_name, values in (point_data or {}).items():
+    _write_point_data(me, point_data or {})
+    _write_point_data(me, (more() if callable(more) else more) or {})
+    me.update()
+
+
+def _write_point_data(me: bpy.types.Mesh, point_data: dict[str, np.ndarray]) -> None:
+    for attr_name, values in point_data.items():
         attr = me.attributes.get(attr_name)
         if attr is None or attr.domain != "POINT" or attr.data_type != "FLOAT":
             if attr is not None:
                 me.attributes.remove(attr)
             attr = me.attributes.new(attr_name, "FLOAT", "POINT")
         attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.float32).reshape(-1))
-    me.update()
 
 
 def matches_grid(me: bpy.types.Mesh | None, n: int) -> bool:

@@ -256,10 +256,16 @@ def test_rivers_still_being_computed_are_waited_for_or_computed_here(clean_scene
     expected = fingerprint(clean_scene)
     for computed_elsewhere in (True, False):
         maps = generate_terrain(p.terrain)
-        asked = []
+        asked, written = [], []
 
-        def waters(maps=maps, computed_elsewhere=computed_elsewhere, asked=asked):
+        def waters(maps=maps, computed_elsewhere=computed_elsewhere, asked=asked, written=written):
             asked.append({o.get("ci_role") for o in clean_scene.objects})
+            # The terrain mesh's own heightmap attributes are written already, its land
+            # cover not yet (it is still being computed elsewhere meanwhile).
+            grids = [m for m in bpy.data.meshes if len(m.vertices) == 48 * 48]
+            written.append(
+                [(("sediment" in m.attributes), ("forest" in m.attributes)) for m in grids]
+            )
             if computed_elsewhere:
                 return waters_and_cover(maps, p.rivers, p.cover)
             return None
@@ -273,6 +279,7 @@ def test_rivers_still_being_computed_are_waited_for_or_computed_here(clean_scene
         assert len(asked) == 1
         # Asked for once the parts that need only the heightmap stand, before the mesh.
         assert {"sea", "camera", "lighthouse"} <= asked[0] and "terrain" not in asked[0]
+        assert written == [[(True, False)]]
         assert fingerprint(clean_scene) == expected
 
 
