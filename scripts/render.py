@@ -663,6 +663,21 @@ def start_heightmap_worker(params) -> HeightmapWorker | None:
         return None
 
 
+def empty_factory_file(bpy) -> None:
+    """Start from an empty file with Blender's factory settings.
+
+    pip's ``bpy`` starts with them already (``bpy.app.factory_startup``) and this script
+    changes no preference before: only the file needs emptying (0.01 s, against 0.05 s
+    for resetting preferences that are the factory ones; the saved island is the same).
+    Inside the ``blender`` binary the user's preferences are loaded, and are reset so
+    every machine builds the same island.
+    """
+    if bpy.app.factory_startup:
+        bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    else:
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+
+
 def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
     # Blender's start-up and the build make hundreds of thousands of Python objects and
     # leave almost no reference cycles: the cyclic collector's passes over them cost about
@@ -684,7 +699,7 @@ def _build_and_render(args, params, resolution, outputs, blend, heightmap, expor
     from chance_island_addon.ui import props
 
     t_start = time.perf_counter()
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    empty_factory_file(bpy)
     if not hasattr(bpy.types.Scene, "chance_island"):
         chance_island_addon.register()
     scene = bpy.context.scene
