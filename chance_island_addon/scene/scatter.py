@@ -25,6 +25,7 @@ from ..core.terrain import TerrainMaps, TerrainParams
 from . import collections
 from . import rivers as rivers_scene
 from .collections import PREFIX
+from .handoff import Handoff
 from .materials import named_material
 
 PART = "Scatter"
@@ -172,7 +173,7 @@ def candidates(
     cached = _CANDIDATES.get(ob.as_pointer())
     if cached is not None and cached[0] == key:
         return cached[1]
-    pts = _given_points(maps, (params, seed, beach)) if given else None
+    pts = _GIVEN.take(maps, (params, seed, beach)) if given else None
     if pts is None:
         pts = core_scatter.scatter_points(maps, params, seed, beach, cover=cover)
     _CANDIDATES.clear()  # one island at a time: keep no stale point sets alive
@@ -180,8 +181,8 @@ def candidates(
     return pts
 
 
-_GIVEN: list = []
-"""``[maps, (scatter settings, seed, beach width), points or a function giving them]``."""
+_GIVEN = Handoff()
+"""The points offered by :func:`prime`, for (scatter settings, seed, beach width)."""
 
 
 def prime(
@@ -207,16 +208,7 @@ def prime(
         scatter is placed; None: computed here).
     """
     key = (params.scatter, int(params.terrain.seed), float(params.terrain.beach_width))
-    _GIVEN[:] = [maps, key, result]
-
-
-def _given_points(maps: TerrainMaps, key: tuple) -> core_scatter.ScatterPoints | None:
-    """The primed points of this very ``maps`` and settings (taken once), or None."""
-    if not _GIVEN or _GIVEN[0] is not maps or _GIVEN[1] != key:
-        return None
-    result = _GIVEN[2]
-    _GIVEN.clear()
-    return result() if callable(result) else result
+    _GIVEN.offer(maps, key, result)
 
 
 _CANDIDATES: dict[int, tuple[tuple, core_scatter.ScatterPoints]] = {}

@@ -40,6 +40,7 @@ from ..core.water import (
 )
 from . import collections, drivers, images, terrain_mesh
 from .collections import PREFIX
+from .handoff import Handoff
 from .materials import ensure_material
 
 ROLE = "sea"
@@ -56,8 +57,8 @@ def _set_point(me: bpy.types.Mesh, name: str, kind: str, values: np.ndarray) -> 
     attr.data.foreach_set("vector" if kind == "FLOAT_VECTOR" else "value", values.ravel())
 
 
-_GIVEN: list = []
-"""``[maps, water params, sea grid maps or a function giving them]`` of :func:`prime`."""
+_GIVEN = Handoff()
+"""The sea grid's maps offered by :func:`prime`."""
 
 
 def prime(
@@ -80,16 +81,7 @@ def prime(
         What :func:`~..core.water.sea_grid` returned for them, or a function returning it
         once it is there (called when the sea is built; None: computed here).
     """
-    _GIVEN[:] = [maps, params, result]
-
-
-def _given_grid(maps: TerrainMaps, params: WaterParams) -> dict[str, np.ndarray] | None:
-    """The primed sea grid maps of this very ``maps`` and ``params`` (taken once), or None."""
-    if not _GIVEN or _GIVEN[0] is not maps or _GIVEN[1] != params:
-        return None
-    result = _GIVEN[2]
-    _GIVEN.clear()
-    return result() if callable(result) else result
+    _GIVEN.offer(maps, params, result)
 
 
 def _sea_mesh(
@@ -184,7 +176,7 @@ def build_water(
         return None
     images.ensure_normal_maps()
     images.ensure_depth_image(maps)
-    grid = _given_grid(maps, params)
+    grid = _GIVEN.take(maps, params)
     me = _sea_mesh(params.resolution, maps, grid)
     ob = collections.ensure_object(scene, "Water", ROLE, f"{PREFIX}Sea", me)
     ob.location = (0.0, 0.0, 0.0)
