@@ -110,7 +110,7 @@ def _cullable(scene: bpy.types.Scene) -> list[bpy.types.Object]:
     ]
 
 
-def _pause_geometry_nodes(
+def _pause_modifiers(
     scene: bpy.types.Scene, cullable: list[bpy.types.Object]
 ) -> list[bpy.types.Modifier]:
     """Switch off (viewport) the node and ocean modifiers of island objects whose bounds
@@ -190,7 +190,7 @@ def _cull_still(
     scene: bpy.types.Scene, objects: list[bpy.types.Object], margin: float
 ) -> tuple[Frustum, np.ndarray]:
     """One frustum (the camera does not move) and which ``objects`` may be seen."""
-    paused = _pause_geometry_nodes(scene, objects)
+    paused = _pause_modifiers(scene, objects)
     try:
         # One evaluation brings matrices and drivers up to date; no frame changes.
         scene.view_layers[0].update()
@@ -283,7 +283,7 @@ def _walk_frames(
     # The walk needs transforms only: geometry nodes on objects that are not culled (the
     # animated sea, rain, scatter, per-vertex shading) would be re-evaluated at every
     # frame for nothing (the sea alone made culling 240 frames take 13 s).
-    paused = _pause_geometry_nodes(scene, objects)
+    paused = _pause_modifiers(scene, objects)
     try:
         for frame in frame_list:
             scene.frame_set(frame)
