@@ -15,10 +15,14 @@ def register() -> None:
         for cls in module.CLASSES:
             bpy.utils.register_class(cls)
     props.register_properties()
+    for menu, draw in operators.ADD_MENUS:
+        getattr(bpy.types, menu).append(draw)
 
 
 def unregister() -> None:
     """Undo :func:`register` in reverse order."""
+    for menu, draw in reversed(operators.ADD_MENUS):
+        getattr(bpy.types, menu).remove(draw)
     props.unregister_properties()
     operators.RUNNING.runner = None
     try:

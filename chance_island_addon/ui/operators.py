@@ -7,9 +7,26 @@ import random
 import bpy
 
 from .. import api
+from ..core import presets
 from ..core.island import PARTS, regenerating_fields
 from ..core.params import field_specs
 from . import props
+
+REDO_FIELDS = (
+    "seed",
+    "size",
+    "extent",
+    "height_scale",
+    "land_seeds",
+    "mountain_seeds",
+    "hills",
+    "erosion_strength",
+    "sea_level",
+)
+"""Terrain settings the Adjust Last Operation panel shows (the sidebar has them all)."""
+
+KEEP_SETTINGS = "CURRENT"
+"""The preset choice that leaves the terrain settings as they are."""
 
 
 def _operator_fields() -> list[tuple[str, str, str]]:
@@ -33,6 +50,24 @@ def _operator_annotations() -> dict:
     for part, name, op_name in OPERATOR_FIELDS:
         f, spec = next((f, s) for f, s in field_specs(PARTS[part]) if f.name == name)
         annotations[op_name] = props.bpy_property(f, spec)
+    choices = [(KEEP_SETTINGS, "Current Settings", "Keep the terrain settings as they are")]
+    choices += [
+        (name.upper(), name, f"The built-in {name} terrain preset") for name in presets.PRESETS
+    ]
+    annotations["preset"] = bpy.props.EnumProperty(
+        name="Preset",
+        description="A built-in terrain preset applied to the terrain settings (seed and "
+        "size are kept)",
+        items=choices,
+        default=KEEP_SETTINGS,
+        options={"SKIP_SAVE"},
+    )
+    # The preset whose values the terrain settings already hold: choosing a preset in the
+    # Adjust Last Operation panel applies it once, so a later edit of one of its values
+    # (the height, say) is kept instead of being overwritten by the preset again.
+    annotations["applied_preset"] = bpy.props.StringProperty(
+        default=KEEP_SETTINGS, options={"HIDDEN", "SKIP_SAVE"}
+    )
     return annotations
 
 
@@ -83,13 +118,36 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
         RUNNING.update(context)
         return {result}
 
+    def draw(self, context):
+        """The Adjust Last Operation panel: the preset and the main terrain settings."""
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(self, "preset")
+        for name in REDO_FIELDS:
+            layout.prop(self, name)
+        layout.label(text="Every setting: sidebar › Chance Island", icon="INFO")
+
+    def _apply_preset(self) -> None:
+        """Write the chosen preset's values into the operator's terrain fields, once."""
+        if self.preset == self.applied_preset:
+            return
+        self.applied_preset = self.preset
+        if self.preset == KEEP_SETTINGS:
+            return
+        for name, value in presets.preset_values(self.preset).items():
+            setattr(self, name, value)
+
     def _store_and_read(self, context):
         scene = context.scene
         settings = scene.chance_island
+        self._apply_preset()
         previous = []
         for part, name, op_name in OPERATOR_FIELDS:
             group = getattr(settings, part)
-            if self.properties.is_property_set(op_name):
+            if self.properties.is_property_set(op_name) or (
+                part == "terrain" and self.applied_preset != KEEP_SETTINGS
+            ):
                 previous.append((group, name, getattr(group, name)))
                 setattr(group, name, getattr(self, op_name))
             else:
@@ -265,6 +323,15 @@ class CHANCE_ISLAND_OT_randomize_seed(bpy.types.Operator):
             int(spec.minimum), int(spec.maximum)
         )
         return {"FINISHED"}
+
+
+def draw_add_menu(self, context) -> None:
+    """Add › Mesh: the Chance Island entry (a new island from the scene's settings)."""
+    self.layout.operator(CHANCE_ISLAND_OT_generate.bl_idname, text="Chance Island", icon="WORLD")
+
+
+ADD_MENUS = (("VIEW3D_MT_mesh_add", draw_add_menu),)
+"""``(menu type name, draw function)`` of each Blender menu the add-on appends to."""
 
 
 CLASSES = (CHANCE_ISLAND_OT_generate, CHANCE_ISLAND_OT_randomize_seed)
