@@ -200,6 +200,13 @@ class IslandBuild:
         if self._given_maps is not None:
             self._maps = self._checked(self._given_maps)
             return
+        if self.params.heightmap.file:
+            # A real heightmap: read and dressed here (errors before anything is built);
+            # the terrain's size, extent and height scale become the file's.
+            from .heightmap_io import imported_island
+
+            self.params, self._maps = imported_island(self.params)
+            return
         if not self.threaded:
             self._maps = generate_terrain(
                 self.params.terrain, progress=lambda f, s: self._report(share * f, s)
@@ -254,6 +261,7 @@ class IslandBuild:
             yield self._report(0.0, "heightmap")
             yield from self._heightmap()
             maps = self._maps
+            params = self.params  # an imported heightmap sets the terrain's scale
             self.heightmap_done = True
             timings["heightmap"] = time.perf_counter() - t0
 

@@ -204,3 +204,46 @@ def gpu_device() -> tuple[str | None, str]:
         return ask()
     except Exception:  # no display / EGL at all: Blender cannot tell
         return None, ""
+
+
+def openimageio():
+    """The OpenImageIO Python module that ships with this Blender.
+
+    Inside the ``blender`` binary it is on Blender's own ``sys.path``; pip's ``bpy`` wheel
+    carries it in its bundled Python's ``site-packages`` (``bpy/<version>/python/lib/
+    python3.x/site-packages/OpenImageIO``), which is not on the interpreter's path. That
+    one package is loaded from there by file location, so nothing else of that folder
+    (its other modules) shadows the interpreter's own packages.
+
+    Raises
+    ------
+    ImportError
+        When neither place has it.
+    """
+    import importlib.util
+    import sys
+
+    try:
+        import OpenImageIO
+
+        return OpenImageIO
+    except ImportError:
+        pass
+    import glob
+    import os
+
+    root = bpy.utils.system_resource("PYTHON")
+    pattern = os.path.join(root, "lib", "python*", "site-packages", "OpenImageIO", "__init__.py")
+    for init in sorted(glob.glob(pattern)):
+        spec = importlib.util.spec_from_file_location(
+            "OpenImageIO", init, submodule_search_locations=[os.path.dirname(init)]
+        )
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["OpenImageIO"] = module
+        try:
+            spec.loader.exec_module(module)
+        except BaseException:
+            del sys.modules["OpenImageIO"]
+            raise
+        return module
+    raise ImportError(f"this Blender ships no OpenImageIO module (looked under {root})")

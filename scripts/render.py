@@ -163,6 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
                 continue
             if isinstance(default, str):
                 choices = [c[0] for c in spec.choices] or None
+                if spec.subtype == "FILE_PATH":
+                    kwargs["metavar"] = "PATH"
                 group.add_argument(
                     _flag(part, f.name, spec),
                     type=_choice_case(choices),
@@ -387,8 +389,11 @@ def main(argv: list[str]) -> int:
     """Run the command line; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    maps = None
     try:
         params = island_params(args)
+        if params.heightmap.file:
+            params, maps = imported_island(params)
         resolution = parse_resolution(args.resolution)
         if args.samples < 1 or args.samples > 4096:
             raise CliError(f"--samples {args.samples}: allowed range is 1..4096")
@@ -411,13 +416,27 @@ def main(argv: list[str]) -> int:
         return 2
 
     try:
-        return _run(args, params, resolution, outputs, blend, heightmap, exports)
+        return _run(args, params, resolution, outputs, blend, heightmap, exports, maps)
     except (ValueError, MemoryError) as err:
         print(f"render.py: error: {err}", file=sys.stderr)
         return 2
     except Exception as err:  # a build or render failure: clear message, non-zero exit
         print(f"render.py: failed: {type(err).__name__}: {err}", file=sys.stderr)
         return 1
+
+
+def imported_island(params: IslandParams):
+    """Settings and terrain maps of ``--heightmap-file`` (read here, before any build).
+
+    The terrain's size and extent become the file's, so the export flags are checked
+    against them; CliError when the file cannot be dressed.
+    """
+    from chance_island_addon.heightmap_io import imported_island as read
+
+    try:
+        return read(params)
+    except (ValueError, ImportError) as err:
+        raise CliError(f"--heightmap-file: {err}") from None
 
 
 def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
@@ -678,19 +697,26 @@ def empty_factory_file(bpy) -> None:
         bpy.ops.wm.read_factory_settings(use_empty=True)
 
 
-def _run(args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None) -> int:
+def _run(
+    args, params: IslandParams, resolution, outputs, blend, heightmap, exports=None, maps=None
+) -> int:
     # Blender's start-up and the build make hundreds of thousands of Python objects and
     # leave almost no reference cycles: the cyclic collector's passes over them cost about
     # 0.05 s of CPU at 1024² for nothing. Off until the renders start.
     gc.disable()
     try:
-        return _build_and_render(args, params, resolution, outputs, blend, heightmap, exports)
+        return _build_and_render(
+            args, params, resolution, outputs, blend, heightmap, exports, maps
+        )
     finally:
         gc.enable()
 
 
-def _build_and_render(args, params, resolution, outputs, blend, heightmap, exports) -> int:
-    worker = start_heightmap_worker(params)
+def _build_and_render(
+    args, params, resolution, outputs, blend, heightmap, exports, maps=None
+) -> int:
+    # An imported heightmap (``maps``) is read already: no worker to overlap it.
+    worker = start_heightmap_worker(params) if maps is None else None
     import bpy
 
     import chance_island_addon
@@ -710,7 +736,7 @@ def _build_and_render(args, params, resolution, outputs, blend, heightmap, expor
     scene["ci_trail_dir"] = history  # a fresh trail history for this run
 
     computed: dict[str, float] = {}
-    maps_source = None
+    maps_source = maps
     if worker is not None:
         # The terrain's grid needs no heightmap: built while the worker still computes it,
         # and so are the island's parts that need none (api.PREPARE_STEPS); the worker's

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from .dem import HeightmapParams
 from .engine import RenderParams
 from .gimbal import HierarchyParams
 from .landcover import CoverParams
@@ -26,6 +27,7 @@ from .water import WaterParams
 
 PARTS: dict[str, type] = {
     "terrain": TerrainParams,
+    "heightmap": HeightmapParams,
     "camera": CameraParams,
     "water": WaterParams,
     "rivers": RiverParams,

@@ -44,6 +44,9 @@ class ParamSpec:
     cli:
         Command-line flag name without the dashes (default: the field name, prefixed
         with the part name outside the terrain part, e.g. ``water-wave-height``).
+    subtype:
+        Blender property subtype of a text parameter (``"FILE_PATH"`` gives the file
+        browser button), ``"NONE"`` otherwise.
     """
 
     label: str
@@ -55,6 +58,7 @@ class ParamSpec:
     choices: tuple[tuple[str, str, str], ...] = ()
     live: bool = False
     cli: str | None = None
+    subtype: str = "NONE"
 
 
 def param(default: Any, label: str, description: str, **spec: Any) -> Any:

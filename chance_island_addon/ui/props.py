@@ -41,7 +41,7 @@ def bpy_property(f: dataclasses.Field, spec: ParamSpec, update=None, default: An
     if isinstance(value, str):
         if spec.choices:
             return bpy.props.EnumProperty(items=list(spec.choices), **kw)
-        return bpy.props.StringProperty(**kw)
+        return bpy.props.StringProperty(subtype=spec.subtype, **kw)
     bounds = {}
     if spec.minimum is not None:
         bounds["min"] = spec.minimum

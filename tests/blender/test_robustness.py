@@ -70,7 +70,9 @@ def cli_cases() -> list[tuple[str, list[str]]]:
             continue
         if action.dest in specs:
             spec = specs[action.dest]
-            if action.type in (int, float):
+            if spec.subtype == "FILE_PATH":  # a file to read: empty is "none"
+                values = ["{tmp}", "{tmp}/missing.png", "{tmp}/a_file"]
+            elif action.type in (int, float):
                 values = _number_cases(spec, action.type is int)
             else:
                 values = ["", "no-such-choice"]
