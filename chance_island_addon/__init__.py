@@ -9,17 +9,19 @@ from __future__ import annotations
 
 def register() -> None:
     """Register every Blender class and property of the add-on."""
-    from . import ui
+    from . import assets, ui
     from .scene import compositor
 
     ui.register()
     compositor.register_handlers()
+    assets.register()
 
 
 def unregister() -> None:
     """Undo :func:`register` in reverse order."""
-    from . import ui
+    from . import assets, ui
     from .scene import compositor
 
+    assets.unregister()
     compositor.unregister_handlers()
     ui.unregister()
