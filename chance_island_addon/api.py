@@ -36,6 +36,7 @@ from .scene import (
     sky,
     terrain,
     terrain_mesh,
+    terrain_viewport,
     transaction,
     water,
 )
@@ -338,6 +339,14 @@ def _build_terrain_step(scene: bpy.types.Scene, params: IslandParams, maps: Terr
 def _finish_scene(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
     # A saved .blend must render without the add-on: pack every image the island uses.
     selfcontained.pack_island_images(scene)
+    # Last: the viewport's copy samples every attribute the steps wrote on the terrain.
+    terrain_viewport.update_viewport_terrain(scene, params.render.viewport_resolution)
+
+
+def _apply_render(scene: bpy.types.Scene) -> None:
+    settings = part_params(scene, "render")
+    render_engine.apply_render(scene, settings)
+    terrain_viewport.update_viewport_terrain(scene, settings.viewport_resolution)
 
 
 def _build_post(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:
@@ -434,7 +443,7 @@ LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {
     "sky": lambda scene: sky.apply_sky(scene, part_params(scene, "sky")),
     "water": lambda scene: water.apply_water(scene, part_params(scene, "water")),
     "lighting": lambda scene: lighting.apply_lighting(scene, part_params(scene, "lighting")),
-    "render": lambda scene: render_engine.apply_render(scene, part_params(scene, "render")),
+    "render": _apply_render,
 }
 """Part name → function that re-applies that part's live settings to a scene."""
 

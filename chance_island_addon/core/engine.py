@@ -30,6 +30,9 @@ __all__ = [
 ENGINE_IDS = {"eevee": "BLENDER_EEVEE", "cycles": "CYCLES"}
 """Our engine names → Blender's ``scene.render.engine`` identifiers."""
 
+VIEWPORT_MIN = 16
+"""Fewest vertices per side of the viewport's lighter terrain."""
+
 SOFTWARE_DRIVERS = ("llvmpipe", "softpipe", "swrast", "lavapipe")
 """Mesa's software rasterisers (a ``GALLIUM_DRIVER`` naming one forces software GL)."""
 
@@ -51,9 +54,24 @@ class RenderParams:
         live=True,
         cli="engine",
     )
+    viewport_resolution: int = param(
+        1024,
+        "Viewport Resolution",
+        "Most vertices per side of the terrain the 3D viewport shows (a lighter copy of a "
+        "larger island); renders use every vertex. 0 shows every vertex",
+        minimum=0,
+        maximum=8192,
+        live=True,
+        cli="viewport-resolution",
+    )
 
     def __post_init__(self) -> None:
         validate_fields(self)
+        if 0 < self.viewport_resolution < VIEWPORT_MIN:
+            raise ValueError(
+                f"RenderParams.viewport_resolution = {self.viewport_resolution}: 0 (every "
+                f"vertex) or at least {VIEWPORT_MIN}"
+            )
 
 
 @dataclasses.dataclass(frozen=True)

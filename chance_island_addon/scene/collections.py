@@ -17,6 +17,7 @@ ROOT_KEY = "ci_island_root"
 
 # Which bpy.data collection frees which kind of data block (order: subclasses first).
 _DATA_COLLECTIONS = (
+    (bpy.types.Object, "objects"),
     (bpy.types.Mesh, "meshes"),
     (bpy.types.Light, "lights"),
     (bpy.types.Camera, "cameras"),
@@ -125,7 +126,11 @@ def remove_island(scene: bpy.types.Scene) -> None:
     if root is None:
         return
     datas = []
+    helpers = []
     for ob in list(root.all_objects):
+        # Objects in no collection that an island object keeps for itself (the terrain's
+        # viewport copy): freed with it.
+        helpers.extend(v for v in ob.values() if isinstance(v, bpy.types.Object))
         datas.append(ob.data)
         if ob.animation_data is not None:  # keyframed moves: free their actions too
             datas.append(ob.animation_data.action)
@@ -133,6 +138,10 @@ def remove_island(scene: bpy.types.Scene) -> None:
         materials = [s.material for s in ob.material_slots if s.material]
         bpy.data.objects.remove(ob)
         datas.extend(materials)
+    for helper in helpers:
+        data = helper.data
+        free_if_unused(helper)
+        datas.append(data)
     for data in datas:
         free_if_unused(data)
     for coll in list(_walk(root)):
