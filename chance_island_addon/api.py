@@ -527,25 +527,48 @@ def island_heights(scene: bpy.types.Scene) -> tuple[np.ndarray, np.ndarray, dict
     return out[0], out[1], info
 
 
-def export_heightmap(scene: bpy.types.Scene, path: str, size: int | None = None) -> list[str]:
+def export_heightmap(
+    scene: bpy.types.Scene, path: str, size: int | None = None, engine: str | None = None
+) -> list[str]:
     """Write the island's heightmap (format from the extension) and its JSON sidecar.
+
+    Parameters
+    ----------
+    scene:
+        A scene with an island.
+    path:
+        ``.png``, ``.r16``/``.raw`` or ``.exr``.
+    size:
+        Samples per side (resampled); None keeps the island's.
+    engine:
+        ``unity`` (RAW tiles of at most 4097), ``unreal`` (its landscape sizes) or
+        ``godot`` (half-float EXR or RAW); the sidecar says what to enter in its importer.
 
     Returns
     -------
     list of str
         The files written.
     """
-    from .core.export import export_heightmap_files
+    from .engine_export import export_heightmap as write
 
     heights, _, info = island_heights(scene)
-    files, _ = export_heightmap_files(
-        path, heights, extent=info["extent"], seed=info["seed"], size=size
+    files, _ = write(
+        path, heights, extent=info["extent"], seed=info["seed"], size=size, engine=engine
     )
     return files
 
 
-def export_splat(scene: bpy.types.Scene, path: str, size: int | None = None) -> None:
-    """Write the island's RGBA splat map (sand, grass, rock, snow weights) as a PNG."""
+def export_splat(scene: bpy.types.Scene, path: str, size: int | None = None) -> list[str]:
+    """Write the island's RGBA splat map (sand, grass, rock, snow weights) as a PNG.
+
+    Each weight also goes to its own 8-bit grey PNG beside it (``<stem>_sand.png`` ...),
+    what engines that import one map per terrain layer read.
+
+    Returns
+    -------
+    list of str
+        The files written.
+    """
     from .core.export import export_splat_file
 
     heights, slope, info = island_heights(scene)
@@ -565,6 +588,9 @@ def export_splat(scene: bpy.types.Scene, path: str, size: int | None = None) -> 
         rock = np.empty(len(me.vertices), dtype=np.float32)
         me.attributes["rock"].data.foreach_get("value", rock)
         rock = rock.reshape(heights.shape)
-    export_splat_file(
+    weights = export_splat_file(
         path, heights, slope, size=size, coast_distance=coast, beach_width=beach, rock_cover=rock
     )
+    from .engine_export import export_splat_layers
+
+    return [path, *export_splat_layers(path, weights)]

@@ -23,6 +23,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
+from chance_island_addon.core.engines import ENGINES  # noqa: E402
 from chance_island_addon.core.island import PARTS, IslandParams  # noqa: E402
 from chance_island_addon.core.params import field_specs  # noqa: E402
 from chance_island_addon.core.presets import preset_names, preset_values  # noqa: E402
@@ -64,12 +65,20 @@ def _preset_name(text: str) -> str:
 
 def parse_export_size(text: str | None, source: int) -> int | None:
     """``None`` → None (keep), ``"unity"`` → next 2^n+1 of ``source``, ``"513"`` → 513."""
+    from chance_island_addon.core.engines import UNITY_MAX
     from chance_island_addon.core.export import unity_size
 
     if text is None:
         return None
     if text.strip().lower() == "unity":
-        return unity_size(source)
+        size = unity_size(source)
+        if size > UNITY_MAX:
+            raise CliError(
+                f"--export-size unity: this island needs {size} samples a side, more than "
+                f"a Unity terrain's {UNITY_MAX}: use --export-engine unity to split it into "
+                "tiles"
+            )
+        return size
     try:
         size = int(text)
     except ValueError:
@@ -127,6 +136,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--export-splat",
         metavar="PATH",
         help="write the splat map: RGBA PNG of sand, grass, rock and snow weights",
+    )
+    out.add_argument(
+        "--export-engine",
+        metavar="NAME",
+        type=str.lower,
+        choices=ENGINES,
+        help="shape the heightmap export for an engine: unity (RAW, 33..4097 a side, larger "
+        "maps split into <name>_<x>_<z> tiles), unreal (its landscape sizes, PNG or RAW), "
+        "godot (half-float EXR or RAW); the sidecar says what to enter in its importer",
     )
     out.add_argument(
         "--export-size",
@@ -444,11 +462,21 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
     from chance_island_addon.core.export import heightmap_format, sidecar_path
 
     out: dict = {"size": parse_export_size(args.export_size, params.terrain.size)}
+    engine = getattr(args, "export_engine", None)
+    if engine and not heightmap:
+        raise CliError(f"--export-engine {engine}: give the heightmap's --export-heightmap PATH")
     if heightmap:
         try:
             out["format"] = heightmap_format(heightmap)
         except ValueError as err:
             raise CliError(f"--export-heightmap: {err}") from None
+        if engine == "unity" and out["format"] != "r16":
+            raise CliError(
+                "--export-engine unity: Unity's Terrain Toolbox imports RAW (.raw, .r16)"
+            )
+        if engine == "unreal" and out["format"] == "exr32":
+            raise CliError("--export-engine unreal: Unreal imports 16-bit maps (.png, .r16)")
+        out["engine"] = engine
         out["sidecar"] = check_writable(
             sidecar_path(heightmap), args.overwrite, "--export-heightmap (sidecar)"
         )
@@ -721,7 +749,8 @@ def _build_and_render(
 
     import chance_island_addon
     from chance_island_addon import api
-    from chance_island_addon.core.export import export_heightmap_files, export_splat_file
+    from chance_island_addon.core.export import export_splat_file
+    from chance_island_addon.engine_export import export_heightmap, export_splat_layers
     from chance_island_addon.ui import props
 
     t_start = time.perf_counter()
@@ -800,12 +829,13 @@ def _build_and_render(
     # --- end of culling block ----------------------------------------------------------
 
     if heightmap:
-        _, info = export_heightmap_files(
+        written, info = export_heightmap(
             heightmap,
             report.maps.heights,
             extent=terrain.extent,
             seed=terrain.seed,
             size=exports.get("size"),
+            engine=exports.get("engine"),
         )
         lo, hi = info["min_height_m"], info["max_height_m"]
         scale = (
@@ -813,15 +843,16 @@ def _build_and_render(
             if "value_max" in info
             else f"metres as 32-bit float, {lo:.3f}..{hi:.3f} m"
         )
+        tiles = f", {len(written) - 1} tiles" if "tiles" in info else ""
         print(
             f"render.py: heightmap {heightmap} ({info['format']}, "
-            f"{info['width']}x{info['height']}, {scale}; range in {heightmap}.json)"
+            f"{info['width']}x{info['height']}{tiles}, {scale}; range in {heightmap}.json)"
         )
     if exports.get("splat"):
         from chance_island_addon.scene import rivers
 
         maps = report.maps
-        export_splat_file(
+        weights = export_splat_file(
             exports["splat"],
             maps.heights,
             maps.slope,
@@ -830,7 +861,11 @@ def _build_and_render(
             beach_width=maps.params.beach_width,
             rock_cover=rivers.waters(maps, params)[1].rock,  # the material's rock
         )
-        print(f"render.py: splat map {exports['splat']} (RGBA = sand, grass, rock, snow)")
+        layers = export_splat_layers(exports["splat"], weights)
+        print(
+            f"render.py: splat map {exports['splat']} (RGBA = sand, grass, rock, snow; "
+            f"each also alone: {', '.join(os.path.basename(f) for f in layers)})"
+        )
     if blend:
         os.makedirs(os.path.dirname(blend), exist_ok=True)
         # A file never saved has no relative paths to remap; the remap would still tag

@@ -8,8 +8,16 @@ import bpy
 from bpy_extras.io_utils import ExportHelper
 
 from .. import api
+from ..core.engines import UNITY_MAX
 from ..core.export import HEIGHTMAP_FORMATS, unity_size
 from . import panel
+
+ENGINES = (
+    ("NONE", "None", "The plain export: the island's samples, or the size chosen below"),
+    ("UNITY", "Unity", "RAW (.raw, .r16) of 33-4097 a side; larger maps in <name>_<x>_<z> tiles"),
+    ("UNREAL", "Unreal", "One of Unreal's landscape sizes (.png or .r16), with its scale"),
+    ("GODOT", "Godot", "Half-float EXR (or .r16) for the hterrain importer"),
+)
 
 SIZE_MODES = (
     ("SAME", "Island Size", "As many samples per side as the island's heightmap"),
@@ -22,7 +30,15 @@ def _size(op, scene) -> int | None:
     if op.size_mode == "SAME":
         return None
     heights, _, _ = api.island_heights(scene)
-    return unity_size(heights.shape[0]) if op.size_mode == "UNITY" else op.custom_size
+    if op.size_mode != "UNITY":
+        return op.custom_size
+    size = unity_size(heights.shape[0])
+    if size > UNITY_MAX:
+        raise ValueError(
+            f"this island needs {size} samples a side, more than a Unity terrain's "
+            f"{UNITY_MAX}: choose the Unity engine to split it into tiles"
+        )
+    return size
 
 
 class _ExportBase(ExportHelper):
@@ -65,9 +81,21 @@ class CHANCE_ISLAND_OT_export_heightmap(_ExportBase, bpy.types.Operator):
             return False
         return super().check(context)
 
+    engine: bpy.props.EnumProperty(
+        name="Engine",
+        description="Shape the export for a game engine's terrain importer",
+        items=ENGINES,
+        default="NONE",
+    )
+
     def execute(self, context):
-        """Write the heightmap and its JSON sidecar (``<file>.json``)."""
-        return self.run(context, api.export_heightmap)
+        """Write the heightmap (or its tiles) and its JSON sidecar (``<file>.json``)."""
+        engine = None if self.engine == "NONE" else self.engine.lower()
+
+        def write(scene, path, size):
+            api.export_heightmap(scene, path, None if engine else size, engine=engine)
+
+        return self.run(context, write)
 
 
 class CHANCE_ISLAND_OT_export_splat(_ExportBase, bpy.types.Operator):
