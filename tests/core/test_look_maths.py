@@ -228,7 +228,9 @@ def test_sky_spec_shapes_the_blue_hour_as_the_core_does():
         ]
         return MATH[node.get("props", {}).get("operation", "ADD")](*args)
 
-    for below in np.radians([-2.0, 0.0, 0.5, 3.0, 7.0, 10.0, 14.0, 20.0]):
+    # Every quarter degree from 2 deg above the horizon to 20 below: each ramp (rise 0-1 deg,
+    # fall 7-16 deg) is sampled off its midpoint too, where LINEAR and SMOOTHSTEP differ.
+    for below in np.radians(np.arange(-2.0, 20.01, 0.25)):
         expected = float(sky.twilight_factor(-below))
         assert value("twilight", below) == pytest.approx(expected, abs=1e-6), below
     assert value("twilight", np.radians(5.0)) == pytest.approx(1.0)
