@@ -402,6 +402,36 @@ def sidecar(
     return info
 
 
+def check_finite(name: str, values: np.ndarray) -> None:
+    """Refuse a map with NaN or infinite values before anything is written.
+
+    A non-finite height would quantise to a blank (all-zero) 16-bit file, and the sidecar's
+    ``NaN`` is not JSON that strict parsers read: an export of such a map is refused whole.
+
+    Raises
+    ------
+    ValueError
+        Naming how many values are NaN, +inf and -inf.
+    """
+    values = np.asarray(values)
+    finite = np.isfinite(values)
+    if finite.all():
+        return
+    nan = int(np.isnan(values).sum())
+    pos = int(np.isposinf(values).sum())
+    neg = int(np.isneginf(values).sum())
+    raise ValueError(
+        f"the island's {name} hold {values.size - int(finite.sum())} non-finite values "
+        f"({nan} NaN, {pos} +inf, {neg} -inf) of {values.size}: nothing was written "
+        "(generate the island again)"
+    )
+
+
+def sidecar_json(info: dict) -> bytes:
+    """The sidecar as strict JSON: a NaN or infinity raises instead of writing ``NaN``."""
+    return (json.dumps(info, indent=2, allow_nan=False) + "\n").encode()
+
+
 def write_file_atomically(path: str, data: bytes) -> None:
     """Write ``data`` via a temporary file in the same folder: never a partial ``path``."""
     folder = os.path.dirname(os.path.abspath(path))
@@ -449,15 +479,17 @@ def export_heightmap_files(
         The files written, and the sidecar's content.
     """
     fmt = heightmap_format(path)
+    check_finite("heights", heights)
     source = heights.shape[0]
     if size is not None and size != source:
         heights = resample(heights.astype(np.float32), int(size))
     data, mapping = heightmap_file(heights, fmt)
     info = sidecar(heights, fmt, extent=extent, seed=seed, source_size=source, mapping=mapping)
+    text = sidecar_json(info)  # before the heightmap: a value JSON cannot hold writes nothing
     write_file_atomically(path, data)
     side = sidecar_path(path)
     try:
-        write_file_atomically(side, (json.dumps(info, indent=2) + "\n").encode())
+        write_file_atomically(side, text)
     except BaseException:
         os.remove(path)  # never leave half of an export behind
         raise
@@ -488,6 +520,8 @@ def export_splat_file(
 
     if not path.lower().endswith(".png"):
         raise ValueError(f"{path!r}: the splat map is written as PNG, use a .png path")
+    check_finite("heights", heights)
+    check_finite("slopes", slope)
     weights = splat_weights(
         heights,
         slope,

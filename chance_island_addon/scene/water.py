@@ -193,6 +193,10 @@ def build_water(
         if ocean is None:
             ocean = ob.modifiers.new(name, "OCEAN")
         ocean.geometry_mode = "DISPLACE"
+        # Never baked: no cache folder. The default (``cache_ocean`` in this session's
+        # temporary folder) is a path outside the file that farm packers (BAT) list as a
+        # dependency; an empty path is one Blender's path walk skips.
+        ocean.filepath = ""
         # The oceans first, then the gain: the lighting step (added later) must see
         # the displaced surface.
         ob.modifiers.move(ob.modifiers.find(name), i)

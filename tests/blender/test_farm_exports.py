@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -142,6 +144,54 @@ def test_help_lists_presets_and_exports():
     assert proc.returncode == 0
     for word in (*presets.preset_names(), "--export-splat", ".r16", ".exr", "--export-size"):
         assert word in proc.stdout
+
+
+def test_export_of_non_finite_heights_is_refused_and_writes_nothing(clean_scene, tmp_path):
+    api.generate_island(clean_scene, IslandParams.from_values({"terrain": {"size": 32}}))
+    me = collections.find_object(clean_scene, "terrain").data
+    heights = np.empty(len(me.vertices), dtype=np.float32)
+    me.attributes["height"].data.foreach_get("value", heights)
+    for bad in (np.nan, np.inf):
+        heights[17] = bad
+        me.attributes["height"].data.foreach_set("value", heights)
+        for ext in ("png", "exr"):
+            with pytest.raises(RuntimeError, match="non-finite values .*nothing was written"):
+                bpy.ops.chance_island.export_heightmap(
+                    filepath=str(tmp_path / f"h.{ext}"), size_mode="SAME"
+                )
+        with pytest.raises(RuntimeError, match="heights hold 1 non-finite"):
+            bpy.ops.chance_island.export_splat(filepath=str(tmp_path / "s.png"))
+    assert list(tmp_path.iterdir()) == []
+
+
+def _bat_dependencies(blend) -> list[str]:
+    """What Blender Asset Tracer (``bat list``, as farm packers use it) lists for ``blend``."""
+    # With pip's bpy BAT runs in this Python, and reads its arguments after "--".
+    proc = subprocess.run(
+        [sys.executable, "-c", "import blender_asset_tracer as b; b.main_cli()", "--", "list"]
+        + ["--flat", str(blend)],
+        capture_output=True, text=True, timeout=120, cwd=str(blend.parent),
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    # Blender's own log lines ("00:00.022  blend | Read blend ...") are not BAT's listing.
+    log = re.compile(r"^\d+:\d\d\.\d+\s")
+    lines = (line.strip() for line in proc.stdout.splitlines())
+    listed = [line for line in lines if line and not log.match(line)]
+    assert blend.name in listed, proc.stdout  # BAT read the file
+    return [p for p in listed if p != blend.name]
+
+
+def test_saved_island_has_no_external_dependency_for_bat(clean_scene, tmp_path):
+    """The saved island packs alone: no path outside it (the Ocean modifiers' cache)."""
+    if importlib.util.find_spec("blender_asset_tracer") is None:
+        pytest.skip("blender-asset-tracer is not installed (requirements-tools.txt: 3.13)")
+    api.generate_island(clean_scene, IslandParams.from_values({"terrain": {"size": 32}}))
+    # As the command line saves a new island (no remap), and as File > Save does.
+    for remap in (False, True):
+        blend = tmp_path / f"remap_{remap}" / "island.blend"
+        blend.parent.mkdir()
+        bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True, relative_remap=remap)
+        assert _bat_dependencies(blend) == [], remap
 
 
 def test_saved_island_has_nothing_python_dependent(clean_scene):

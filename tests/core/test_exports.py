@@ -152,3 +152,35 @@ def test_splat_png_round_trip(maps):
     rgba = export.read_png(export.splat_png(w))
     assert rgba.shape == (65, 65, 4) and rgba.dtype == np.uint8
     np.testing.assert_allclose(rgba[::-1] / 255.0, w, atol=0.5 / 255 + 1e-6)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("ext", [".png", ".r16", ".exr"])
+def test_non_finite_heights_are_refused_and_nothing_is_written(maps, tmp_path, bad, ext):
+    heights = maps.heights.copy()
+    heights[10, 20] = bad
+    path = tmp_path / f"island{ext}"
+    with pytest.raises(ValueError, match=r"1 non-finite values .*nothing was written"):
+        export.export_heightmap_files(str(path), heights, extent=1000.0, seed=3)
+    assert list(tmp_path.iterdir()) == []
+    slope = np.zeros_like(heights)
+    with pytest.raises(ValueError, match="heights hold 1 non-finite"):
+        export.export_splat_file(str(tmp_path / "splat.png"), heights, slope)
+    slope[3, 4] = bad
+    with pytest.raises(ValueError, match="slopes hold 1 non-finite"):
+        export.export_splat_file(str(tmp_path / "splat.png"), maps.heights, slope)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sidecar_is_strict_json(maps, tmp_path):
+    """What is written parses with a parser that rejects NaN; a NaN in it raises instead."""
+    files, info = export.export_heightmap_files(
+        str(tmp_path / "h.png"), maps.heights, extent=1000.0, seed=3
+    )
+
+    def strict(token):
+        raise AssertionError(f"{token} in the sidecar")
+
+    assert json.loads(open(files[1]).read(), parse_constant=strict) == info
+    with pytest.raises(ValueError, match="not JSON compliant"):
+        export.sidecar_json(dict(info, extent_m=float("nan")))
