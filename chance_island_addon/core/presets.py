@@ -12,7 +12,9 @@ by :func:`preset_script` and a test checks they are current.
 
 from __future__ import annotations
 
+import builtins
 import dataclasses
+import types
 from typing import Any
 
 from .params import field_specs
@@ -23,9 +25,11 @@ __all__ = [
     "PRESETS",
     "PRESET_DEFINE",
     "apply_preset",
+    "apply_preset_values",
     "preset_names",
     "preset_script",
     "preset_values",
+    "read_preset_script",
 ]
 
 KEPT_FIELDS = ("seed", "size")
@@ -143,6 +147,93 @@ def apply_preset(params: TerrainParams, name: str) -> TerrainParams:
     ``seed`` and ``size`` are kept from ``params``.
     """
     return dataclasses.replace(params, **preset_values(name))
+
+
+class _Settings:
+    """Stands in for ``scene.chance_island.terrain`` while a preset script runs.
+
+    Assignments are recorded, never stored; reading a field gives the value assigned so far
+    (or the current one), so scripts that compute a value from another still run.
+    """
+
+    def __init__(self, current: TerrainParams) -> None:
+        object.__setattr__(self, "_current", current)
+        object.__setattr__(self, "_fields", {f.name for f, _ in field_specs(TerrainParams)})
+        object.__setattr__(self, "assigned", {})
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name not in self._fields:
+            raise AttributeError(f"the terrain settings have no {name!r}")
+        self.assigned[name] = value
+
+    def __getattr__(self, name: str) -> Any:
+        if name not in self._fields:
+            raise AttributeError(f"the terrain settings have no {name!r}")
+        return self.assigned.get(name, getattr(self._current, name))
+
+
+def read_preset_script(script: str, current: TerrainParams, filename: str = "<preset>") -> dict:
+    """The terrain values a preset script (as ``AddPresetBase`` writes it) assigns.
+
+    The script runs against a stand-in for the scene's settings (``import bpy`` inside it
+    gives one whose ``context.scene.chance_island.terrain`` records what is set), so a
+    script that fails half way has stored nothing; :func:`apply_preset_values` then checks
+    every value before any of them is stored.
+
+    Parameters
+    ----------
+    script:
+        The preset file's text.
+    current:
+        The settings before the preset (what the script reads for a field it has not set).
+    filename:
+        For tracebacks.
+
+    Returns
+    -------
+    dict
+        Field name → value, in the order the script assigned them.
+
+    Raises
+    ------
+    Exception
+        Whatever the script raised (an unknown field: ``AttributeError``).
+    """
+    settings = _Settings(current)
+    scene = types.SimpleNamespace(chance_island=types.SimpleNamespace(terrain=settings))
+    fake_bpy = types.SimpleNamespace(context=types.SimpleNamespace(scene=scene))
+    real_import = builtins.__import__
+
+    def guarded_import(name, globals=None, locals=None, fromlist=(), level=0):
+        if name == "bpy" or name.startswith("bpy."):
+            if name != "bpy" or fromlist:
+                raise ImportError(f"a terrain preset may only use 'import bpy', not {name!r}")
+            return fake_bpy
+        return real_import(name, globals, locals, fromlist, level)
+
+    namespace = {
+        "__builtins__": dict(vars(builtins), __import__=guarded_import),
+        "__name__": "__chance_island_preset__",
+        "__file__": filename,
+    }
+    exec(compile(script, filename, "exec"), namespace)
+    return dict(settings.assigned)
+
+
+def apply_preset_values(params: TerrainParams, values: dict[str, Any]) -> TerrainParams:
+    """``params`` with ``values`` (e.g. from :func:`read_preset_script`) set, all or none.
+
+    Raises
+    ------
+    ValueError
+        Naming the first value that is not valid (out of range, not finite, wrong type,
+        unknown field): then nothing is to be stored.
+    """
+    names = {f.name for f, _ in field_specs(TerrainParams)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ValueError(f"the terrain settings have no {', '.join(map(repr, unknown))}")
+    return dataclasses.replace(params, **values)
 
 
 def preset_script(name: str) -> str:

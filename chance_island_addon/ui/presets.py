@@ -3,6 +3,11 @@
 The built-in presets ship inside the add-on (``presets/terrain/*.py``, generated from
 ``core/presets.py``); presets the user adds are written by ``AddPresetBase`` to the user's
 ``scripts/presets/chance_island/terrain`` folder. The menu lists both.
+
+Choosing one runs :class:`CHANCE_ISLAND_OT_execute_terrain_preset`, not Blender's
+``script.execute_preset``: Blender runs the file line by line on the settings, so a line that
+fails (a value out of range) leaves the lines before it applied, clamped or non-finite. Ours
+reads the whole file first, checks every value, and stores all of them or none.
 """
 
 from __future__ import annotations
@@ -23,13 +28,55 @@ def search_paths() -> list[str]:
     return [SHIPPED_DIR, *bpy.utils.preset_paths(PRESET_SUBDIR)]
 
 
+class CHANCE_ISLAND_OT_execute_terrain_preset(bpy.types.Operator):
+    """Apply a terrain preset: every value it sets, or none when one of them is not valid"""
+
+    bl_idname = "chance_island.execute_terrain_preset"
+    bl_label = "Apply Terrain Preset"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filepath: bpy.props.StringProperty(subtype="FILE_PATH", options={"SKIP_SAVE"})
+    menu_idname: bpy.props.StringProperty(options={"SKIP_SAVE"})
+
+    def execute(self, context):
+        """Read the preset file, validate it whole, then store it (as ``execute_preset``)."""
+        from . import props
+
+        group = context.scene.chance_island.terrain
+        try:
+            current = props.read_params(context.scene).terrain
+            with open(self.filepath, encoding="utf-8") as fh:
+                values = presets.read_preset_script(fh.read(), current, self.filepath)
+            new = presets.apply_preset_values(current, values)
+        except Exception as err:  # the preset is the user's Python: any error refuses it
+            name = os.path.basename(self.filepath)
+            self.report({"ERROR"}, f"Chance Island: preset {name} not applied: {err}")
+            return {"CANCELLED"}
+        before = {name: getattr(group, name) for name in values}
+        try:
+            for name in values:
+                if getattr(group, name) != getattr(new, name):
+                    setattr(group, name, getattr(new, name))
+        except BaseException:
+            for name, value in before.items():  # all or nothing, even here
+                setattr(group, name, value)
+            raise
+        if self.menu_idname:
+            # The menu shows the preset chosen last, and "remove" removes that one.
+            menu = getattr(bpy.types, self.menu_idname)
+            menu.bl_label = bpy.path.display_name(
+                os.path.basename(self.filepath), title_case=False
+            )
+        return {"FINISHED"}
+
+
 class CHANCE_ISLAND_MT_terrain_presets(bpy.types.Menu):
     """Terrain presets (built-in and your own)"""
 
     bl_label = "Terrain Presets"
     bl_idname = "CHANCE_ISLAND_MT_terrain_presets"
     preset_subdir = PRESET_SUBDIR
-    preset_operator = "script.execute_preset"
+    preset_operator = CHANCE_ISLAND_OT_execute_terrain_preset.bl_idname
 
     def draw(self, context):
         """List the preset files of every search path; choosing one runs it."""
@@ -67,4 +114,8 @@ def shipped_path(name: str) -> str:
     return os.path.join(SHIPPED_DIR, f"{name}.py")
 
 
-CLASSES = (CHANCE_ISLAND_MT_terrain_presets, CHANCE_ISLAND_OT_terrain_preset_add)
+CLASSES = (
+    CHANCE_ISLAND_OT_execute_terrain_preset,
+    CHANCE_ISLAND_MT_terrain_presets,
+    CHANCE_ISLAND_OT_terrain_preset_add,
+)

@@ -15,12 +15,18 @@ from chance_island_addon.core import presets  # noqa: E402
 from chance_island_addon.ui import presets as ui_presets  # noqa: E402
 
 
-def test_shipped_preset_applies_through_blenders_preset_operator(clean_scene):
+def apply_preset(**kw):
+    """The operator the preset menu runs for a preset file."""
+    category, name = ui_presets.CHANCE_ISLAND_MT_terrain_presets.preset_operator.split(".")
+    return getattr(getattr(bpy.ops, category), name)(**kw)
+
+
+def test_shipped_preset_applies_through_the_menus_operator(clean_scene):
     settings = clean_scene.chance_island.terrain
     settings.seed, settings.size, settings.land_seeds = 99, 48, 60
     path = ui_presets.shipped_path("Atoll")
     menu = ui_presets.CHANCE_ISLAND_MT_terrain_presets.bl_idname
-    assert bpy.ops.script.execute_preset(filepath=path, menu_idname=menu) == {"FINISHED"}
+    assert apply_preset(filepath=path, menu_idname=menu) == {"FINISHED"}
     for name, value in presets.preset_values("Atoll").items():
         assert getattr(settings, name) == pytest.approx(value), name
     assert (settings.seed, settings.size) == (99, 48)  # kept
@@ -52,10 +58,46 @@ def test_user_preset_add_list_remove(clean_scene, tmp_path, monkeypatch):
     assert ui_presets.SHIPPED_DIR == ui_presets.search_paths()[0]
     settings.land_seeds, settings.lagoon = 1, 0.0
     menu = ui_presets.CHANCE_ISLAND_MT_terrain_presets.bl_idname
-    bpy.ops.script.execute_preset(filepath=str(written), menu_idname=menu)
+    assert apply_preset(filepath=str(written), menu_idname=menu) == {"FINISHED"}
     assert (settings.land_seeds, settings.lagoon) == (17, pytest.approx(0.3))
     assert bpy.ops.chance_island.terrain_preset_add(remove_active=True) == {"FINISHED"}
     assert not written.exists()
+
+
+BAD_PRESET = """import bpy
+settings = bpy.context.scene.chance_island.terrain
+settings.erosion_strength = float("nan")
+settings.height_scale = 1.0e9
+settings.mountain_seeds = 3
+settings.land_seeds = 2**40
+"""
+
+
+@pytest.mark.parametrize(
+    "text, why",
+    [
+        (BAD_PRESET, "allowed range"),
+        (BAD_PRESET.replace("1.0e9", "100.0").replace("2**40", "7"), "finite"),
+        (BAD_PRESET.replace("2**40", "7") + "settings.no_such = 1\n", "no 'no_such'"),
+        (BAD_PRESET.replace("2**40", "1 / 0"), "division by zero"),
+    ],
+)
+def test_a_preset_that_fails_half_way_applies_nothing(clean_scene, tmp_path, text, why):
+    settings = clean_scene.chance_island.terrain
+    before = {name: getattr(settings, name) for name in presets.preset_values("Default")}
+    path = tmp_path / "Broken.py"
+    path.write_text(text)
+    menu = ui_presets.CHANCE_ISLAND_MT_terrain_presets.bl_idname
+    with pytest.raises(RuntimeError, match=why):
+        apply_preset(filepath=str(path), menu_idname=menu)
+    after = {name: getattr(settings, name) for name in before}
+    assert after == before
+    # A good preset after it still applies whole.
+    path.write_text(BAD_PRESET.replace('float("nan")', "0.5").replace("1.0e9", "90.0")
+                    .replace("2**40", "7"))  # fmt: skip
+    assert apply_preset(filepath=str(path), menu_idname=menu) == {"FINISHED"}
+    assert (settings.erosion_strength, settings.height_scale) == (0.5, 90.0)
+    assert (settings.mountain_seeds, settings.land_seeds) == (3, 7)
 
 
 def test_panel_header_has_preset_menu_add_and_remove(clean_scene):

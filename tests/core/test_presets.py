@@ -154,3 +154,33 @@ def test_shipped_preset_files_match_core():
             assert fh.read() == presets.preset_script(name), (
                 f"{name}.py is stale: run scripts/write_presets.py"
             )
+
+
+def test_preset_scripts_read_back_without_blender_and_apply_whole():
+    current = TerrainParams(seed=5, size=96)
+    for name in presets.preset_names():
+        values = presets.read_preset_script(presets.preset_script(name), current)
+        assert values == presets.preset_values(name)
+        assert presets.apply_preset_values(current, values) == presets.apply_preset(current, name)
+
+
+def test_preset_values_are_checked_whole_before_any_is_kept():
+    current = TerrainParams()
+    script = "import bpy\nsettings = bpy.context.scene.chance_island.terrain\n"
+    assert presets.read_preset_script(
+        script + "settings.hills = 0.25\nsettings.cliffs = settings.hills * 2\n", current
+    ) == {"hills": 0.25, "cliffs": 0.5}
+    for line, why in [
+        ("settings.erosion_strength = float('nan')", "expected a finite number"),
+        ("settings.land_seeds = 2**40", "allowed range"),
+        ("settings.height_scale = float('inf')", "finite"),
+    ]:
+        values = presets.read_preset_script(script + "settings.hills = 0.3\n" + line, current)
+        with pytest.raises(ValueError, match=why):
+            presets.apply_preset_values(current, values)
+    with pytest.raises(AttributeError, match="no 'bogus'"):
+        presets.read_preset_script(script + "settings.bogus = 1\n", current)
+    with pytest.raises(ImportError, match="only use 'import bpy'"):
+        presets.read_preset_script("import bpy.ops\n", current)
+    with pytest.raises(ValueError, match="no 'bogus'"):
+        presets.apply_preset_values(current, {"bogus": 1})
