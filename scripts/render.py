@@ -260,8 +260,20 @@ def check_writable(path: str, overwrite: bool, flag: str = "output") -> str:
     probe = folder
     while not os.path.exists(probe):
         probe = os.path.dirname(probe)
-    if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
+    if not os.path.isdir(probe):
         raise CliError(f"{flag}: cannot write {path}: {probe} is not a writable folder")
+    # Write a file there, as the output will be: os.access answers yes to root for any
+    # folder (/proc, a read-only mount), and the failure would only show after the build
+    # and the render.
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".chance_island_probe_", dir=probe)
+    except OSError as err:
+        reason = err.strerror or str(err)
+        raise CliError(
+            f"{flag}: cannot write {path}: {probe} is not a writable folder ({reason})"
+        ) from None
+    os.close(fd)
+    os.remove(tmp)
     return path
 
 

@@ -77,6 +77,26 @@ def test_cli_does_not_overwrite_without_flag(tmp_path):
     assert out.read_bytes() == b"precious"
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux's /proc")
+def test_cli_refuses_an_unwritable_output_folder_before_building(tmp_path):
+    """/proc takes no files, though ``os.access`` says root may write there."""
+    blend = tmp_path / "kept" / "island.blend"
+    proc = run_cli(
+        "--size", "32", "--save-blend", str(blend), "--render-output", "/proc/island.png",
+        timeout=60,
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    assert "--render-output: cannot write /proc/island.png: /proc is not a writable folder" in (
+        proc.stderr
+    )
+    assert "seed" not in proc.stdout  # refused before the build
+    assert not tmp_path.joinpath("kept").exists()
+    # A folder that takes files passes, and its probe file is gone again.
+    proc = run_cli("--size", "32", "--save-blend", str(blend), "--no-render", timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in blend.parent.iterdir()) == ["island.blend"]
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
