@@ -170,6 +170,17 @@ def set_anisotropic_filtering(scene: bpy.types.Scene, mode: str) -> None:
         system.anisotropic_filter = mode
 
 
+def set_compositor_device(scene: bpy.types.Scene, device: str) -> None:
+    """Run the compositor of ``scene``'s renders on ``device`` (``"CPU"`` or ``"GPU"``).
+
+    On the GPU (the default of new files) a render without a GPU first asks for a GPU
+    context; EGL prints ``EGL Error (0x3009)`` three times on the terminal, and the
+    compositor then runs on the CPU anyway. Builds without the setting composite on the CPU.
+    """
+    if hasattr(scene.render, "compositor_device"):
+        scene.render.compositor_device = device
+
+
 def gpu_device() -> tuple[str | None, str]:
     """The OpenGL device Blender draws and renders EEVEE with, as Blender reports it.
 

@@ -706,8 +706,9 @@ def _build_and_render(args, params, resolution, outputs, blend, heightmap, expor
     import bpy
 
     import chance_island_addon
-    from chance_island_addon import api
+    from chance_island_addon import api, compat
     from chance_island_addon.core.export import export_heightmap_files, export_splat_file
+    from chance_island_addon.scene.render_engine import gpu_probe
     from chance_island_addon.ui import props
 
     t_start = time.perf_counter()
@@ -826,6 +827,11 @@ def _build_and_render(args, params, resolution, outputs, blend, heightmap, expor
             filepath=blend, check_existing=False, copy=True, relative_remap=remap
         )
         print(f"render.py: saved {blend}")
+    if outputs and gpu_probe()[0] is None:
+        # No GPU here: the compositor runs on the CPU in any case; asking for a GPU context
+        # first only prints three "EGL Error (0x3009)" lines (the saved .blend keeps the
+        # GPU compositor, for a machine that has one).
+        compat.set_compositor_device(scene, "CPU")
     # Renders may run long: the collector is back for them, without a first pass over
     # everything made so far (it lives as long as the scene: frozen, never scanned).
     gc.freeze()

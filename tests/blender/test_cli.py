@@ -54,6 +54,8 @@ def test_cli_renders_island_visible_against_sea(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "seed 11" in proc.stdout and str(out) in proc.stdout
+    # Without a GPU the compositor is not sent to look for one (EGL's errors on the terminal).
+    assert "EGL Error" not in proc.stdout + proc.stderr
     expected = engine_choice("auto")  # the same probe, in this process on the same machine
     assert f"render.py: engine {expected.label}" in proc.stdout
     assert f"({expected.name}, 160x90, 2 samples)" in proc.stdout
