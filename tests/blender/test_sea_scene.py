@@ -253,12 +253,28 @@ def test_waves_shorten_and_turn_along_the_depth_contours_near_the_shore(clean_sc
 def test_the_packed_depth_image_holds_the_islands_depths_and_follows_a_new_island(
     clean_scene, tmp_path
 ):
-    from chance_island_addon.scene import images
 
-    def expected(params):
-        maps = generate_terrain(params.terrain)
-        levels = np.floor(np.clip(images.depth_pixels(maps), 0, 1) * 255 + 0.5) / 255
-        return levels.astype(np.float32).ravel()
+    def expected(params, shape):
+        """The image the terrain mesh in the scene calls for, made without ``images``: the
+        pixel at (u, v) = (x, y) / extent + 1/2 of a vertex holds its depth (row 0 south)."""
+        ob = collections.find_object(clean_scene, "terrain")
+        me = ob.data
+        co = np.empty(len(me.vertices) * 3, np.float32)
+        me.vertices.foreach_get("co", co)
+        xy = co.reshape(-1, 3)[:, :2] * np.asarray(ob.matrix_world.to_scale())[:2]
+        height = np.empty(len(me.vertices), np.float32)
+        me.attributes["height"].data.foreach_get("value", height)
+        rows, cols = shape
+        extent = params.terrain.extent
+        col = np.rint((xy[:, 0] / extent + 0.5) * (cols - 1)).astype(int)
+        row = np.rint((xy[:, 1] / extent + 0.5) * (rows - 1)).astype(int)
+        depth = np.full(shape, np.nan, np.float32)
+        depth[row, col] = np.sqrt(np.clip(-height / 100.0, 0.0, 1.0))
+        assert not np.isnan(depth).any()  # one vertex for every pixel
+        levels = np.floor(depth * 255 + 0.5) / 255
+        rgba = np.ones(shape + (4,), np.float32)
+        rgba[..., :3] = levels[..., None]
+        return rgba.ravel()
 
     def depth_node_image():
         sea = collections.find_object(clean_scene, water_scene.ROLE)
@@ -271,7 +287,8 @@ def test_the_packed_depth_image_holds_the_islands_depths_and_follows_a_new_islan
         assert sum(i.name.startswith(img.name) for i in bpy.data.images) == 1
         pixels = np.empty(len(img.pixels), np.float32)
         img.pixels.foreach_get(pixels)
-        np.testing.assert_allclose(pixels, expected(params), atol=1e-6)
+        assert img.size[:] == (64, 64)  # one pixel a cell of the 64-cell islands
+        np.testing.assert_allclose(pixels, expected(params, (64, 64)), atol=1e-6)
         assert np.ptp(pixels) > 0.5  # shallows and deep water
     # The saved file carries it: the same pixels without the add-on's help.
     path = str(tmp_path / "depth.blend")
