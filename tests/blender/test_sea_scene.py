@@ -57,11 +57,36 @@ def patch_heights(scene, params, frame, centre, open_sea=True):
     return grid
 
 
+def patch_significant_height(scene, params, frame, centre) -> tuple[float, float]:
+    """4 sigma of the sea's vertex heights on the ``PATCH`` m square about ``centre``
+    (area-weighted: the grid's spacing grows outwards), and the rms wave gain there.
+
+    The vertices, not a resampling: the Ocean modifiers evaluate the sea exactly there,
+    and interpolating between them (``patch_heights``) removes a quarter of the variance
+    of waves a few spacings long (Hs read 0.68-0.79 of the law through it, 0.96-1.11 at
+    the vertices)."""
+    s = sea_state(scene, frame)
+    n = params.water.resolution
+    axis = water_scene.sea_axis(n, params.terrain.extent).astype(float)
+    cell = np.gradient(axis)  # the width each vertex stands for
+    sx, sy = (np.abs(axis - c) <= PATCH / 2 for c in centre)
+    z = s["position"][:, 2].reshape(n, n)[np.ix_(sy, sx)]  # [iy, ix]
+    gain = s["ci_wave_gain"].reshape(n, n)[np.ix_(sy, sx)]
+    w = np.outer(cell[sy], cell[sx])
+    mean = np.average(z, weights=w)
+    sigma = float(np.sqrt(np.average((z - mean) ** 2, weights=w)))
+    return 4.0 * sigma, float(np.sqrt(np.average(gain**2, weights=w)))
+
+
 def test_wind_sea_spectrum_is_spread_and_its_height_follows_the_wind(clean_scene):
     """A 400 m patch of open sea at two frames: no spectral bin holds more than 3 % of the
     height variance and 90 % of it needs at least 5 % of the bins (three sine trains:
-    15 % and 2 %); 4 sigma follows the wind's significant height. The seed's sine sea
-    alone (no wind) fails the spectrum check."""
+    15 % and 2 %); 4 sigma follows the wind's significant height within 15 %: the law the
+    sea is built for (``core.water.significant_height``), JONSWAP's fetch-limited growth
+    ``g Hs / U^2 = 1.6e-3 sqrt(g F / U^2)`` at the default 100 km fetch (8 and 13 m/s),
+    capped at the fully developed Pierson-Moskowitz ``Hs = 0.21 U^2 / g`` (5 m/s), times
+    the patch's wave gain (0.97-0.99, open sea). The seed's sine sea alone (no wind)
+    fails the spectrum check."""
     scene = clean_scene
     # A small map in a fine grid: the patch is open sea, 4+ vertices per wavelength.
     terrain = {"extent": 500.0}
@@ -76,10 +101,10 @@ def test_wind_sea_spectrum_is_spread_and_its_height_follows_the_wind(clean_scene
     water = scene.chance_island.water
     for wind in (5.0, 8.0, 13.0):
         water.wind_speed = wind  # live
-        z = patch_heights(scene, params, 1, centre)
-        hs = 4.0 * float(z.std())
-        want = core_water.significant_height(wind, water.fetch, water.spectrum)
-        assert hs == pytest.approx(want, rel=0.4), (wind, hs, want)
+        hs, gain = patch_significant_height(scene, params, 1, centre)
+        assert gain > 0.9, (wind, gain)  # open sea: the law, not the coast's damping
+        want = core_water.significant_height(wind, water.fetch, water.spectrum) * gain
+        assert hs == pytest.approx(want, rel=0.15), (wind, hs, want)
         heights.append(hs)
     assert heights[0] < heights[1] < heights[2]
     # Broken: the seed's three sine trains at their old height, no wind sea.
