@@ -11,6 +11,7 @@ from pixels import image_pixels  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.core.raster import dilate, labels  # noqa: E402
 from chance_island_addon.core.terrain import TerrainMaps, TerrainParams  # noqa: E402
 from chance_island_addon.scene import collections, rivers  # noqa: E402
 from chance_island_addon.ui import props  # noqa: E402
@@ -28,15 +29,36 @@ def build(scene, maps=None, **parts):
     return params, report.maps
 
 
-def river_vertices(scene) -> np.ndarray:
+def river_vertices(scene, quads: bool = False):
+    """Evaluated river surface: vertex positions and its face count (and its faces'
+    vertex indices, ``(f, 4)``, with ``quads``)."""
     ob = collections.find_object(scene, rivers.ROLE)
     assert ob is not None, "no river object"
     me = ob.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
     co = np.empty(len(me.vertices) * 3, np.float32)
     me.vertices.foreach_get("co", co)
     faces = len(me.polygons)
+    corners = np.empty(len(me.loops), np.int64)
+    me.loops.foreach_get("vertex_index", corners)
+    sizes = np.empty(faces, np.int64)
+    me.polygons.foreach_get("loop_total", sizes)
     ob.to_mesh_clear()
+    if quads:
+        assert (sizes == 4).all()
+        return co.reshape(-1, 3), corners.reshape(-1, 4)
     return co.reshape(-1, 3), faces
+
+
+def surface_pieces(maps, co, quads):
+    """The river surface's faces as grid quads (by their lowest corner), its pieces
+    (quads joined through a shared corner), and which cells are a corner of a face."""
+    n = maps.heights.shape[0]
+    iy, ix = grid_index(maps, co)
+    quad = np.zeros((n - 1, n - 1), bool)
+    quad[iy[quads].min(axis=1), ix[quads].min(axis=1)] = True
+    covered = np.zeros((n, n), bool)
+    covered[iy, ix] = True
+    return quad, labels(quad), covered
 
 
 def grid_index(maps, co):
@@ -66,6 +88,17 @@ def test_rivers_carry_water_from_high_drainage_down_to_the_sea(clean_scene):
     on_channel = r.channel[iy, ix]
     depth = co[on_channel, 2] - maps.heights[iy[on_channel], ix[on_channel]]
     assert on_channel.sum() > 10 and depth.min() >= 0.0 and np.median(depth) > 0.3
+    # Unbroken: the surface lies on every cell of the channels (the courses run on to the
+    # sea), and each piece of it reaches the coast or a lake; no stretch floats inland.
+    co, quads = river_vertices(clean_scene, quads=True)
+    quad, pieces, covered = surface_pieces(maps, co, quads)
+    channel = r.channel & land & ~r.lake
+    assert covered[channel].mean() > 0.97, covered[channel].mean()
+    ends = (maps.coast_distance < 2 * maps.cell_size) | dilate(r.lake, 1)
+    ends = ends[:-1, :-1] | ends[1:, :-1] | ends[:-1, 1:] | ends[1:, 1:]  # any corner
+    reach = np.zeros(pieces.max() + 1, bool)
+    reach[pieces[quad & ends]] = True
+    assert pieces.max() >= 0 and reach.all(), f"{(~reach).sum()} of {reach.size} pieces"
     # It lives in the island's collections and goes away, with its data, when switched off.
     ob = collections.find_object(clean_scene, rivers.ROLE)
     assert ob.users_collection[0].get("ci_part") == rivers.PART
@@ -180,6 +213,10 @@ def test_render_shows_blue_rivers_wet_banks_green_valleys_and_rock_on_steep_grou
     river_px, bank_px = pixels_at(rgb, wide, window), pixels_at(rgb, banks, window)
     assert len(river_px) > 10 and len(bank_px) > 30
     assert share(river_px, 2) > share(bank_px, 2) + 0.04, (share(river_px, 2), share(bank_px, 2))
+    # ... along their whole course, not on average: a channel with gaps in its water
+    # (two faces in three missing: 75 %) fails where an unbroken one passes (98 %).
+    bluer = river_px[:, 2] / np.maximum(river_px.sum(axis=1), 1e-6) > share(bank_px, 2) + 0.02
+    assert bluer.mean() > 0.9, bluer.mean()
     # Banks are wet: darker than dry ground of the same cover.
     grassy = (cover.rock < 0.1) & (cover.scree < 0.1)
     dry_px = pixels_at(rgb, dry & grassy & (maps.flow < 2.2), window)
