@@ -6,6 +6,7 @@ import os
 import re
 import subprocess
 import sys
+import textwrap
 
 import numpy as np
 import pytest
@@ -181,11 +182,41 @@ def _terrain_attributes(
     return out
 
 
+# render.py run as __main__ with the island's numpy-only computations counted when this
+# process makes them (the forked worker counts in its own copy): a result the worker
+# handed over and the build then made again shows here, though the island is the same.
+COUNTED = textwrap.dedent(
+    """
+    import atexit, runpy, sys
+    sys.path.insert(0, {root!r})
+    from chance_island_addon.core import scatter, water
+    made = set()
+    for module, name in ((water, "sea_vertex_maps"), (water, "sea_phase"),
+                         (water, "wave_gains"), (scatter, "scatter_points")):
+        def counted(*a, _real=getattr(module, name), _name=name, **k):
+            made.add(_name)
+            return _real(*a, **k)
+        setattr(module, name, counted)
+    atexit.register(lambda: print("computed here:", sorted(made), flush=True))
+    sys.argv = [{script!r}] + sys.argv[1:]
+    runpy.run_path({script!r}, run_name="__main__")
+    """
+).format(root=ROOT, script=SCRIPT)
+HERE = ["scatter_points", "sea_phase", "sea_vertex_maps", "wave_gains"]
+
+
+def run_cli_counted(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", COUNTED, *args], capture_output=True, text=True, timeout=300,
+        cwd=ROOT, env=None if env is None else {**os.environ, **env},
+    )  # fmt: skip
+
+
 def test_cli_heightmap_worker_gives_the_same_island(tmp_path):
     """The heightmap computed in a worker process while Blender starts is the island's own."""
     args = ("--size", "48", "--seed", "4", "--no-render")
-    worker = run_cli(*args, "--save-blend", str(tmp_path / "w.blend"))
-    local = run_cli(
+    worker = run_cli_counted(*args, "--save-blend", str(tmp_path / "w.blend"))
+    local = run_cli_counted(
         *args,
         "--save-blend",
         str(tmp_path / "l.blend"),
@@ -195,6 +226,7 @@ def test_cli_heightmap_worker_gives_the_same_island(tmp_path):
     assert local.returncode == 0, local.stderr
     assert re.search(r"heightmap: [\d.]+ s \(worker process", worker.stdout), worker.stdout
     assert "worker process" not in local.stdout
+    counted = {"worker": worker.stdout, "local": local.stdout}
 
     from chance_island_addon.core.terrain import TerrainParams, generate_terrain
 
@@ -215,6 +247,9 @@ def test_cli_heightmap_worker_gives_the_same_island(tmp_path):
         for name, values in _terrain_attributes(tmp_path / "w.blend", names, mesh).items():
             np.testing.assert_array_equal(values, local[name], err_msg=f"{mesh} {name}")
         assert all(np.count_nonzero(local[name]) for name in some or names), mesh
+    # ... and used as they came: none of them made again in the island's own process.
+    assert f"computed here: {HERE}" in counted["local"], counted["local"]
+    assert "computed here: []" in counted["worker"], counted["worker"]
 
 
 def test_cli_takes_arguments_after_double_dash_as_blender_passes_them(tmp_path):

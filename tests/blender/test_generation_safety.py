@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 
@@ -322,7 +323,7 @@ def test_sea_grid_and_scatter_points_from_elsewhere_are_used_or_computed_here(cl
             "scatter": {"seed": 7},
         }
     )
-    for case in ("elsewhere", "none", "other settings"):
+    for case in ("elsewhere", "marked", "none", "other settings"):
         maps = generate_terrain(p.terrain)
         waters = waters_and_cover(maps, p.rivers, p.cover)
         made = other if case == "other settings" else p
@@ -335,18 +336,24 @@ def test_sea_grid_and_scatter_points_from_elsewhere_are_used_or_computed_here(cl
             asked.append(("sea", roles()))
             if case == "none":
                 return None
-            return core_water.sea_grid(
+            grid = core_water.sea_grid(
                 maps.heights, maps.coast_distance, maps.params.extent, made.water
             )
+            if case == "marked":  # what is handed over is what the sea shows
+                grid["phase"] = grid["phase"] + np.float32(0.25)
+            return grid
 
         def points(maps=maps, case=case, made=made, asked=asked, waters=waters):
             asked.append(("scatter", roles()))
             if case == "none":
                 return None
             terrain = made.terrain
-            return scatter_points(
+            pts = scatter_points(
                 maps, made.scatter, terrain.seed, terrain.beach_width, cover=cover_layers(*waters)
             )
+            if case == "marked":
+                pts = dataclasses.replace(pts, scale=pts.scale * np.float32(1.5))
+            return pts
 
         def source(maps=maps, made=made, waters=waters):
             rivers.prime(maps, p, waters)
@@ -362,4 +369,15 @@ def test_sea_grid_and_scatter_points_from_elsewhere_are_used_or_computed_here(cl
             assert [k for k, _ in asked] == ["sea", "scatter"]
             # Asked for when their step comes: the sea first, the points after the terrain.
             assert "sea" not in asked[0][1] and "terrain" in asked[1][1]
-        assert _sea_and_scatter(clean_scene) == expected, case
+        got = _sea_and_scatter(clean_scene)
+        if case == "marked":
+            # A result taken and then made again would look like ``expected``.
+            for key, (shift, factor) in {
+                "sea ci_phase": (0.25, 1.0),
+                "scatter scale": (0.0, 1.5),
+            }.items():
+                want = np.frombuffer(expected[key], np.float32) * factor + shift
+                np.testing.assert_allclose(np.frombuffer(got.pop(key), np.float32), want)
+            got = {**got, "sea ci_phase": expected["sea ci_phase"]}
+            got["scatter scale"] = expected["scatter scale"]
+        assert got == expected, case
