@@ -42,14 +42,19 @@ def test_effects_flag_greyscale_and_none(tmp_path):
     # In 8-bit levels: at most one level apart (the output's dither).
     levels = np.round(px * 255).astype(int)
     assert np.abs(levels[..., 0] - levels[..., 2]).max() <= 1
+    assert np.abs(levels[..., 0] - levels[..., 1]).max() <= 1
     plain = run_cli(
         "--resolution", "48x32", "--effects", "none", "--render-output", str(tmp_path / "p.png")
     )
     assert plain.returncode == 0, plain.stderr
-    assert (
-        np.abs(pixels(tmp_path / "p.png")[..., 0] - pixels(tmp_path / "p.png")[..., 2]).max()
-        > 0.05
-    )
+    colour = pixels(tmp_path / "p.png")[..., :3]
+    assert np.abs(colour[..., 0] - colour[..., 2]).max() > 0.05
+    # The grey is the picture's luma (BT.601, the default), not any grey: brightness for
+    # brightness the plain render's, pixel by pixel (the view transform bends it a little).
+    luma = colour @ np.array([0.299, 0.587, 0.114])
+    grey = px[..., :3].mean(axis=-1)
+    assert grey.std() > 0.05 and np.corrcoef(grey.ravel(), luma.ravel())[0, 1] > 0.98
+    assert abs(grey.mean() - luma.mean()) < 0.03 and np.abs(grey - luma).max() < 0.12
 
 
 def test_bad_effect_name_is_exit_2(tmp_path):
