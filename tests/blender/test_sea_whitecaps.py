@@ -8,6 +8,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from evaluated import sea_attributes  # noqa: E402
 from pixels import render_cycles  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
@@ -24,14 +25,40 @@ bottom and the refracted swell takes part of them over) and over deep open water
 (0.9-1.4 map widths, 95-150 m, the grid's waves in full); no shore foam or surf."""
 
 
-def _whitecap_share(px: np.ndarray) -> float:
-    """Share of pixels that are whitecaps: bright and grey against the sea around them
-    (the weakest channel over four times the image's median of it, and saturation under
-    0.45; the sea is a saturated blue)."""
+def _whitecaps(px: np.ndarray) -> np.ndarray:
+    """Pixels that are whitecaps: bright and grey against the sea around them (the
+    weakest channel over four times the image's median of it, and saturation under 0.45;
+    the sea is a saturated blue)."""
     lo, hi = px.min(axis=2), px.max(axis=2)
     sea = np.median(lo)
-    white = (lo > 4.0 * sea + 0.02) & ((hi - lo) / np.maximum(hi, 1e-6) < 0.45)
-    return float(white.mean())
+    return (lo > 4.0 * sea + 0.02) & ((hi - lo) / np.maximum(hi, 1e-6) < 0.45)
+
+
+def _whitecap_share(px: np.ndarray) -> float:
+    """Share of pixels that are whitecaps (:func:`_whitecaps`)."""
+    return float(_whitecaps(px).mean())
+
+
+def _crest_height(scene, white: np.ndarray) -> float:
+    """Mean height of the sea under the whitecap pixels, in standard deviations of the
+    sea's height in view (the evaluated surface's vertex nearest each pixel's centre)."""
+    from mathutils import kdtree
+
+    co = sea_attributes(scene, scene.frame_current, ["position"])["position"]
+    cx, cy = scene.camera.location.x, scene.camera.location.y
+    pixel = SPAN / WIDTH
+    view = (np.abs(co[:, 0] - cx) < SPAN / 2 + 10) & (np.abs(co[:, 1] - cy) < SPAN / 2 + 10)
+    co = co[view]
+    tree = kdtree.KDTree(len(co))
+    for i, (x, y, _) in enumerate(co):
+        tree.insert((x, y, 0.0), i)
+    tree.balance()
+    rows, cols = np.nonzero(white)  # rows bottom-up, as Blender reads the image
+    x = cx + (cols + 0.5 - WIDTH / 2) * pixel
+    y = cy + (rows + 0.5 - HEIGHT / 2) * pixel
+    z = co[:, 2] - co[:, 2].mean()
+    under = np.array([z[tree.find((a, b, 0.0))[1]] for a, b in zip(x, y, strict=True)])
+    return float(under.mean() / z.std())
 
 
 def _sea_patch(scene, wind: float, fetch: float, out: float = SHELF) -> None:
@@ -65,17 +92,23 @@ def test_whitecaps_grow_with_the_wind_to_monahans_cover(clean_scene, tmp_path):
     water alike (the wind breaks the sea over both). Measured: 0.04 % calm, 0.10 % at the
     default 8 m/s (Monahan 0.5 %), 4.8 % (shelf) and 5.2 % (deep) at 18 m/s. Before, with
     the caps the crests over the threshold at the vertices times the gain and the
-    Ocean's share, 1.9 % and 3.9 %, as the grid's cells (squares). Broken (whitecaps 0,
+    Ocean's share, 1.9 % and 3.9 %, as the grid's cells (squares). The white pixels lie
+    on the crests: the sea under them over a sigma above its mean. Broken (whitecaps 0,
     live): under 0.5 %."""
     scene = clean_scene
-    shares = {}
+    shares, crests = {}, {}
     for wind, fetch in ((0.0, 100.0), (8.0, 100.0), (18.0, 400.0)):
         _sea_patch(scene, wind, fetch)
         px = render_cycles(scene, tmp_path / f"caps_{wind:.0f}.png", samples=4, seed=1)
         shares[wind] = _whitecap_share(px[..., :3])
+    crests["shelf"] = _crest_height(scene, _whitecaps(px[..., :3]))
     scene.camera.location.x = DEEP
     px = render_cycles(scene, tmp_path / "caps_deep.png", samples=4, seed=1)
     shares["deep"] = _whitecap_share(px[..., :3])
+    crests["deep"] = _crest_height(scene, _whitecaps(px[..., :3]))
+    # On the crests: the sea under the white pixels stands high (measured 1.54 and 1.65
+    # sigma; caps fed from the far waves' noise instead: -0.2, anywhere).
+    assert crests["shelf"] > 1.0 and crests["deep"] > 1.0, crests
     assert shares[0.0] < 0.005, shares
     assert shares[8.0] < 0.02, shares  # the default shot: a few caps at most
     assert shares[0.0] <= shares[8.0] < shares[18.0], shares
