@@ -24,6 +24,7 @@ from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.scene import collections  # noqa: E402
 from chance_island_addon.scene import minimap as minimap_scene  # noqa: E402
 from chance_island_addon.scene import rain as rain_scene  # noqa: E402
+from chance_island_addon.scene import sky as sky_scene  # noqa: E402
 from chance_island_addon.ui import props  # noqa: E402
 
 W, H = 160, 90
@@ -67,6 +68,9 @@ def _render(scene, path, render_scene=None) -> np.ndarray:
 
 def _land_pixels(scene) -> np.ndarray:
     """Mask of the pixels where land vertices (above 2 m) project (evaluated terrain)."""
+    # The camera's matrix_world as its settings place it now: a change to its rotation
+    # (another test's, undone) reaches matrix_world only when the depsgraph is evaluated.
+    scene.view_layers[0].update()
     terrain = collections.find_object(scene, "terrain")
     me = terrain.data
     co = np.empty(len(me.vertices) * 3, np.float32)
@@ -161,11 +165,17 @@ def test_night_is_dark_blue_and_lamps_light_locally(island):
         for ob in scene.objects
         if ob.type == "LIGHT" and ob.get(collections.ROLE_KEY) not in ("sun", "moon")
     ]
-    assert lamps
+    night_lamps = [ob for ob in lamps if sky_scene.LAMP_POWER_KEY in ob.data]
+    assert lamps and night_lamps
     try:
         dusk = _render(scene, tmp / "dusk.png")
         sky.time_of_day = 23.5
         night = _render(scene, tmp / "night.png")
+        # The lamps the day dims (a night power on their data): the lighthouse's beam
+        # and the orbit light; the camera's point and spot lights stay on.
+        for ob in night_lamps:
+            ob.hide_render = True
+        no_night_lamps = _render(scene, tmp / "no_night_lamps.png")
         for ob in lamps:
             ob.hide_render = True
         unlit = _render(scene, tmp / "unlit.png")
@@ -190,6 +200,12 @@ def test_night_is_dark_blue_and_lamps_light_locally(island):
     assert lum(night_land).mean() > 1.1 * lum(unlit[land]).mean()
     assert (added[land] > 0.02).mean() > 0.05
     assert (added > 0.02).mean() < 0.1
+    # The lamps the night turns on, alone: the land 1.14x brighter with them (1.0 with
+    # their power x0, when the camera's two lights still gave the 1.08x above), a few
+    # per cent of it lit, little of the frame.
+    own = lum(night) - lum(no_night_lamps)
+    assert lum(night_land).mean() > 1.07 * lum(no_night_lamps[land]).mean()
+    assert (own[land] > 0.02).mean() > 0.03 and (own > 0.02).mean() < 0.06
 
 
 def test_moon_is_a_bright_small_disc(island):
@@ -217,6 +233,7 @@ def test_moon_is_a_bright_small_disc(island):
         cam.data.lens = lens
         sky.time_of_day = 18.4
         scene.render.resolution_x, scene.render.resolution_y = W, H
+        scene.view_layers[0].update()  # the module's scene as it was, matrices included
     lum = img @ LUMA
     h, w = lum.shape
     centre = lum[h // 2 - 1 : h // 2 + 1, w // 2 - 1 : w // 2 + 1].mean()
