@@ -56,12 +56,13 @@ test-core: $(STAMP)
 test-blender: $(STAMP)
 	$(PYTEST) tests/blender
 
-# The whole suite on every version in MATRIX (e.g. `make test-matrix MATRIX="5.0.1 5.3.1"`).
+# The whole suite on every version in MATRIX (e.g. `make test-matrix MATRIX="5.0.1 5.3.1"`);
+# the versions in ALONE run each test module alone, its tests in reverse order.
 # A version whose Python is missing is reported in one line and skipped (STRICT=1: failed);
 # the others still run. Fails when any version fails.
 test-matrix: $(STAMP)
 	@PYTHON_DEFAULT="$(PYTHON)" DEFAULT_BLENDER="$(DEFAULT_BLENDER)" STRICT="$(STRICT)" JOBS="$(JOBS)" \
-	  scripts/test_matrix.sh $(MATRIX)
+	  ALONE="$(ALONE)" scripts/test_matrix.sh $(MATRIX)
 
 # The whole suite on one version: `make test-version V=5.3.1`.
 test-version:

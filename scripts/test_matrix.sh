@@ -10,6 +10,11 @@
 # failure); the other versions still run. Exit 1 when any version failed. The tests run in
 # $JOBS (default 2) pytest-xdist workers where the venv has pytest-xdist, else in one process.
 # The versions run one after another: each already keeps both cores of a 2-core machine busy.
+#
+# ALONE="5.3.1" (a list of versions): those run each test module in a pytest of its own,
+# its tests in reverse order (tests/conftest.py's --reverse-order), $JOBS modules at a
+# time, instead of the one run: a module that passes only after another one (or only in
+# its written order) fails there. It costs a Blender start per module (~1.5 s each).
 set -u
 cd "$(dirname "$0")/.."
 default="${DEFAULT_BLENDER:-5.2.4}"
@@ -59,14 +64,40 @@ for version in "$@"; do
   if [ "${JOBS:-2}" != 1 ] && "$venv/bin/python" -c "import xdist" 2>/dev/null; then
     parallel=(-n "${JOBS:-2}" --dist loadgroup)
   fi
-  echo "Blender $version ($venv): tests/core and tests/blender in one run ${parallel[*]:-}"
+  alone=0
+  for v in ${ALONE:-}; do
+    [ "$v" = "$version" ] && alone=1
+  done
   start=$(date +%s)
-  log="$(mktemp)"
-  "$venv/bin/python" -m pytest -q -p no:cacheprovider ${parallel[@]+"${parallel[@]}"} tests/core tests/blender 2>&1 | tee "$log" | grep -E "^(FAILED|ERROR)|passed|failed|error" | tail -n 40
-  rc=${PIPESTATUS[0]}
+  if [ "$alone" = 1 ]; then
+    echo "Blender $version ($venv): each test module alone, in reverse order, ${JOBS:-2} at a time"
+    logs="$(mktemp -d)"
+    # One pytest per module; a failed module leaves its name in $logs/failed.
+    ls tests/core/test_*.py tests/blender/test_*.py | xargs -P "${JOBS:-2}" -I{} sh -c \
+      '"$0" -m pytest -q -p no:cacheprovider --reverse-order "$1" > "$2/$(echo "$1" | tr / _).log" 2>&1 || echo "$1" >> "$2/failed"' \
+      "$venv/bin/python" {} "$logs"
+    modules=$(ls tests/core/test_*.py tests/blender/test_*.py | wc -l)
+    if [ -s "$logs/failed" ]; then
+      rc=1
+      for m in $(sort "$logs/failed"); do
+        echo "FAILED alone, in reverse order: $m"
+        grep -E "^(FAILED|ERROR)" "$logs/$(echo "$m" | tr / _).log" | head -n 10
+      done
+      result="$(wc -l < "$logs/failed") of $modules modules failed alone in reverse order"
+    else
+      rc=0
+      result="$modules modules, each alone in reverse order"
+    fi
+    rm -rf "$logs"
+  else
+    echo "Blender $version ($venv): tests/core and tests/blender in one run ${parallel[*]:-}"
+    log="$(mktemp)"
+    "$venv/bin/python" -m pytest -q -p no:cacheprovider ${parallel[@]+"${parallel[@]}"} tests/core tests/blender 2>&1 | tee "$log" | grep -E "^(FAILED|ERROR)|passed|failed|error" | tail -n 40
+    rc=${PIPESTATUS[0]}
+    result="$(tail -n 1 "$log")"
+    rm -f "$log"
+  fi
   seconds=$(( $(date +%s) - start ))
-  result="$(tail -n 1 "$log")"
-  rm -f "$log"
   if [ "$rc" -ne 0 ]; then
     failed=1
     summary+=("Blender $version: FAILED in ${seconds} s ($result)")

@@ -5,6 +5,16 @@ from __future__ import annotations
 import pytest
 
 
+def pytest_addoption(parser):
+    parser.addoption(
+        "--reverse-order",
+        action="store_true",
+        help="run the tests in reverse order (modules last to first, each module's tests "
+        "last to first): a test that passes only after another one fails here "
+        "(scripts/test_matrix.sh runs one version's modules this way, each alone)",
+    )
+
+
 def pytest_configure(config):
     # Registered here too, so the mark is known without pytest-xdist (a serial run).
     config.addinivalue_line("markers", "xdist_group(name): run these tests in one worker")
@@ -17,6 +27,8 @@ def pytest_collection_modifyitems(config, items):
     by one; a module whose tests read one island built by a module fixture (a render, a
     scatter) would otherwise build it once on each worker.
     """
+    if config.getoption("--reverse-order"):
+        items.reverse()
     for item in items:
         info = getattr(item, "_fixtureinfo", None)
         defs = info.name2fixturedefs.values() if info is not None else ()

@@ -46,3 +46,17 @@ def clean_scene(addon):
 
     compat.set_anisotropic_filtering(scene, "FILTER_0")
     return scene
+
+
+@pytest.fixture
+def small_island(clean_scene):
+    """Build an island in the empty scene: ``small_island(sky={...})`` → ``Island``.
+
+    The 64², seed 3 island (``size=``, ``seed=`` and every part's settings as keywords);
+    see ``islands.small_island``, which a module's own helper calls directly.
+    """
+    import functools
+
+    from islands import small_island as build
+
+    return functools.partial(build, clean_scene)

@@ -146,8 +146,10 @@ def test_help_lists_presets_and_exports():
         assert word in proc.stdout
 
 
-def test_export_of_non_finite_heights_is_refused_and_writes_nothing(clean_scene, tmp_path):
-    api.generate_island(clean_scene, IslandParams.from_values({"terrain": {"size": 32}}))
+def test_export_of_non_finite_heights_is_refused_and_writes_nothing(
+    clean_scene, small_island, tmp_path
+):
+    small_island(size=32)
     me = collections.find_object(clean_scene, "terrain").data
     heights = np.empty(len(me.vertices), dtype=np.float32)
     me.attributes["height"].data.foreach_get("value", heights)
@@ -181,11 +183,11 @@ def _bat_dependencies(blend) -> list[str]:
     return [p for p in listed if p != blend.name]
 
 
-def test_saved_island_has_no_external_dependency_for_bat(clean_scene, tmp_path):
+def test_saved_island_has_no_external_dependency_for_bat(small_island, tmp_path):
     """The saved island packs alone: no path outside it (the Ocean modifiers' cache)."""
     if importlib.util.find_spec("blender_asset_tracer") is None:
         pytest.skip("blender-asset-tracer is not installed (requirements-tools.txt: 3.13)")
-    api.generate_island(clean_scene, IslandParams.from_values({"terrain": {"size": 32}}))
+    small_island(size=32)
     # As the command line saves a new island (no remap), and as File > Save does.
     for remap in (False, True):
         blend = tmp_path / f"remap_{remap}" / "island.blend"

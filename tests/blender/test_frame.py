@@ -11,6 +11,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
+from islands import small_island  # noqa: E402
 from mathutils import Vector  # noqa: E402
 from pixels import render_cycles  # noqa: E402
 
@@ -19,20 +20,12 @@ from chance_island_addon.core import staging  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.scene import camera as camera_scene  # noqa: E402
 from chance_island_addon.scene import collections  # noqa: E402
-from chance_island_addon.ui import props  # noqa: E402
 
 ROWS = 540  # the default render height: "no band" means under half a row of it
 
 
 def island(scene, **parts):
-    values = {"terrain": {"size": 64, "seed": 3}}
-    for part, fields in parts.items():
-        values.setdefault(part, {}).update(fields)
-    params = IslandParams.from_values(values)
-    props.write_params(scene, params)
-    report = api.generate_island(scene, params)
-    scene.frame_set(scene.frame_start)
-    return params, report
+    return small_island(scene, **parts)  # (params, report)
 
 
 def _horizon_and_land(scene):

@@ -11,6 +11,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
+from islands import small_island  # noqa: E402
 from mathutils import Euler, Matrix, Vector  # noqa: E402
 from pixels import render_cycles  # noqa: E402
 
@@ -18,7 +19,6 @@ from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import gimbal, staging  # noqa: E402
 from chance_island_addon.core import hierarchy as ref  # noqa: E402
 from chance_island_addon.core.frustum import Frustum, blender_fov_y  # noqa: E402
-from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.terrain import generate_terrain  # noqa: E402
 from chance_island_addon.scene import culling as culling_scene  # noqa: E402
 from chance_island_addon.scene import scatter as scatter_scene  # noqa: E402
@@ -27,11 +27,8 @@ FRAMES = (1, 37, 120, 240)
 
 
 def build(scene, **parts):
-    values = {"terrain": {"size": 64, "seed": 3}}
-    for part, changes in parts.items():
-        values.setdefault(part, {}).update(changes)
-    params = IslandParams.from_values(values)
-    return api.generate_island(scene, params), params
+    params, report = small_island(scene, write=False, frame_start=False, **parts)
+    return report, params
 
 
 def obj(scene, role):

@@ -16,26 +16,18 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from evaluated import sea_attributes  # noqa: E402
+from islands import small_island  # noqa: E402
 from pixels import image_pixels  # noqa: E402
 
 from chance_island_addon import api, nodes  # noqa: E402
 from chance_island_addon.core import lighting as ref  # noqa: E402
 from chance_island_addon.core import sky as core_sky  # noqa: E402
-from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.water import wave_height_at  # noqa: E402
 from chance_island_addon.scene import collections, lighting  # noqa: E402
-from chance_island_addon.ui import props  # noqa: E402
 
 
 def island(scene, **parts):
-    values = {"terrain": {"size": 64, "seed": 3}}
-    for part, fields in parts.items():
-        values.setdefault(part, {}).update(fields)
-    params = IslandParams.from_values(values)
-    props.write_params(scene, params)
-    api.generate_island(scene, params)
-    scene.frame_set(scene.frame_start)
-    return params
+    return small_island(scene, **parts).params
 
 
 def render(scene, path, engine="CYCLES", exr=False, samples=1):

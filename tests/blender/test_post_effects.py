@@ -15,6 +15,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from islands import small_island  # noqa: E402
 from pixels import image_pixels  # noqa: E402
 
 from chance_island_addon import api, compat  # noqa: E402
@@ -297,11 +298,7 @@ def test_shutter_motion_blur_smears_moving_object(flat_scene, tmp_path):
 def _island(scene, res=(64, 48), **parts):
     _cycles(scene, samples=2)
     scene.render.resolution_x, scene.render.resolution_y = res
-    values = {"terrain": {"size": 48, "seed": 3}, **parts}
-    params = IslandParams.from_values(values)
-    props.write_params(scene, params)
-    api.generate_island(scene, params)
-    return params
+    return small_island(scene, size=48, frame_start=False, **parts).params
 
 
 def _rain_layer_image(scene, tmp_path):

@@ -7,25 +7,20 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from islands import small_island  # noqa: E402
 from pixels import image_pixels  # noqa: E402
 
-from chance_island_addon import api  # noqa: E402
-from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.raster import dilate, labels  # noqa: E402
 from chance_island_addon.core.terrain import TerrainMaps, TerrainParams  # noqa: E402
 from chance_island_addon.scene import collections, rivers  # noqa: E402
-from chance_island_addon.ui import props  # noqa: E402
 
 FAST = {"hierarchy": {"enabled": False}, "camera": {"culling": False}}
 
 
 def build(scene, maps=None, **parts):
-    values = {"terrain": {"size": 256, "seed": 1}, **FAST}
-    for part, fields in parts.items():
-        values.setdefault(part, {}).update(fields)
-    params = IslandParams.from_values(values)
-    props.write_params(scene, params)
-    report = api.generate_island(scene, params, maps=maps)
+    params, report = small_island(
+        scene, size=256, seed=1, base=FAST, frame_start=False, maps=maps, **parts
+    )
     return params, report.maps
 
 

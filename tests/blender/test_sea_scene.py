@@ -9,24 +9,18 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from evaluated import sea_attributes  # noqa: E402
+from islands import small_island  # noqa: E402
 
-from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import water as core_water  # noqa: E402
-from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.terrain import generate_terrain  # noqa: E402
 from chance_island_addon.scene import collections  # noqa: E402
 from chance_island_addon.scene import water as water_scene  # noqa: E402
-from chance_island_addon.ui import props  # noqa: E402
 
 PATCH = 400.0
 
 
 def island(scene, terrain=None, **water):
-    values = {"terrain": {"size": 64, "seed": 3, **(terrain or {})}, "water": water}
-    params = IslandParams.from_values(values)
-    props.write_params(scene, params)
-    api.generate_island(scene, params)
-    return params
+    return small_island(scene, frame_start=False, terrain=terrain or {}, water=water).params
 
 
 def sea_state(scene, frame):
