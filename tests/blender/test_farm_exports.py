@@ -185,8 +185,8 @@ def _bat_dependencies(blend) -> list[str]:
 
 def test_saved_island_has_no_external_dependency_for_bat(small_island, tmp_path):
     """The saved island packs alone: no path outside it (the Ocean modifiers' cache)."""
-    if importlib.util.find_spec("blender_asset_tracer") is None:
-        pytest.skip("blender-asset-tracer is not installed (requirements-tools.txt: 3.13)")
+    if sys.version_info[:2] != (3, 13) or importlib.util.find_spec("blender_asset_tracer") is None:
+        pytest.skip("blender-asset-tracer is not installed (it needs Python 3.13)")
     small_island(size=32)
     # As the command line saves a new island (no remap), and as File > Save does.
     for remap in (False, True):
