@@ -72,8 +72,12 @@ for version in "$@"; do
   if [ "$alone" = 1 ]; then
     echo "Blender $version ($venv): each test module alone, in reverse order, ${JOBS:-2} at a time"
     logs="$(mktemp -d)"
-    # One pytest per module; a failed module leaves its name in $logs/failed.
-    ls tests/core/test_*.py tests/blender/test_*.py | xargs -P "${JOBS:-2}" -I{} sh -c \
+    # One pytest per module, the largest files (the longest runs) first so the last ones
+    # to finish are short; a failed module leaves its name in $logs/failed. They share one
+    # fresh node cache, as the workers of one run do (safe with concurrent writers).
+    mkdir "$logs/node_cache"
+    ls -S tests/core/test_*.py tests/blender/test_*.py |
+      CHANCE_ISLAND_NODE_CACHE="$logs/node_cache" xargs -P "${JOBS:-2}" -I{} sh -c \
       '"$0" -m pytest -q -p no:cacheprovider --reverse-order "$1" > "$2/$(echo "$1" | tr / _).log" 2>&1 || echo "$1" >> "$2/failed"' \
       "$venv/bin/python" {} "$logs"
     modules=$(ls tests/core/test_*.py tests/blender/test_*.py | wc -l)
