@@ -9,7 +9,6 @@ a hand-written uncompressed encoder.
 
 from __future__ import annotations
 
-import json
 import os
 
 import numpy as np
@@ -100,8 +99,7 @@ def export_heightmap(
         A format the engine does not import, or heights that are not finite.
     """
     fmt = core_export.heightmap_format(path)
-    if not np.isfinite(heights).all():
-        raise ValueError("the island's heights hold non-finite values: nothing was written")
+    core_export.check_finite("heights", heights)
     if engine is None and fmt != "exr32":
         return core_export.export_heightmap_files(
             path, heights, extent=extent, seed=seed, size=size
@@ -147,8 +145,7 @@ def export_heightmap(
         if layout.count > 1:
             info["tiles"] = [os.path.basename(f) for f in files]
         side = core_export.sidecar_path(path)
-        data = (json.dumps(info, indent=2, allow_nan=False) + "\n").encode()
-        core_export.write_file_atomically(side, data)
+        core_export.write_file_atomically(side, core_export.sidecar_json(info))
         files.append(side)
     except BaseException:
         for file in files:  # never leave half of an export behind

@@ -280,8 +280,20 @@ def check_writable(path: str, overwrite: bool, flag: str = "output") -> str:
     probe = folder
     while not os.path.exists(probe):
         probe = os.path.dirname(probe)
-    if not os.path.isdir(probe) or not os.access(probe, os.W_OK):
+    if not os.path.isdir(probe):
         raise CliError(f"{flag}: cannot write {path}: {probe} is not a writable folder")
+    # Write a file there, as the output will be: os.access answers yes to root for any
+    # folder (/proc, a read-only mount), and the failure would only show after the build
+    # and the render.
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".chance_island_probe_", dir=probe)
+    except OSError as err:
+        reason = err.strerror or str(err)
+        raise CliError(
+            f"{flag}: cannot write {path}: {probe} is not a writable folder ({reason})"
+        ) from None
+    os.close(fd)
+    os.remove(tmp)
     return path
 
 
@@ -748,9 +760,10 @@ def _build_and_render(
     import bpy
 
     import chance_island_addon
-    from chance_island_addon import api
+    from chance_island_addon import api, compat
     from chance_island_addon.core.export import export_splat_file
     from chance_island_addon.engine_export import export_heightmap, export_splat_layers
+    from chance_island_addon.scene.render_engine import gpu_probe
     from chance_island_addon.ui import props
 
     t_start = time.perf_counter()
@@ -875,6 +888,11 @@ def _build_and_render(
             filepath=blend, check_existing=False, copy=True, relative_remap=remap
         )
         print(f"render.py: saved {blend}")
+    if outputs and gpu_probe()[0] is None:
+        # No GPU here: the compositor runs on the CPU in any case; asking for a GPU context
+        # first only prints three "EGL Error (0x3009)" lines (the saved .blend keeps the
+        # GPU compositor, for a machine that has one).
+        compat.set_compositor_device(scene, "CPU")
     # Renders may run long: the collector is back for them, without a first pass over
     # everything made so far (it lives as long as the scene: frozen, never scanned).
     gc.freeze()

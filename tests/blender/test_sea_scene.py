@@ -9,24 +9,18 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from evaluated import sea_attributes  # noqa: E402
+from islands import small_island  # noqa: E402
 
-from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import water as core_water  # noqa: E402
-from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.terrain import generate_terrain  # noqa: E402
 from chance_island_addon.scene import collections  # noqa: E402
 from chance_island_addon.scene import water as water_scene  # noqa: E402
-from chance_island_addon.ui import props  # noqa: E402
 
 PATCH = 400.0
 
 
 def island(scene, terrain=None, **water):
-    values = {"terrain": {"size": 64, "seed": 3, **(terrain or {})}, "water": water}
-    params = IslandParams.from_values(values)
-    props.write_params(scene, params)
-    api.generate_island(scene, params)
-    return params
+    return small_island(scene, frame_start=False, terrain=terrain or {}, water=water).params
 
 
 def sea_state(scene, frame):
@@ -57,11 +51,36 @@ def patch_heights(scene, params, frame, centre, open_sea=True):
     return grid
 
 
+def patch_significant_height(scene, params, frame, centre) -> tuple[float, float]:
+    """4 sigma of the sea's vertex heights on the ``PATCH`` m square about ``centre``
+    (area-weighted: the grid's spacing grows outwards), and the rms wave gain there.
+
+    The vertices, not a resampling: the Ocean modifiers evaluate the sea exactly there,
+    and interpolating between them (``patch_heights``) removes a quarter of the variance
+    of waves a few spacings long (Hs read 0.68-0.79 of the law through it, 0.96-1.11 at
+    the vertices)."""
+    s = sea_state(scene, frame)
+    n = params.water.resolution
+    axis = water_scene.sea_axis(n, params.terrain.extent).astype(float)
+    cell = np.gradient(axis)  # the width each vertex stands for
+    sx, sy = (np.abs(axis - c) <= PATCH / 2 for c in centre)
+    z = s["position"][:, 2].reshape(n, n)[np.ix_(sy, sx)]  # [iy, ix]
+    gain = s["ci_wave_gain"].reshape(n, n)[np.ix_(sy, sx)]
+    w = np.outer(cell[sy], cell[sx])
+    mean = np.average(z, weights=w)
+    sigma = float(np.sqrt(np.average((z - mean) ** 2, weights=w)))
+    return 4.0 * sigma, float(np.sqrt(np.average(gain**2, weights=w)))
+
+
 def test_wind_sea_spectrum_is_spread_and_its_height_follows_the_wind(clean_scene):
     """A 400 m patch of open sea at two frames: no spectral bin holds more than 3 % of the
     height variance and 90 % of it needs at least 5 % of the bins (three sine trains:
-    15 % and 2 %); 4 sigma follows the wind's significant height. The seed's sine sea
-    alone (no wind) fails the spectrum check."""
+    15 % and 2 %); 4 sigma follows the wind's significant height within 15 %: the law the
+    sea is built for (``core.water.significant_height``), JONSWAP's fetch-limited growth
+    ``g Hs / U^2 = 1.6e-3 sqrt(g F / U^2)`` at the default 100 km fetch (8 and 13 m/s),
+    capped at the fully developed Pierson-Moskowitz ``Hs = 0.21 U^2 / g`` (5 m/s), times
+    the patch's wave gain (0.97-0.99, open sea). The seed's sine sea alone (no wind)
+    fails the spectrum check."""
     scene = clean_scene
     # A small map in a fine grid: the patch is open sea, 4+ vertices per wavelength.
     terrain = {"extent": 500.0}
@@ -76,10 +95,10 @@ def test_wind_sea_spectrum_is_spread_and_its_height_follows_the_wind(clean_scene
     water = scene.chance_island.water
     for wind in (5.0, 8.0, 13.0):
         water.wind_speed = wind  # live
-        z = patch_heights(scene, params, 1, centre)
-        hs = 4.0 * float(z.std())
-        want = core_water.significant_height(wind, water.fetch, water.spectrum)
-        assert hs == pytest.approx(want, rel=0.4), (wind, hs, want)
+        hs, gain = patch_significant_height(scene, params, 1, centre)
+        assert gain > 0.9, (wind, gain)  # open sea: the law, not the coast's damping
+        want = core_water.significant_height(wind, water.fetch, water.spectrum) * gain
+        assert hs == pytest.approx(want, rel=0.15), (wind, hs, want)
         heights.append(hs)
     assert heights[0] < heights[1] < heights[2]
     # Broken: the seed's three sine trains at their old height, no wind sea.
@@ -253,12 +272,28 @@ def test_waves_shorten_and_turn_along_the_depth_contours_near_the_shore(clean_sc
 def test_the_packed_depth_image_holds_the_islands_depths_and_follows_a_new_island(
     clean_scene, tmp_path
 ):
-    from chance_island_addon.scene import images
 
-    def expected(params):
-        maps = generate_terrain(params.terrain)
-        levels = np.floor(np.clip(images.depth_pixels(maps), 0, 1) * 255 + 0.5) / 255
-        return levels.astype(np.float32).ravel()
+    def expected(params, shape):
+        """The image the terrain mesh in the scene calls for, made without ``images``: the
+        pixel at (u, v) = (x, y) / extent + 1/2 of a vertex holds its depth (row 0 south)."""
+        ob = collections.find_object(clean_scene, "terrain")
+        me = ob.data
+        co = np.empty(len(me.vertices) * 3, np.float32)
+        me.vertices.foreach_get("co", co)
+        xy = co.reshape(-1, 3)[:, :2] * np.asarray(ob.matrix_world.to_scale())[:2]
+        height = np.empty(len(me.vertices), np.float32)
+        me.attributes["height"].data.foreach_get("value", height)
+        rows, cols = shape
+        extent = params.terrain.extent
+        col = np.rint((xy[:, 0] / extent + 0.5) * (cols - 1)).astype(int)
+        row = np.rint((xy[:, 1] / extent + 0.5) * (rows - 1)).astype(int)
+        depth = np.full(shape, np.nan, np.float32)
+        depth[row, col] = np.sqrt(np.clip(-height / 100.0, 0.0, 1.0))
+        assert not np.isnan(depth).any()  # one vertex for every pixel
+        levels = np.floor(depth * 255 + 0.5) / 255
+        rgba = np.ones(shape + (4,), np.float32)
+        rgba[..., :3] = levels[..., None]
+        return rgba.ravel()
 
     def depth_node_image():
         sea = collections.find_object(clean_scene, water_scene.ROLE)
@@ -271,7 +306,8 @@ def test_the_packed_depth_image_holds_the_islands_depths_and_follows_a_new_islan
         assert sum(i.name.startswith(img.name) for i in bpy.data.images) == 1
         pixels = np.empty(len(img.pixels), np.float32)
         img.pixels.foreach_get(pixels)
-        np.testing.assert_allclose(pixels, expected(params), atol=1e-6)
+        assert img.size[:] == (64, 64)  # one pixel a cell of the 64-cell islands
+        np.testing.assert_allclose(pixels, expected(params, (64, 64)), atol=1e-6)
         assert np.ptp(pixels) > 0.5  # shallows and deep water
     # The saved file carries it: the same pixels without the add-on's help.
     path = str(tmp_path / "depth.blend")
