@@ -25,7 +25,11 @@ if ROOT not in sys.path:
 
 from chance_island_addon.core.island import PARTS, IslandParams  # noqa: E402
 from chance_island_addon.core.params import field_specs  # noqa: E402
-from chance_island_addon.core.presets import preset_names, preset_values  # noqa: E402
+from chance_island_addon.core.presets import (  # noqa: E402
+    preset_cover_values,
+    preset_names,
+    preset_values,
+)
 
 DEFAULT_OUTPUT = os.path.join("renders", "island.png")
 MAX_FRAME = 1048574  # Blender's largest frame number (MAXFRAME)
@@ -215,6 +219,8 @@ def island_params(args: argparse.Namespace) -> IslandParams:
         values[part] = {}
         if part == "terrain" and getattr(args, "preset", None):
             values[part].update(preset_values(args.preset))
+        if part == "cover" and getattr(args, "preset", None):
+            values[part].update(preset_cover_values(args.preset))
         for f, _ in field_specs(cls):
             value = getattr(args, _dest(part, f.name))
             if value is not None:

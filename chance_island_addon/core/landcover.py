@@ -1,18 +1,24 @@
 """Land cover by exposure: forest to a treeline, bare rock on faces and crests, scree below.
 
 Pure numpy, linear in the cells. One set of rules, shared by the terrain material (through
-the mesh attributes ``rock``, ``scree`` and ``forest``) and the scatter (trees only where
-``forest`` is), so the ground under the trees and the trees agree:
+the mesh attributes ``rock``, ``scree``, ``forest`` and ``snow``) and the scatter (trees
+only where ``forest`` is), so the ground under the trees and the trees agree:
 
 - **rock** where the ground is too steep to hold soil (``rock_slope`` and steeper, on the
-  hillside scale :data:`HILLSIDE_SCALE`: faces and cliffs) and on crests (ground standing
-  above its surroundings within :data:`CREST_RADIUS` metres, on the upper half of the
-  relief), but not in the gullies, which keep their soil;
+  hillside scale :data:`HILLSIDE_SCALE`: faces and cliffs) and on the steepest crests
+  (ground standing above its surroundings within :data:`CREST_RADIUS` metres, on the
+  upper half of the relief, within :data:`CREST_SLOPE_BELOW` degrees of ``rock_slope``),
+  but not in the gullies, which keep their soil;
 - **scree** on the slopes just below rock faces (faces at least :data:`FACE_SIZE` metres
   across; within :data:`SCREE_REACH` metres of them, lower than them, steeper than 15°);
-- **forest** below the treeline: ``treeline`` of the highest peak on gentle ground, lower
-  on steep, exposed ground (down by ``treeline_drop`` of the peak at 45°), never on rock,
-  never steeper than ``forest_slope``.
+- **snow** above ``snowline`` metres, less of it on steep rock;
+- **forest** below the treeline: ``treeline_height`` metres above the sea on gentle
+  ground, lower on steep, exposed ground (down by ``treeline_drop_height`` at 45°), never
+  on rock, scree or snow, never steeper than ``forest_slope``.
+
+The heights of the treeline and snowline are metres above the sea, as on real mountains:
+a tropical island of 70-300 m is forest to its summits (rainforest holds slopes of
+45-55°), and only a preset with high peaks (Alpine) reaches the treeline and the snow.
 
 Slopes are taken on the hillside scale (heights averaged over about
 :data:`HILLSIDE_SCALE` metres): on a fine map the walls of a gully one or two cells wide are
@@ -41,6 +47,10 @@ __all__ = [
     "waters_and_cover",
     "cover_layers",
     "CREST_RADIUS",
+    "CREST_SLOPE_BELOW",
+    "CREST_TPI",
+    "SNOW_BLEND",
+    "TREELINE_BLEND",
     "FACE_SIZE",
     "HILLSIDE_SCALE",
     "SCREE_REACH",
@@ -49,7 +59,7 @@ __all__ = [
 CREST_RADIUS = 24.0
 """Metres over which a crest must stand above its surroundings."""
 
-SCREE_REACH = 30.0
+SCREE_REACH = 16.0
 """Metres below rock that scree reaches."""
 
 FACE_SIZE = 12.0
@@ -58,34 +68,67 @@ FACE_SIZE = 12.0
 HILLSIDE_SCALE = 6.0
 """Metres over which the cover reads the slope (a 256² map's cells are 3.9 m: one cell)."""
 
+CREST_TPI = (0.05, 0.1)
+"""Height above the surroundings (share of the relief) over which a crest turns bare."""
+
+CREST_SLOPE_BELOW = 14.0
+"""Degrees below ``rock_slope`` from which a crest may be bare: only crests whose flanks
+average that steep and 10° more (over half :data:`CREST_RADIUS`) are."""
+
+TREELINE_BLEND = 8.0
+"""Metres over which the forest thins out to nothing at the treeline."""
+
+SNOW_BLEND = 6.0
+"""Metres below and above the snowline over which the snow sets in."""
+
 
 @dataclasses.dataclass(frozen=True)
 class CoverParams:
-    """Where forest, rock and scree are."""
+    """Where forest, rock, scree and snow are.
 
-    treeline: float = param(
-        0.7,
+    Heights are metres above the sea, not shares of the highest peak: the island's own
+    relief decides whether its summits reach the treeline or the snow (the defaults are a
+    tropical island's, whose forest reaches every summit under about 2000 m). Settings of
+    files made before (``treeline`` and ``treeline_drop`` as shares of the peak) are
+    ignored: these are new settings with new names.
+    """
+
+    treeline_height: float = param(
+        2500.0,
         "Treeline",
-        "Highest forest on gentle ground, fraction of the highest peak",
+        "Highest forest on gentle ground, metres above the sea",
+        unit="LENGTH",
         minimum=0.0,
-        maximum=1.0,
+        maximum=10000.0,
+        soft_max=3000.0,
     )
-    treeline_drop: float = param(
-        0.25,
+    treeline_drop_height: float = param(
+        40.0,
         "Treeline Drop",
-        "How much lower the treeline is on steep, exposed slopes (fraction of the peak)",
+        "How much lower the treeline is on steep, exposed slopes (at 45°), metres",
+        unit="LENGTH",
         minimum=0.0,
-        maximum=1.0,
+        maximum=5000.0,
+        soft_max=500.0,
+    )
+    snowline: float = param(
+        4800.0,
+        "Snowline",
+        "Lowest lasting snow on gentle ground, metres above the sea (less on steep rock)",
+        unit="LENGTH",
+        minimum=0.0,
+        maximum=10000.0,
+        soft_max=5000.0,
     )
     forest_slope: float = param(
-        46.0,
+        54.0,
         "Forest Slope",
-        "Steepest ground a forest grows on, degrees",
+        "Steepest ground a forest or scrub grows on, degrees (rainforest holds 45-55°)",
         minimum=0.0,
         maximum=90.0,
     )
     rock_slope: float = param(
-        46.0,
+        56.0,
         "Rock Slope",
         "Ground this steep and steeper is bare rock, degrees",
         minimum=0.0,
@@ -103,6 +146,8 @@ class LandCover:
     rock: np.ndarray
     scree: np.ndarray
     forest: np.ndarray
+    snow: np.ndarray | None = None
+    """Lasting snow (the terrain material's ``snow``; None from older callers)."""
 
 
 def _smooth(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
@@ -148,6 +193,7 @@ def land_cover(
     Returns
     -------
     LandCover
+        With its ``snow``.
     """
     h = np.asarray(heights, dtype=np.float32)
     land = h > 0.0
@@ -158,13 +204,23 @@ def land_cover(
         slope = slope_of(box_mean(h, hillside).astype(np.float32), cell_size)
     deg = np.degrees(np.arctan(np.asarray(slope, dtype=np.float32)))
     steep = _smooth(deg, p.rock_slope - 4.0, p.rock_slope + 4.0)
-    # Crest: higher than the mean of its surroundings by a share of the relief, up high.
+    # Crest: higher than the mean of its surroundings by a share of the relief, up high,
+    # and steep itself: a knife-edge ridge is bare, a rounded summit keeps its soil and
+    # its forest (rainforest grows over the crests of tropical ranges).
     radius = max(2, int(round(CREST_RADIUS / cell_size)))
     crest = np.zeros(h.shape, np.float32)
     high = bounding_box(rel > 0.35, radius)  # only the upper half of the relief can hold a crest
     if high is not None:
         tpi = ((h[high] - box_mean(h[high], radius)) / top).astype(np.float32)
-        crest[high] = _smooth(tpi, 0.03, 0.08) * _smooth(rel[high], 0.35, 0.55)
+        # The flanks' slope, averaged over the crest's surroundings: the apex of a knife
+        # edge is level cell by cell.
+        flanks = box_mean(deg[high], max(1, radius // 2))
+        lo = p.rock_slope - CREST_SLOPE_BELOW
+        crest[high] = (
+            _smooth(tpi, *CREST_TPI)
+            * _smooth(rel[high], 0.35, 0.55)
+            * _smooth(flanks, lo, lo + 10.0)
+        )
     soil = 1.0
     if flow is not None:
         soil = 1.0 - 0.85 * _smooth(np.asarray(flow, np.float32), 2.6, 3.4)
@@ -187,19 +243,24 @@ def land_cover(
         )
         below[box] = near[box] & ~(rock[box] > 0.5) & (h_box < rock_height)
     scree = below * _smooth(deg, 15.0, 25.0) * (1.0 - rock) * land
-    treeline = p.treeline - p.treeline_drop * _smooth(deg, 15.0, 45.0)
+    # Snow above the snowline, less of it on steep rock (it slides off the faces).
+    snow = _smooth(h, p.snowline - SNOW_BLEND, p.snowline + SNOW_BLEND)
+    snow *= 1.0 - 0.6 * steep
+    snow *= land
+    treeline = p.treeline_height - p.treeline_drop_height * _smooth(deg, 15.0, 45.0)
     forest = (
-        _smooth(treeline - rel, 0.0, 0.06)
+        _smooth(treeline - h, 0.0, TREELINE_BLEND)
         * _smooth(p.forest_slope - deg, 0.0, 6.0)
         * (1.0 - rock)
         * (1.0 - scree)
+        * (1.0 - snow)
         * land
     )
     if water is not None:
         dry = ~np.asarray(water, bool)
-        rock, scree, forest = rock * dry, scree * dry, forest * dry
-    # float32 already (every factor is): no copy of three full maps.
-    return LandCover(*(a.astype(np.float32, copy=False) for a in (rock, scree, forest)))
+        rock, scree, forest, snow = rock * dry, scree * dry, forest * dry, snow * dry
+    # float32 already (every factor is): no copy of full maps.
+    return LandCover(*(a.astype(np.float32, copy=False) for a in (rock, scree, forest, snow)))
 
 
 def waters_and_cover(maps, rivers_params, cover_params):

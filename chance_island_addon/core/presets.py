@@ -15,14 +15,20 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from .landcover import CoverParams
 from .params import field_specs
 from .terrain import TerrainParams
 
 __all__ = [
+    "COVER_DEFINE",
+    "COVER_FIELDS",
+    "COVER_PRESETS",
     "KEPT_FIELDS",
     "PRESETS",
     "PRESET_DEFINE",
+    "apply_cover_preset",
     "apply_preset",
+    "preset_cover_values",
     "preset_names",
     "preset_script",
     "preset_values",
@@ -33,6 +39,13 @@ KEPT_FIELDS = ("seed", "size")
 
 PRESET_DEFINE = "settings = bpy.context.scene.chance_island.terrain"
 """The line a preset script starts with; ``settings.<field> = value`` lines follow."""
+
+COVER_DEFINE = "cover = bpy.context.scene.chance_island.cover"
+"""The preset script's second line: ``cover.<field> = value`` lines follow."""
+
+COVER_FIELDS = ("treeline_height", "treeline_drop_height", "snowline")
+"""Land-cover fields a preset sets (:class:`~.landcover.CoverParams`): the heights of the
+treeline and the snow belong to the kind of island; the slopes that hold soil do not."""
 
 PRESETS: dict[str, dict[str, Any]] = {
     # The generator's defaults: one continent with bays, beaches and rolling hills, and a
@@ -114,6 +127,20 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 """Preset name → TerrainParams overrides (fields not named take their defaults)."""
 
+COVER_PRESETS: dict[str, dict[str, Any]] = {
+    # The peaks (about half the height scale: 100-115 m at 256², seeds 1, 4, 7) rise above
+    # the treeline and into lasting snow: forest to a quarter of the height scale, snow
+    # from 0.36 of it, so the highest tenth of the land is white. Shares of the preset's
+    # own height scale, so the belts follow its peaks if the scale changes.
+    "Alpine": {
+        "treeline_height": float(round(0.25 * PRESETS["Alpine"]["height_scale"])),
+        "treeline_drop_height": float(round(0.06 * PRESETS["Alpine"]["height_scale"])),
+        "snowline": float(round(0.36 * PRESETS["Alpine"]["height_scale"])),
+    },
+}
+"""Preset name → CoverParams overrides of :data:`COVER_FIELDS` (others: defaults, a
+tropical island's cover)."""
+
 
 def preset_names() -> list[str]:
     """The built-in preset names, in menu order."""
@@ -145,11 +172,31 @@ def apply_preset(params: TerrainParams, name: str) -> TerrainParams:
     return dataclasses.replace(params, **preset_values(name))
 
 
+def preset_cover_values(name: str) -> dict[str, Any]:
+    """Every land-cover field of preset ``name`` (:data:`COVER_FIELDS`, defaults filled in).
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is not a built-in preset.
+    """
+    key = _lookup(name)
+    defaults = CoverParams()
+    return {f: COVER_PRESETS.get(key, {}).get(f, getattr(defaults, f)) for f in COVER_FIELDS}
+
+
+def apply_cover_preset(params: CoverParams, name: str) -> CoverParams:
+    """``params`` with the treeline and snowline heights of preset ``name``."""
+    return dataclasses.replace(params, **preset_cover_values(name))
+
+
 def preset_script(name: str) -> str:
     """The Blender preset script of preset ``name`` (what the preset menu executes)."""
-    lines = ["import bpy", "", PRESET_DEFINE, ""]
+    lines = ["import bpy", "", PRESET_DEFINE, COVER_DEFINE, ""]
     for field, value in preset_values(name).items():
         lines.append(f"settings.{field} = {value!r}")
+    for field, value in preset_cover_values(name).items():
+        lines.append(f"cover.{field} = {value!r}")
     return "\n".join(lines) + "\n"
 
 
@@ -169,6 +216,10 @@ def _check_presets() -> None:
         if unknown or set(overrides) & set(KEPT_FIELDS):
             raise ValueError(f"preset {key!r} names bad fields: {sorted(unknown)}")
         TerrainParams(**overrides)
+    for key, overrides in COVER_PRESETS.items():
+        if key not in PRESETS or set(overrides) - set(COVER_FIELDS):
+            raise ValueError(f"cover preset {key!r} names bad fields or no preset")
+        CoverParams(**overrides)
 
 
 _check_presets()

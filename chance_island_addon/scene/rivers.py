@@ -89,8 +89,16 @@ def built_cover(maps: TerrainMaps) -> dict[str, np.ndarray] | None:
 
 
 def terrain_attributes(maps: TerrainMaps, params: IslandParams) -> dict[str, np.ndarray]:
-    """The land-cover and wet-ground point attributes of the terrain mesh, by name."""
-    return cover_layers(*waters(maps, params))
+    """The land-cover and wet-ground point attributes of the terrain mesh, by name.
+
+    Those of :func:`~..core.landcover.cover_layers` (what the scatter reads back) and the
+    ``snow`` the terrain material shows.
+    """
+    rivers, cover = waters(maps, params)
+    layers = cover_layers(rivers, cover)
+    if cover.snow is not None:
+        layers["snow"] = cover.snow
+    return layers
 
 
 def water_faces(rivers: RiverMaps, heights: np.ndarray) -> np.ndarray:

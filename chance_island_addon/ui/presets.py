@@ -48,9 +48,12 @@ class CHANCE_ISLAND_OT_terrain_preset_add(AddPresetBase, bpy.types.Operator):
     bl_label = "Add Terrain Preset"
     preset_menu = CHANCE_ISLAND_MT_terrain_presets.bl_idname
     preset_subdir = PRESET_SUBDIR
-    preset_defines = [presets.PRESET_DEFINE]
-    # Generated from the parameters, so new terrain fields are saved automatically.
-    preset_values = [f"settings.{name}" for name in presets.preset_values("Default")]
+    preset_defines = [presets.PRESET_DEFINE, presets.COVER_DEFINE]
+    # Generated from the parameters, so new terrain fields are saved automatically; the
+    # treeline and snowline heights go with the terrain (they belong to its kind of relief).
+    preset_values = [f"settings.{name}" for name in presets.preset_values("Default")] + [
+        f"cover.{name}" for name in presets.COVER_FIELDS
+    ]
 
 
 def draw_preset_header(layout) -> None:

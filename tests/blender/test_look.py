@@ -151,16 +151,19 @@ def _cells(maps_heights, size, mask):
 
 
 def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
-    # 128², seed 2: enough bare rock below the snow (steep faces and crests) to measure;
-    # at 64² (16 m cells) the carved relief has almost none.
+    # 128², seed 2, with bare rock from 30° and the snowline at 80 % of the peak (a
+    # tropical island's defaults have neither): enough bare rock below the snow to
+    # measure; at 64² (16 m cells) the carved relief has almost none.
+    from chance_island_addon.core.terrain import TerrainParams, generate_terrain
+
+    maps = generate_terrain(TerrainParams(size=128, seed=2))
     params = island(
         clean_scene,
         terrain={"size": 128, "seed": 2},
         sky={"time_of_day": 12.0, "animate": False},
+        cover={"rock_slope": 30.0, "snowline": 0.8 * float(maps.heights.max())},
     )
-    from chance_island_addon.core.terrain import generate_terrain
-
-    maps = generate_terrain(params.terrain)
+    assert generate_terrain(params.terrain).heights.max() == maps.heights.max()
     size = 96
     _top_down(clean_scene, size)
     px = render(clean_scene, tmp_path / "top.exr", exr=True)[..., :3]
@@ -198,9 +201,8 @@ def test_terrain_bands_by_height_and_slope(clean_scene, tmp_path):
     sand = albedo[_cells(h, size, groups["sand"])].mean(axis=0)
     grass_albedo = albedo[_cells(h, size, groups["grass"])].mean(axis=0)
     assert sand[0] > sand[2] * 1.15 and sand.mean() > grass_albedo.mean(), (sand, grass_albedo)
-    rock_sat = (rock.max() - rock.min()) / rock.max()
-    grass_sat = (grass.max() - grass.min()) / grass.max()
-    assert rock_sat < 0.5 * grass_sat, colour  # grey rock on steep faces
+    # Rock is not grass: dark basalt or weathered red-brown, part overgrown with ferns.
+    assert rock[1] / rock[0] < 0.7 * grass[1] / grass[0], colour
 
 
 def test_terrain_normal_map_is_visible(clean_scene, tmp_path):
@@ -219,7 +221,11 @@ def test_terrain_normal_map_is_visible(clean_scene, tmp_path):
 
 
 def test_surface_detail_adds_close_up_relief_on_rock(clean_scene, tmp_path):
-    params = island(clean_scene, sky={"time_of_day": 10.0, "animate": False})
+    # Bare rock from 25°: the steepest cell of this small island is rock (by default a
+    # forest holds its slopes).
+    params = island(
+        clean_scene, sky={"time_of_day": 10.0, "animate": False}, cover={"rock_slope": 25.0}
+    )
     from chance_island_addon.core.terrain import generate_terrain
 
     maps = generate_terrain(params.terrain)

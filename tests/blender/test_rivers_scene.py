@@ -168,6 +168,9 @@ def test_render_shows_blue_rivers_wet_banks_green_valleys_and_rock_on_steep_grou
         scatter={"enabled": False},
         water={"enabled": False},
         rivers={"catchment": 0.02},  # the larger rivers only: dry valleys stay to compare
+        # A treeline at 30 m (this island's peak is 71 m; by default its forest reaches
+        # the summits): open grass above it to compare with the forest floor.
+        cover={"treeline_height": 30.0, "treeline_drop_height": 10.0},
     )
     window = land_window(maps)
     rgb = top_down_render(clean_scene, tmp_path, "island", maps, window)

@@ -182,8 +182,8 @@ def test_rock_share_rises_with_slope_and_forest_stops_at_the_treeline():
     p = CoverParams()
     land = m.heights > 0
     deg = np.degrees(np.arctan(m.slope))
-    shares = [c.rock[land & (deg >= lo) & (deg < lo + 10)].mean() for lo in (0, 20)]
-    assert shares[0] < 0.05 < shares[1]  # bare crests on moderate ground
+    # A tropical island's cover: no bare rock on ground a forest holds (crests included).
+    assert c.rock[land & (deg < p.forest_slope - 12)].max() == 0.0
     # Faces: a plane whose columns steepen from 0 to 70 degrees is rock from rock_slope on.
     ramp = np.tan(np.radians(np.linspace(0.0, 70.0, 71, dtype=np.float32)))
     faces = land_cover(np.full((8, 71), 30.0, np.float32), np.tile(ramp, (8, 1)), 8.0, p)
@@ -191,10 +191,24 @@ def test_rock_share_rises_with_slope_and_forest_stops_at_the_treeline():
     assert np.all(np.diff(rock_by_degree) >= 0.0)
     assert rock_by_degree[: int(p.rock_slope) - 5].max() == 0.0
     assert rock_by_degree[int(p.rock_slope) + 5 :].min() == 1.0
-    rel = m.heights / m.heights.max()
-    assert c.forest[rel > p.treeline].max() == 0.0  # above the treeline on any ground
-    assert c.forest[deg > p.forest_slope].max() == 0.0  # too steep for a forest
-    assert c.forest[land & (rel < 0.3) & (deg < 15)].mean() > 0.9
+    # Forest and scrub hold slopes up to 45-55 degrees.
+    assert faces.forest[4, :46].min() > 0.95 and faces.forest[4, 56:].max() == 0.0
+    # The treeline in metres above the sea: by default above this island's summits...
+    top = float(m.heights.max())
+    assert p.treeline_height > top
+    assert c.forest[land & (deg < 30) & (m.heights > 0.5 * top)].mean() > 0.95
+    # ... and where a preset puts it below them, no forest above it on any ground.
+    low = CoverParams(treeline_height=0.6 * top, treeline_drop_height=0.1 * top)
+    c_low = land_cover(m.heights, m.slope, m.cell_size, low, flow=m.flow)
+    assert c_low.forest[m.heights > 0.6 * top].max() == 0.0
+    assert c_low.forest[land & (m.heights < 0.4 * top) & (deg < 15)].mean() > 0.9
+    # Lower on steep ground: on the 30 m high ramp, a treeline at 40 m dropping 10 m at
+    # 45 degrees leaves gentle ground forested and steep ground bare.
+    drop = CoverParams(treeline_height=40.0, treeline_drop_height=10.0, forest_slope=80.0)
+    ramp_cover = land_cover(np.full((8, 71), 30.0, np.float32), np.tile(ramp, (8, 1)), 8.0, drop)
+    assert ramp_cover.forest[4, :15].min() == 1.0
+    assert ramp_cover.forest[4, 45:50].max() == 0.0
+    assert c.forest[land & (m.heights < 0.3 * top) & (deg < 15)].mean() > 0.9
     # Scree lies below a rock face and never on it: a 25 degree slope under a 60 degree
     # face 40 m high, 4 m cells.
     cell, n = 4.0, 60
@@ -202,16 +216,16 @@ def test_rock_share_rises_with_slope_and_forest_stops_at_the_treeline():
     h = np.tile(np.cumsum(grade * cell)[:, None], (1, 24)).astype(np.float32)
     cliff = land_cover(h, np.tile(grade[:, None], (1, 24)).astype(np.float32), cell, p)
     assert cliff.rock[45:55].min() == 1.0
-    assert cliff.scree[33:40].min() > 0.9  # within reach below the face
-    assert cliff.scree[:25].max() == 0.0  # beyond the reach
+    assert cliff.scree[37:40].min() > 0.9  # within reach below the face
+    assert cliff.scree[:34].max() == 0.0  # beyond the reach
     assert cliff.scree[cliff.rock > 0.5].max() == 0.0
 
 
 def test_gullies_keep_their_soil():
-    # A 50 degree face with a gully down its middle column.
+    # A 62 degree face with a gully down its middle column.
     n = 16
     h = np.tile(np.linspace(10.0, 60.0, n, dtype=np.float32)[:, None], (1, n))
-    slope = np.full((n, n), np.tan(np.radians(50.0)), np.float32)
+    slope = np.full((n, n), np.tan(np.radians(62.0)), np.float32)
     flow = np.full((n, n), 1.5, np.float32)
     flow[:, 8] = 3.8
     with_flow = land_cover(h, slope, 4.0, CoverParams(), flow=flow)
@@ -223,14 +237,53 @@ def test_gullies_keep_their_soil():
 def test_no_cover_band_follows_height_alone():
     # Along a contour band of the mountains, cover must vary with the ground (slope,
     # crests), not be one colour: a horizontal band would have the same cover all round.
-    m, c = _cover(size=256)
+    # 512²: its carved faces are steep enough to be bare in places (the 256² map of this
+    # seed holds forest everywhere, as a tropical island's hills do).
+    m, c = _cover(size=512)
     rel = m.heights / m.heights.max()
     band = (rel > 0.45) & (rel < 0.5)
     assert c.rock[band].std() > 0.2
 
 
+def test_only_the_steepest_crests_are_bare():
+    # Two ridges of the same height 40 m above a plain, 2 m cells: a knife edge with 53
+    # degree flanks (a forest holds them below the crest) is bare along its crest, a
+    # rounded one (flanks up to 25 degrees) keeps its soil, as a forested tropical range
+    # does.
+    cell, n = 2.0, 96
+    x = (np.arange(n, dtype=np.float32) - n / 2) * cell
+    sharp = np.maximum(40.0 - np.abs(x) * np.tan(np.radians(53.0)), 0.0)
+    round_ = 40.0 * np.exp(-((x / 45.0) ** 2))
+    for profile, bare in ((sharp, True), (round_, False)):
+        h = np.tile((profile + 1.0)[None, :], (24, 1)).astype(np.float32)
+        from chance_island_addon.core.terrain.derived import slope
+
+        c = land_cover(h, slope(h, cell), cell, CoverParams())
+        ridge = c.rock[4:20, n // 2 - 3 : n // 2 + 3]
+        assert bool(ridge.mean() > 0.4) is bare and (bare or ridge.max() < 0.05), ridge.mean()
+        assert c.rock[4:20, n // 2 + 11 : n // 2 + 14].max() < 0.1  # the flanks below
+
+
+def test_snow_lies_above_the_snowline_in_metres():
+    m = terrain_maps(size=128, seed=1)
+    top = float(m.heights.max())
+    # The default: a tropical island has no snow, however high its peak is relative to
+    # the rest of it.
+    assert land_cover(m.heights, m.slope, m.cell_size, CoverParams()).snow.max() == 0.0
+    p = CoverParams(snowline=0.7 * top)
+    c = land_cover(m.heights, m.slope, m.cell_size, p, flow=m.flow)
+    deg = np.degrees(np.arctan(m.slope))
+    assert c.snow[m.heights < 0.7 * top - 7].max() == 0.0
+    gentle_high = (m.heights > 0.7 * top + 7) & (deg < 30)
+    assert gentle_high.any() and c.snow[gentle_high].min() > 0.95
+    assert np.all(c.forest + c.snow <= 1.0 + 1e-6)  # no forest in the snow
+    assert c.forest[c.snow > 0.99].max() < 0.01
+
+
 def test_scatter_trees_stop_at_the_treeline():
-    m, c = _cover(size=128, treeline=0.5, treeline_drop=0.0)
+    m = terrain_maps(size=128, seed=1)
+    p = CoverParams(treeline_height=0.5 * float(m.heights.max()), treeline_drop_height=0.0)
+    c = land_cover(m.heights, m.slope, m.cell_size, p, flow=m.flow)
     cover = {"forest": c.forest, "rock": c.rock, "scree": c.scree}
     p = ScatterParams(density=3.0)
     trees = [KINDS.index(k) for k in ("broadleaf", "conifer")]
@@ -248,7 +301,8 @@ def test_scatter_trees_stop_at_the_treeline():
 
 
 def test_scatter_keeps_rivers_clear_and_rocks_on_rock():
-    m, c = _cover(size=128)
+    # Bare rock from 30 degrees: this 128² island's slopes hold forest by default.
+    m, c = _cover(size=128, rock_slope=30.0)
     r = river_maps(m.heights, m.flow, m.cell_size, RiverParams())
     assert r.channel.any()
     cover = {"forest": c.forest, "rock": c.rock, "scree": c.scree, "wet": r.wet}

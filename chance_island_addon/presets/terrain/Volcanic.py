@@ -1,6 +1,7 @@
 import bpy
 
 settings = bpy.context.scene.chance_island.terrain
+cover = bpy.context.scene.chance_island.cover
 
 settings.extent = 1000.0
 settings.height_scale = 350.0
@@ -37,3 +38,6 @@ settings.rainfall = 1.0
 settings.deposition = 0.5
 settings.talus_angle = 25.0
 settings.thermal_iterations = 16
+cover.treeline_height = 2500.0
+cover.treeline_drop_height = 40.0
+cover.snowline = 4800.0

@@ -1,0 +1,46 @@
+"""How the land reads in a render of the default island (issue 25's render measures).
+
+The masks come from the same camera (``land_measures.land_masks``: emission by height), the
+colours from a real Cycles render, read back as the 8-bit sRGB values a PNG stores.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from land_measures import land_masks, land_pixel_stats  # noqa: E402
+from pixels import image_pixels, render_cycles  # noqa: E402
+
+from chance_island_addon import api  # noqa: E402
+from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.ui import props  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def noon_stats(addon, tmp_path_factory):
+    """The default preset's island of seed 7 at 512² at noon from the default camera, 480x270."""
+    folder = tmp_path_factory.mktemp("land_look")
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    params = IslandParams.from_values(
+        {"terrain": {"seed": 7, "size": 512}, "sky": {"time_of_day": 12.0, "animate": False}}
+    )
+    props.write_params(scene, params)
+    api.generate_island(scene, params)
+    scene.frame_set(scene.frame_start)
+    scene.render.resolution_x, scene.render.resolution_y = 480, 270
+    scene.render.resolution_percentage = 100
+    render_cycles(scene, folder / "noon.png", samples=16, seed=0)
+    rgb = image_pixels(folder / "noon.png", non_color=True)
+    land, upland = land_masks(scene, folder)
+    return land_pixel_stats(rgb, land, upland)
+
+
+def test_noon_upland_is_green_not_grey(noon_stats):
+    s = noon_stats
+    assert s["upland_pixels"] > 500, s  # the mountains are in the frame
+    assert s["upland_grey"] <= 0.2, s
+    assert s["upland_white"] <= 0.01, s
+    assert s["upland_green"] >= 0.55, s
