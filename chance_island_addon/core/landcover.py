@@ -5,7 +5,8 @@ the mesh attributes ``rock``, ``scree``, ``forest`` and ``snow``) and the scatte
 only where ``forest`` is), so the ground under the trees and the trees agree:
 
 - **rock** where the ground is too steep to hold soil (``rock_slope`` and steeper, on the
-  hillside scale :data:`HILLSIDE_SCALE`: faces and cliffs) and on the steepest crests
+  hillside scale :data:`HILLSIDE_SCALE`: faces and cliffs; above the treeline from
+  :data:`ALPINE_ROCK_DROP` degrees less) and on the steepest crests
   (ground standing above its surroundings within :data:`CREST_RADIUS` metres, on the
   upper half of the relief, within :data:`CREST_SLOPE_BELOW` degrees of ``rock_slope``),
   but not in the gullies, which keep their soil;
@@ -46,6 +47,7 @@ __all__ = [
     "land_cover",
     "waters_and_cover",
     "cover_layers",
+    "ALPINE_ROCK_DROP",
     "CREST_RADIUS",
     "CREST_SLOPE_BELOW",
     "CREST_TPI",
@@ -77,6 +79,10 @@ average that steep and 10° more (over half :data:`CREST_RADIUS`) are."""
 
 TREELINE_BLEND = 8.0
 """Metres over which the forest thins out to nothing at the treeline."""
+
+ALPINE_ROCK_DROP = 16.0
+"""Degrees less steep the ground is bare rock from above the treeline (thin soil, no roots:
+alpine slopes of 40° and more are rock)."""
 
 SNOW_BLEND = 6.0
 """Metres below and above the snowline over which the snow sets in."""
@@ -203,7 +209,10 @@ def land_cover(
     if hillside:
         slope = slope_of(box_mean(h, hillside).astype(np.float32), cell_size)
     deg = np.degrees(np.arctan(np.asarray(slope, dtype=np.float32)))
-    steep = _smooth(deg, p.rock_slope - 4.0, p.rock_slope + 4.0)
+    # Above the treeline no roots hold the soil: rock from ALPINE_ROCK_DROP degrees less.
+    above = _smooth(h, p.treeline_height, p.treeline_height + 2.0 * TREELINE_BLEND)
+    rock_at = np.float32(p.rock_slope) - np.float32(ALPINE_ROCK_DROP) * above
+    steep = _smooth(deg - rock_at, -4.0, 4.0)
     # Crest: higher than the mean of its surroundings by a share of the relief, up high,
     # and steep itself: a knife-edge ridge is bare, a rounded summit keeps its soil and
     # its forest (rainforest grows over the crests of tropical ranges).
@@ -245,7 +254,7 @@ def land_cover(
     scree = below * _smooth(deg, 15.0, 25.0) * (1.0 - rock) * land
     # Snow above the snowline, less of it on steep rock (it slides off the faces).
     snow = _smooth(h, p.snowline - SNOW_BLEND, p.snowline + SNOW_BLEND)
-    snow *= 1.0 - 0.6 * steep
+    snow *= 1.0 - 0.45 * steep
     snow *= land
     treeline = p.treeline_height - p.treeline_drop_height * _smooth(deg, 15.0, 45.0)
     forest = (

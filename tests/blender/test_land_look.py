@@ -44,3 +44,14 @@ def test_noon_upland_is_green_not_grey(noon_stats):
     assert s["upland_grey"] <= 0.2, s
     assert s["upland_white"] <= 0.01, s
     assert s["upland_green"] >= 0.55, s
+
+
+def test_settings_of_older_files_still_load(clean_scene):
+    """A file saved when the treeline was a share of the peak (``treeline = 0.7``) loads,
+    and that share is not read as metres: the new settings have new names."""
+    cover = clean_scene.chance_island.cover
+    cover["treeline"] = 0.7  # as an older version stored it (an ID property now unread)
+    cover["treeline_drop"] = 0.25
+    params = props.read_params(clean_scene)
+    assert params.cover.treeline_height == IslandParams().cover.treeline_height > 1000.0
+    assert params.cover.treeline_drop_height == IslandParams().cover.treeline_drop_height

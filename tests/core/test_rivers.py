@@ -264,6 +264,17 @@ def test_only_the_steepest_crests_are_bare():
         assert c.rock[4:20, n // 2 + 11 : n // 2 + 14].max() < 0.1  # the flanks below
 
 
+def test_above_the_treeline_rock_comes_at_gentler_slopes():
+    # The 30 m high ramp from 0 to 70 degrees: a treeline at 10 m (an alpine island's,
+    # in metres) puts it above; bare from 40 degrees there, from rock_slope below it.
+    ramp = np.tan(np.radians(np.linspace(0.0, 70.0, 71, dtype=np.float32)))
+    h, slope = np.full((8, 71), 30.0, np.float32), np.tile(ramp, (8, 1))
+    tropical = land_cover(h, slope, 8.0, CoverParams())
+    alpine = land_cover(h, slope, 8.0, CoverParams(treeline_height=10.0))
+    assert tropical.rock[4, :50].max() == 0.0
+    assert alpine.rock[4, 45:].min() == 1.0 and alpine.rock[4, :35].max() == 0.0
+
+
 def test_snow_lies_above_the_snowline_in_metres():
     m = terrain_maps(size=128, seed=1)
     top = float(m.heights.max())
