@@ -250,6 +250,42 @@ def test_surface_detail_adds_close_up_relief_on_rock(clean_scene, tmp_path):
     assert detailed > 1.4 * plain, (detailed, plain)
 
 
+def test_surface_detail_gives_the_ground_a_micro_relief(clean_scene, tmp_path):
+    """Forested ground is not plastic-smooth close up: over a 120 m patch of a gentle
+    slope (1.9 m per pixel) the shading normal of CI Terrain Detail turns with its 5 and
+    17 m relief with Surface Detail on, away from the normal with it off (the mesh's,
+    with the tiled normal map). The normal is rendered as an emission (world X, Y, Z as
+    colour) and read back in blocks of 3x3 pixels."""
+    params = island(clean_scene, sky={"time_of_day": 10.0, "animate": False})
+    from chance_island_addon.core.terrain import generate_terrain
+
+    maps = generate_terrain(params.terrain)
+    extent = _top_down(clean_scene, 64)
+    n = maps.heights.shape[0]
+    deg = np.degrees(np.arctan(maps.slope))
+    ground = (deg > 8) & (deg < 20) & (maps.heights > 0.3 * maps.heights.max())
+    iy, ix = np.argwhere(ground)[0]
+    cam = clean_scene.camera
+    cam.data.ortho_scale = 120.0
+    step = extent / (n - 1)
+    cam.location = (-extent / 2 + ix * step, -extent / 2 + iy * step, 500.0)
+    nt = collections.find_object(clean_scene, "terrain").data.materials[0].node_tree
+    emission = nt.nodes.new("ShaderNodeEmission")
+    nt.links.new(nt.nodes["detail"].outputs["Normal"], emission.inputs["Color"])
+    nt.links.new(emission.outputs[0], nt.nodes["output"].inputs["Surface"])
+
+    def normals(detail):
+        clean_scene.chance_island.lighting.surface_detail = detail  # live
+        img = render(clean_scene, tmp_path / f"g{detail}.exr", exr=True, samples=4)
+        return img[:63, :63, :2].reshape(21, 3, 21, 3, 2).mean(axis=(1, 3))
+
+    # How far the relief turns the normal from the mesh's (and the normal map's), in 6 m
+    # blocks: the relief's scales, not the grain's, which the blocks average out.
+    turn = np.linalg.norm(normals(1.0) - normals(0.0), axis=-1)
+    # 0.047 measured on 5.2.4; 0.014 with the relief off (the grain alone).
+    assert np.median(turn) > 0.03, np.median(turn)  # about 2 degrees and more
+
+
 def _sea_positions(scene, frame):
     return sea_attributes(scene, frame, ("position", "ci_uv_a", "ci_rest", "ci_wave_gain"))
 
