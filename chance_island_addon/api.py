@@ -543,11 +543,19 @@ def export_splat(scene: bpy.types.Scene, path: str, size: int | None = None) -> 
         attr.data.foreach_get("value", coast)
         coast = coast.reshape(heights.shape)
         beach = float(ob["ci_beach_width"])
-    rock = None
-    if "rock" in me.attributes:  # the land cover the material shows (core/landcover.py)
-        rock = np.empty(len(me.vertices), dtype=np.float32)
-        me.attributes["rock"].data.foreach_get("value", rock)
-        rock = rock.reshape(heights.shape)
+    cover = {}
+    for name in ("rock", "snow"):  # the land cover the material shows (core/landcover.py)
+        if name in me.attributes:
+            values = np.empty(len(me.vertices), dtype=np.float32)
+            me.attributes[name].data.foreach_get("value", values)
+            cover[name] = values.reshape(heights.shape)
     export_splat_file(
-        path, heights, slope, size=size, coast_distance=coast, beach_width=beach, rock_cover=rock
+        path,
+        heights,
+        slope,
+        size=size,
+        coast_distance=coast,
+        beach_width=beach,
+        rock_cover=cover.get("rock"),
+        snow_cover=cover.get("snow"),
     )

@@ -809,6 +809,7 @@ def _build_and_render(args, params, resolution, outputs, blend, heightmap, expor
             coast_distance=maps.coast_distance,
             beach_width=maps.params.beach_width,
             rock_cover=rivers.waters(maps, params)[1].rock,  # the material's rock
+            snow_cover=rivers.waters(maps, params)[1].snow,  # and snow
         )
         print(f"render.py: splat map {exports['splat']} (RGBA = sand, grass, rock, snow)")
     if blend:

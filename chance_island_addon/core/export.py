@@ -472,12 +472,14 @@ def export_splat_file(
     coast_distance: np.ndarray | None = None,
     beach_width: float | None = None,
     rock_cover: np.ndarray | None = None,
+    snow_cover: np.ndarray | None = None,
 ) -> np.ndarray:
     """Write the RGBA splat map (sand, grass, rock, snow) of a heightmap as a PNG.
 
     ``coast_distance`` and ``beach_width`` (optional) limit sand to the beach, as the
-    terrain material does (see :func:`~.splat.splat_weights`); ``rock_cover`` (optional)
-    is the land cover's bare-rock share the material reads.
+    terrain material does (see :func:`~.splat.splat_weights`); ``rock_cover`` and
+    ``snow_cover`` (optional) are the land cover's bare-rock and snow shares the material
+    reads.
 
     Returns
     -------
@@ -494,6 +496,7 @@ def export_splat_file(
         coast_distance=coast_distance,
         beach_width=beach_width,
         rock_cover=rock_cover,
+        snow_cover=snow_cover,
     )
     if size is not None and size != heights.shape[0]:
         weights = resample(weights, int(size))

@@ -13,7 +13,11 @@ the material reads as the object's ``ci_height_max``) and ``slope`` rise over ru
    ``sand = 1 - grass``: sand where the ground is low *and* within the beach width of
    the coast (the beach profile), grass above the sand line or beyond the beach;
 2. ``rock = smoothstep(rock_slope_low, rock_slope_high, slope)`` covers both;
-3. ``snow = smoothstep(snow_low, snow_high, t) * (1 - snow_rock_cut * rock)`` covers all.
+3. ``snow = smoothstep(snow_cover_low, snow_cover_high, snow_cover)`` covers all, from
+   the land cover's snow share (``core/landcover.py``: above its snowline in metres, less
+   on steep rock), the terrain's ``snow`` attribute the material reads; maps without it
+   (older islands) keep the earlier material's rule,
+   ``smoothstep(snow_low, snow_high, t) * (1 - snow_rock_cut * rock)``.
 
 So the weights are ``sand (1-g)(1-r)(1-s)``, ``grass g(1-r)(1-s)``, ``rock r(1-s)``,
 ``snow s``: each >= 0, summing to 1. Cells under water are sand, or rock where steep.
@@ -43,6 +47,8 @@ class SplatThresholds:
     rock_slope_high: float = 0.95
     rock_cover_low: float = 0.35
     rock_cover_high: float = 0.65
+    snow_cover_low: float = 0.35
+    snow_cover_high: float = 0.65
     snow_low: float = 0.72
     snow_high: float = 0.80
     snow_rock_cut: float = 0.6
@@ -65,6 +71,7 @@ def splat_weights(
     coast_distance: np.ndarray | None = None,
     beach_width: float | None = None,
     rock_cover: np.ndarray | None = None,
+    snow_cover: np.ndarray | None = None,
 ) -> np.ndarray:
     """Sand/grass/rock/snow weights of every cell, as the terrain material mixes them.
 
@@ -87,6 +94,10 @@ def splat_weights(
         The land cover's bare-rock share (``core/landcover.py``, the terrain's ``rock``
         attribute): rock from ``rock_cover_low`` to ``rock_cover_high`` of it, as the
         material has it. Without it the slope decides (older maps).
+    snow_cover:
+        The land cover's snow share (the terrain's ``snow`` attribute): snow from
+        ``snow_cover_low`` to ``snow_cover_high`` of it, as the material has it. Without it
+        the share of the peak decides (older maps).
 
     Returns
     -------
@@ -105,7 +116,10 @@ def splat_weights(
         rock = smoothstep(th.rock_cover_low, th.rock_cover_high, rock_cover.astype(np.float32))
     else:
         rock = smoothstep(th.rock_slope_low, th.rock_slope_high, slope.astype(np.float32))
-    snow = smoothstep(th.snow_low, th.snow_high, t) * (1.0 - th.snow_rock_cut * rock)
+    if snow_cover is not None:
+        snow = smoothstep(th.snow_cover_low, th.snow_cover_high, snow_cover.astype(np.float32))
+    else:
+        snow = smoothstep(th.snow_low, th.snow_high, t) * (1.0 - th.snow_rock_cut * rock)
     out = np.empty((*heights.shape, 4), dtype=np.float32)
     out[..., 0] = (1.0 - grass) * (1.0 - rock) * (1.0 - snow)
     out[..., 1] = grass * (1.0 - rock) * (1.0 - snow)

@@ -75,16 +75,19 @@ def test_panel_exports_every_format_and_they_read_back(clean_scene, tmp_path):
     # terrain object carries (what the panel's export reads back).
     maps = generate_terrain(TerrainParams(size=48))
     np.testing.assert_array_equal(maps.heights, heights)
-    # Rock from the land cover the terrain carries, as the material has it.
+    # Rock and snow from the land cover the terrain carries, as the material has them.
     me = collections.find_object(clean_scene, "terrain").data
     rock = np.empty(len(me.vertices), dtype=np.float32)
     me.attributes["rock"].data.foreach_get("value", rock)
+    snow = np.empty(len(me.vertices), dtype=np.float32)
+    me.attributes["snow"].data.foreach_get("value", snow)
     weights = splat_weights(
         heights,
         slope,
         coast_distance=maps.coast_distance,
         beach_width=maps.params.beach_width,
         rock_cover=rock.reshape(heights.shape),
+        snow_cover=snow.reshape(heights.shape),
     )
     expected = export.resample(weights, 65)
     np.testing.assert_allclose(px, expected, atol=1 / 255 + 1e-6)
@@ -132,6 +135,7 @@ def test_cli_preset_and_engine_exports(tmp_path):
         coast_distance=maps.coast_distance,
         beach_width=maps.params.beach_width,
         rock_cover=cover.rock,
+        snow_cover=cover.snow,
     )
     weights = export.resample(weights, 65)
     np.testing.assert_allclose(rgba, weights, atol=0.5 / 255 + 1e-6)

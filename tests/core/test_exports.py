@@ -143,8 +143,8 @@ def test_splat_thresholds_are_the_terrain_materials():
     assert bounds("grass_f") == (th.grass_low_m, th.grass_high_m)
     assert bounds("beach_f") == (th.beach_low, th.beach_high)
     assert bounds("rock_f") == (th.rock_cover_low, th.rock_cover_high)
-    assert bounds("snow_f") == (th.snow_low, th.snow_high)
-    assert nodes["snow_on_rock"]["inputs"]["Value_001"] == -th.snow_rock_cut
+    assert bounds("snow_f") == (th.snow_cover_low, th.snow_cover_high)
+    assert nodes["snow"]["props"]["attribute_name"] == "snow"  # the land cover's
 
 
 def test_splat_png_round_trip(maps):
