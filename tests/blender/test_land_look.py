@@ -32,6 +32,7 @@ def noon_stats(addon, tmp_path_factory):
     scene.frame_set(scene.frame_start)
     scene.render.resolution_x, scene.render.resolution_y = 480, 270
     scene.render.resolution_percentage = 100
+    scene.render.dither_intensity = 0.0
     render_cycles(scene, folder / "noon.png", samples=16, seed=0)
     rgb = image_pixels(folder / "noon.png", non_color=True)
     land, upland = land_masks(scene, folder)
@@ -39,6 +40,9 @@ def noon_stats(addon, tmp_path_factory):
 
 
 def test_noon_upland_is_green_not_grey(noon_stats):
+    # Measured on 5.2.4: grey 0.09, white 0.002, green 0.60; before issue 25's cover (a
+    # treeline at 0.7 of the peak, rock from 46° and on every crest, one grey rock):
+    # 0.52, 0.008, 0.32.
     s = noon_stats
     assert s["upland_pixels"] > 500, s  # the mountains are in the frame
     assert s["upland_grey"] <= 0.2, s
