@@ -127,15 +127,17 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 """Preset name → TerrainParams overrides (fields not named take their defaults)."""
 
+_ALPINE_SCALE = PRESETS["Alpine"].get("height_scale", TerrainParams().height_scale)
+
 COVER_PRESETS: dict[str, dict[str, Any]] = {
     # The peaks (about half the height scale: 100-115 m at 256², seeds 1, 4, 7) rise above
     # the treeline and into lasting snow: forest to a quarter of the height scale, snow
     # from 0.36 of it, so the highest tenth of the land is white. Shares of the preset's
     # own height scale, so the belts follow its peaks if the scale changes.
     "Alpine": {
-        "treeline_height": float(round(0.25 * PRESETS["Alpine"]["height_scale"])),
-        "treeline_drop_height": float(round(0.06 * PRESETS["Alpine"]["height_scale"])),
-        "snowline": float(round(0.36 * PRESETS["Alpine"]["height_scale"])),
+        "treeline_height": float(round(0.25 * _ALPINE_SCALE)),
+        "treeline_drop_height": float(round(0.06 * _ALPINE_SCALE)),
+        "snowline": float(round(0.36 * _ALPINE_SCALE)),
     },
 }
 """Preset name → CoverParams overrides of :data:`COVER_FIELDS` (others: defaults, a
