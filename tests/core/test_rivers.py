@@ -399,3 +399,19 @@ def test_only_faces_of_some_size_shed_scree():
     assert 2 * cell < FACE_SIZE
     assert c.rock[40:42].min() == 1.0
     assert c.scree.max() == 0.0
+
+
+def test_alpine_peaks_reach_its_snowline_and_the_default_has_none():
+    from chance_island_addon.core.presets import apply_cover_preset, apply_preset
+    from chance_island_addon.core.terrain import TerrainParams, generate_terrain
+
+    for name, snowy in (("Alpine", True), ("Default", False)):
+        m = generate_terrain(apply_preset(TerrainParams(size=128, seed=1), name))
+        p = apply_cover_preset(CoverParams(), name)
+        c = land_cover(m.heights, m.slope, m.cell_size, p, flow=m.flow)
+        land = m.heights > 0
+        # Alpine: white summits (a few per cent of the land), bare rock above the
+        # treeline; the default: forest to the summits, no snow.
+        assert bool(c.snow[land].mean() > 0.01) is snowy, (name, c.snow[land].mean())
+        assert bool(m.heights.max() > p.snowline + 10.0) is snowy
+        assert bool(m.heights.max() > p.treeline_height) is snowy
