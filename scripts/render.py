@@ -26,7 +26,11 @@ if ROOT not in sys.path:
 from chance_island_addon.core.engines import ENGINES  # noqa: E402
 from chance_island_addon.core.island import PARTS, IslandParams  # noqa: E402
 from chance_island_addon.core.params import field_specs  # noqa: E402
-from chance_island_addon.core.presets import preset_names, preset_values  # noqa: E402
+from chance_island_addon.core.presets import (  # noqa: E402
+    preset_cover_values,
+    preset_names,
+    preset_values,
+)
 
 DEFAULT_OUTPUT = os.path.join("renders", "island.png")
 MAX_FRAME = 1048574  # Blender's largest frame number (MAXFRAME)
@@ -235,6 +239,8 @@ def island_params(args: argparse.Namespace) -> IslandParams:
         values[part] = {}
         if part == "terrain" and getattr(args, "preset", None):
             values[part].update(preset_values(args.preset))
+        if part == "cover" and getattr(args, "preset", None):
+            values[part].update(preset_cover_values(args.preset))
         for f, _ in field_specs(cls):
             value = getattr(args, _dest(part, f.name))
             if value is not None:
@@ -873,6 +879,7 @@ def _build_and_render(
             coast_distance=maps.coast_distance,
             beach_width=maps.params.beach_width,
             rock_cover=rivers.waters(maps, params)[1].rock,  # the material's rock
+            snow_cover=rivers.waters(maps, params)[1].snow,  # and snow
         )
         layers = export_splat_layers(exports["splat"], weights)
         print(

@@ -17,15 +17,22 @@ import dataclasses
 import types
 from typing import Any
 
+from .landcover import CoverParams
 from .params import field_specs
 from .terrain import TerrainParams
 
 __all__ = [
+    "COVER_DEFINE",
+    "COVER_FIELDS",
+    "COVER_PRESETS",
     "KEPT_FIELDS",
     "PRESETS",
     "PRESET_DEFINE",
+    "apply_cover_preset",
     "apply_preset",
     "apply_preset_values",
+    "PRESET_PARTS",
+    "preset_cover_values",
     "preset_names",
     "preset_script",
     "preset_values",
@@ -37,6 +44,13 @@ KEPT_FIELDS = ("seed", "size")
 
 PRESET_DEFINE = "settings = bpy.context.scene.chance_island.terrain"
 """The line a preset script starts with; ``settings.<field> = value`` lines follow."""
+
+COVER_DEFINE = "cover = bpy.context.scene.chance_island.cover"
+"""The preset script's second line: ``cover.<field> = value`` lines follow."""
+
+COVER_FIELDS = ("treeline_height", "treeline_drop_height", "snowline")
+"""Land-cover fields a preset sets (:class:`~.landcover.CoverParams`): the heights of the
+treeline and the snow belong to the kind of island; the slopes that hold soil do not."""
 
 PRESETS: dict[str, dict[str, Any]] = {
     # The generator's defaults: one continent with bays, beaches and rolling hills, and a
@@ -119,6 +133,23 @@ PRESETS: dict[str, dict[str, Any]] = {
 """Preset name → TerrainParams overrides (fields not named take their defaults)."""
 
 
+_ALPINE_SCALE = PRESETS["Alpine"].get("height_scale", TerrainParams().height_scale)
+
+COVER_PRESETS: dict[str, dict[str, Any]] = {
+    # The peaks (about half the height scale: 100-115 m at 256², seeds 1, 4, 7) rise above
+    # the treeline and into lasting snow: forest to a quarter of the height scale, snow
+    # from 0.36 of it, so the highest tenth of the land is white. Shares of the preset's
+    # own height scale, so the belts follow its peaks if the scale changes.
+    "Alpine": {
+        "treeline_height": float(round(0.25 * _ALPINE_SCALE)),
+        "treeline_drop_height": float(round(0.06 * _ALPINE_SCALE)),
+        "snowline": float(round(0.36 * _ALPINE_SCALE)),
+    },
+}
+"""Preset name → CoverParams overrides of :data:`COVER_FIELDS` (others: defaults, a
+tropical island's cover)."""
+
+
 def preset_names() -> list[str]:
     """The built-in preset names, in menu order."""
     return list(PRESETS)
@@ -149,58 +180,85 @@ def apply_preset(params: TerrainParams, name: str) -> TerrainParams:
     return dataclasses.replace(params, **preset_values(name))
 
 
+def preset_cover_values(name: str) -> dict[str, Any]:
+    """Every land-cover field of preset ``name`` (:data:`COVER_FIELDS`, defaults filled in).
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is not a built-in preset.
+    """
+    key = _lookup(name)
+    defaults = CoverParams()
+    return {f: COVER_PRESETS.get(key, {}).get(f, getattr(defaults, f)) for f in COVER_FIELDS}
+
+
+def apply_cover_preset(params: CoverParams, name: str) -> CoverParams:
+    """``params`` with the treeline and snowline heights of preset ``name``."""
+    return dataclasses.replace(params, **preset_cover_values(name))
+
+
+PRESET_PARTS = ("terrain", "cover")
+"""The setting groups a preset script may set (``settings`` is the terrain's, ``cover``
+the land cover's)."""
+
+
 class _Settings:
-    """Stands in for ``scene.chance_island.terrain`` while a preset script runs.
+    """Stands in for ``scene.chance_island.<part>`` while a preset script runs.
 
     Assignments are recorded, never stored; reading a field gives the value assigned so far
     (or the current one), so scripts that compute a value from another still run.
     """
 
-    def __init__(self, current: TerrainParams) -> None:
+    def __init__(self, part: str, current: Any) -> None:
+        object.__setattr__(self, "_part", part)
         object.__setattr__(self, "_current", current)
-        object.__setattr__(self, "_fields", {f.name for f, _ in field_specs(TerrainParams)})
+        object.__setattr__(self, "_fields", {f.name for f, _ in field_specs(type(current))})
         object.__setattr__(self, "assigned", {})
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name not in self._fields:
-            raise AttributeError(f"the terrain settings have no {name!r}")
+            raise AttributeError(f"the {self._part} settings have no {name!r}")
         self.assigned[name] = value
 
     def __getattr__(self, name: str) -> Any:
         if name not in self._fields:
-            raise AttributeError(f"the terrain settings have no {name!r}")
+            raise AttributeError(f"the {self._part} settings have no {name!r}")
         return self.assigned.get(name, getattr(self._current, name))
 
 
-def read_preset_script(script: str, current: TerrainParams, filename: str = "<preset>") -> dict:
-    """The terrain values a preset script (as ``AddPresetBase`` writes it) assigns.
+def read_preset_script(
+    script: str, current: dict[str, Any], filename: str = "<preset>"
+) -> dict[str, dict[str, Any]]:
+    """The values a preset script (as ``AddPresetBase`` writes it) assigns, by part.
 
     The script runs against a stand-in for the scene's settings (``import bpy`` inside it
-    gives one whose ``context.scene.chance_island.terrain`` records what is set), so a
-    script that fails half way has stored nothing; :func:`apply_preset_values` then checks
-    every value before any of them is stored.
+    gives one whose ``context.scene.chance_island.terrain`` and ``.cover`` record what is
+    set), so a script that fails half way has stored nothing; :func:`apply_preset_values`
+    then checks every value before any of them is stored.
 
     Parameters
     ----------
     script:
         The preset file's text.
     current:
-        The settings before the preset (what the script reads for a field it has not set).
+        Part name (:data:`PRESET_PARTS`) → the settings before the preset (what the script
+        reads for a field it has not set): a ``TerrainParams`` and a ``CoverParams``.
     filename:
         For tracebacks.
 
     Returns
     -------
     dict
-        Field name → value, in the order the script assigned them.
+        Part name → {field name → value}, in the order the script assigned them.
 
     Raises
     ------
     Exception
         Whatever the script raised (an unknown field: ``AttributeError``).
     """
-    settings = _Settings(current)
-    scene = types.SimpleNamespace(chance_island=types.SimpleNamespace(terrain=settings))
+    stand_ins = {part: _Settings(part, params) for part, params in current.items()}
+    scene = types.SimpleNamespace(chance_island=types.SimpleNamespace(**stand_ins))
     fake_bpy = types.SimpleNamespace(context=types.SimpleNamespace(scene=scene))
     real_import = builtins.__import__
 
@@ -217,11 +275,11 @@ def read_preset_script(script: str, current: TerrainParams, filename: str = "<pr
         "__file__": filename,
     }
     exec(compile(script, filename, "exec"), namespace)
-    return dict(settings.assigned)
+    return {part: dict(s.assigned) for part, s in stand_ins.items()}
 
 
-def apply_preset_values(params: TerrainParams, values: dict[str, Any]) -> TerrainParams:
-    """``params`` with ``values`` (e.g. from :func:`read_preset_script`) set, all or none.
+def apply_preset_values(params: Any, values: dict[str, Any]) -> Any:
+    """``params`` (a settings dataclass) with ``values`` set, all or none.
 
     Raises
     ------
@@ -229,18 +287,20 @@ def apply_preset_values(params: TerrainParams, values: dict[str, Any]) -> Terrai
         Naming the first value that is not valid (out of range, not finite, wrong type,
         unknown field): then nothing is to be stored.
     """
-    names = {f.name for f, _ in field_specs(TerrainParams)}
+    names = {f.name for f, _ in field_specs(type(params))}
     unknown = sorted(set(values) - names)
     if unknown:
-        raise ValueError(f"the terrain settings have no {', '.join(map(repr, unknown))}")
+        raise ValueError(f"the settings have no {', '.join(map(repr, unknown))}")
     return dataclasses.replace(params, **values)
 
 
 def preset_script(name: str) -> str:
     """The Blender preset script of preset ``name`` (what the preset menu executes)."""
-    lines = ["import bpy", "", PRESET_DEFINE, ""]
+    lines = ["import bpy", "", PRESET_DEFINE, COVER_DEFINE, ""]
     for field, value in preset_values(name).items():
         lines.append(f"settings.{field} = {value!r}")
+    for field, value in preset_cover_values(name).items():
+        lines.append(f"cover.{field} = {value!r}")
     return "\n".join(lines) + "\n"
 
 
@@ -260,6 +320,10 @@ def _check_presets() -> None:
         if unknown or set(overrides) & set(KEPT_FIELDS):
             raise ValueError(f"preset {key!r} names bad fields: {sorted(unknown)}")
         TerrainParams(**overrides)
+    for key, overrides in COVER_PRESETS.items():
+        if key not in PRESETS or set(overrides) - set(COVER_FIELDS):
+            raise ValueError(f"cover preset {key!r} names bad fields or no preset")
+        CoverParams(**overrides)
 
 
 _check_presets()

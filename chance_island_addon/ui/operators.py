@@ -137,6 +137,8 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
             return
         for name, value in presets.preset_values(self.preset).items():
             setattr(self, name, value)
+        for name, value in presets.preset_cover_values(self.preset).items():
+            setattr(self, f"cover_{name}", value)
 
     def _store_and_read(self, context):
         scene = context.scene
@@ -146,7 +148,7 @@ class CHANCE_ISLAND_OT_generate(bpy.types.Operator):
         for part, name, op_name in OPERATOR_FIELDS:
             group = getattr(settings, part)
             if self.properties.is_property_set(op_name) or (
-                part == "terrain" and self.applied_preset != KEEP_SETTINGS
+                part in presets.PRESET_PARTS and self.applied_preset != KEEP_SETTINGS
             ):
                 previous.append((group, name, getattr(group, name)))
                 setattr(group, name, getattr(self, op_name))

@@ -42,23 +42,33 @@ class CHANCE_ISLAND_OT_execute_terrain_preset(bpy.types.Operator):
         """Read the preset file, validate it whole, then store it (as ``execute_preset``)."""
         from . import props
 
-        group = context.scene.chance_island.terrain
+        settings = context.scene.chance_island
         try:
-            current = props.read_params(context.scene).terrain
+            island = props.read_params(context.scene)
+            current = {part: getattr(island, part) for part in presets.PRESET_PARTS}
             with open(self.filepath, encoding="utf-8") as fh:
                 values = presets.read_preset_script(fh.read(), current, self.filepath)
-            new = presets.apply_preset_values(current, values)
+            new = {
+                part: presets.apply_preset_values(current[part], values[part])
+                for part in presets.PRESET_PARTS
+            }
         except Exception as err:  # the preset is the user's Python: any error refuses it
             name = os.path.basename(self.filepath)
             self.report({"ERROR"}, f"Chance Island: preset {name} not applied: {err}")
             return {"CANCELLED"}
-        before = {name: getattr(group, name) for name in values}
+        before = [
+            (getattr(settings, part), name, getattr(getattr(settings, part), name))
+            for part in presets.PRESET_PARTS
+            for name in values[part]
+        ]
         try:
-            for name in values:
-                if getattr(group, name) != getattr(new, name):
-                    setattr(group, name, getattr(new, name))
+            for part in presets.PRESET_PARTS:
+                group = getattr(settings, part)
+                for name in values[part]:
+                    if getattr(group, name) != getattr(new[part], name):
+                        setattr(group, name, getattr(new[part], name))
         except BaseException:
-            for name, value in before.items():  # all or nothing, even here
+            for group, name, value in before:  # all or nothing, even here
                 setattr(group, name, value)
             raise
         if self.menu_idname:
@@ -95,9 +105,12 @@ class CHANCE_ISLAND_OT_terrain_preset_add(AddPresetBase, bpy.types.Operator):
     bl_label = "Add Terrain Preset"
     preset_menu = CHANCE_ISLAND_MT_terrain_presets.bl_idname
     preset_subdir = PRESET_SUBDIR
-    preset_defines = [presets.PRESET_DEFINE]
-    # Generated from the parameters, so new terrain fields are saved automatically.
-    preset_values = [f"settings.{name}" for name in presets.preset_values("Default")]
+    preset_defines = [presets.PRESET_DEFINE, presets.COVER_DEFINE]
+    # Generated from the parameters, so new terrain fields are saved automatically; the
+    # treeline and snowline heights go with the terrain (they belong to its kind of relief).
+    preset_values = [f"settings.{name}" for name in presets.preset_values("Default")] + [
+        f"cover.{name}" for name in presets.COVER_FIELDS
+    ]
 
 
 def draw_preset_header(layout) -> None:

@@ -67,6 +67,9 @@ def test_preset_chosen_in_the_operator_applies_once_and_keeps_seed_and_size(clea
     terrain = bpy.context.scene.chance_island.terrain
     for name, value in presets.preset_values("Atoll").items():
         assert getattr(terrain, name) == pytest.approx(value), name
+    cover = bpy.context.scene.chance_island.cover
+    for name, value in presets.preset_cover_values("Atoll").items():
+        assert getattr(cover, name) == pytest.approx(value), name
     assert (terrain.seed, terrain.size) == (5, 24)
     # The preset is not remembered: the next plain run keeps the settings as they are.
     terrain.height_scale = 31.0

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from chance_island_addon.core import presets
+from chance_island_addon.core.landcover import CoverParams
 from chance_island_addon.core.params import field_specs
 from chance_island_addon.core.terrain import TerrainParams, generate_terrain
 
@@ -157,30 +158,40 @@ def test_shipped_preset_files_match_core():
 
 
 def test_preset_scripts_read_back_without_blender_and_apply_whole():
-    current = TerrainParams(seed=5, size=96)
+    current = {"terrain": TerrainParams(seed=5, size=96), "cover": CoverParams()}
     for name in presets.preset_names():
         values = presets.read_preset_script(presets.preset_script(name), current)
-        assert values == presets.preset_values(name)
-        assert presets.apply_preset_values(current, values) == presets.apply_preset(current, name)
+        assert values["terrain"] == presets.preset_values(name)
+        assert values["cover"] == presets.preset_cover_values(name)
+        terrain = presets.apply_preset_values(current["terrain"], values["terrain"])
+        assert terrain == presets.apply_preset(current["terrain"], name)
+        cover = presets.apply_preset_values(current["cover"], values["cover"])
+        assert cover == presets.apply_cover_preset(current["cover"], name)
 
 
 def test_preset_values_are_checked_whole_before_any_is_kept():
-    current = TerrainParams()
+    parts = {"terrain": TerrainParams(), "cover": CoverParams()}
+    current = parts["terrain"]
     script = "import bpy\nsettings = bpy.context.scene.chance_island.terrain\n"
     assert presets.read_preset_script(
-        script + "settings.hills = 0.25\nsettings.cliffs = settings.hills * 2\n", current
-    ) == {"hills": 0.25, "cliffs": 0.5}
+        script + "settings.hills = 0.25\nsettings.cliffs = settings.hills * 2\n", parts
+    )["terrain"] == {"hills": 0.25, "cliffs": 0.5}
     for line, why in [
         ("settings.erosion_strength = float('nan')", "expected a finite number"),
         ("settings.land_seeds = 2**40", "allowed range"),
         ("settings.height_scale = float('inf')", "finite"),
     ]:
-        values = presets.read_preset_script(script + "settings.hills = 0.3\n" + line, current)
+        values = presets.read_preset_script(script + "settings.hills = 0.3\n" + line, parts)
         with pytest.raises(ValueError, match=why):
-            presets.apply_preset_values(current, values)
+            presets.apply_preset_values(current, values["terrain"])
+    cover = script + "cover = bpy.context.scene.chance_island.cover\ncover.snowline = -5.0\n"
+    with pytest.raises(ValueError, match="CoverParams.snowline"):
+        presets.apply_preset_values(
+            parts["cover"], presets.read_preset_script(cover, parts)["cover"]
+        )
     with pytest.raises(AttributeError, match="no 'bogus'"):
-        presets.read_preset_script(script + "settings.bogus = 1\n", current)
+        presets.read_preset_script(script + "settings.bogus = 1\n", parts)
     with pytest.raises(ImportError, match="only use 'import bpy'"):
-        presets.read_preset_script("import bpy.ops\n", current)
+        presets.read_preset_script("import bpy.ops\n", parts)
     with pytest.raises(ValueError, match="no 'bogus'"):
         presets.apply_preset_values(current, {"bogus": 1})
