@@ -37,6 +37,7 @@ __all__ = [
     "wetness",
     "prototype_index",
     "standin_index",
+    "prototype_seed",
     "icosphere",
 ]
 
@@ -45,7 +46,7 @@ KINDS = ("rock", "bush", "palm", "broadleaf", "conifer", "grass")
 
 TREES = ("palm", "broadleaf", "conifer")
 
-VARIANTS = 3
+VARIANTS = 4
 """Prototype variants per kind."""
 
 MAX_CANDIDATES = 400_000
@@ -228,6 +229,12 @@ class ScatterPoints:
 def prototype_index(kind: np.ndarray, variant: np.ndarray) -> np.ndarray:
     """Index of each instance's full prototype in the instancing order (kind-major)."""
     return (np.asarray(kind) * VARIANTS + np.asarray(variant)).astype(np.int32)
+
+
+def prototype_seed(seed: int, scatter_seed: int = 0) -> int:
+    """The seed of the island's plant shapes (:func:`.plants.prototype`), from its seed
+    and the scatter seed: another scatter draw grows other trees of the same forms."""
+    return int(np.random.default_rng([seed, scatter_seed, 0x7EE5]).integers(0, 2**31))
 
 
 def standin_index(kind: np.ndarray) -> np.ndarray:

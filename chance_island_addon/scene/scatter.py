@@ -51,14 +51,36 @@ LEGACY_ROLES = ("scatter_rock", "scatter_bush")
 """Prototype roles of earlier versions (one rock, one bush), removed on rebuild."""
 
 
+LEAF_ATTRIBUTE = "ci_leaf"
+"""Point attribute of the prototypes: one random shade per leaf cluster (the foliage
+material reads it), see :attr:`..core.plants.Prototype.shade`."""
+
+
 def _prototype_mesh(name: str, proto: plants.Prototype, mats: list) -> bpy.types.Mesh:
-    """A smooth-shaded triangle mesh with one material slot per entry of ``mats``."""
+    """A smooth-shaded triangle mesh with one material slot per entry of ``mats``.
+
+    Written through the attribute arrays (``position``, ``.corner_vert``), not
+    ``from_pydata``'s Python lists (BLENDER5.md §10): the trees have thousands of faces.
+    """
     me = bpy.data.meshes.get(name)
     if me is None:
         me = bpy.data.meshes.new(name)
     else:
         me.clear_geometry()
-    me.from_pydata(proto.verts.tolist(), [], proto.faces.tolist(), shade_flat=False)
+    n_faces = len(proto.faces)
+    me.vertices.add(len(proto.verts))
+    me.loops.add(3 * n_faces)
+    me.polygons.add(n_faces)
+    me.attributes["position"].data.foreach_set(
+        "vector", np.ascontiguousarray(proto.verts, np.float32).ravel()
+    )
+    me.attributes[".corner_vert"].data.foreach_set(
+        "value", np.ascontiguousarray(proto.faces, np.int32).ravel()
+    )
+    me.polygons.foreach_set("loop_start", np.arange(0, 3 * n_faces, 3, dtype=np.int32))
+    me.update(calc_edges=True)
+    leaf = me.attributes.get(LEAF_ATTRIBUTE) or me.attributes.new(LEAF_ATTRIBUTE, "FLOAT", "POINT")
+    leaf.data.foreach_set("value", np.ascontiguousarray(proto.shade, np.float32))
     me.materials.clear()
     for mat in mats:
         me.materials.append(mat)
@@ -67,16 +89,20 @@ def _prototype_mesh(name: str, proto: plants.Prototype, mats: list) -> bpy.types
     return me
 
 
-def _prototype(scene: bpy.types.Scene, index: int, materials: dict) -> bpy.types.Object:
+def _prototype(
+    scene: bpy.types.Scene, index: int, materials: dict, seed: int = 0
+) -> bpy.types.Object:
     """Prototype object ``index`` of :data:`PROTO_NAMES` (hidden: only instances render).
 
-    ``materials`` maps the keys of :data:`MATERIALS` to the materials built for this build.
+    ``materials`` maps the keys of :data:`MATERIALS` to the materials built for this build;
+    ``seed`` draws the plants' shapes (:func:`..core.plants.prototype`).
     """
     n_full = len(core_scatter.KINDS) * core_scatter.VARIANTS
     standin = index >= n_full
     k = index - n_full if standin else index // core_scatter.VARIANTS
     kind = core_scatter.KINDS[k]
-    proto = plants.prototype(kind, 0 if standin else index % core_scatter.VARIANTS, standin)
+    variant = 0 if standin else index % core_scatter.VARIANTS
+    proto = plants.prototype(kind, variant, standin, seed)
     mats = [materials["rock"]] if kind == "rock" else [materials["bark"], materials["foliage"]]
     name = f"{PREFIX}Scatter {PROTO_NAMES[index]}"
     me = _prototype_mesh(name, proto, mats)
@@ -124,8 +150,10 @@ def build_scatter_objects(scene: bpy.types.Scene, params: IslandParams) -> None:
     mod.node_group = group
     items = group.interface.items_tree
     materials = {key: named_material(*MATERIALS[key]) for key in MATERIALS}
+    shapes = core_scatter.prototype_seed(int(params.terrain.seed), int(p.seed))
     for i, name in enumerate(PROTO_NAMES):
-        compat.set_modifier_input(mod, items[name].identifier, _prototype(scene, i, materials))
+        ob_i = _prototype(scene, i, materials, shapes)
+        compat.set_modifier_input(mod, items[name].identifier, ob_i)
 
 
 def place_scatter(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:

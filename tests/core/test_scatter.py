@@ -129,13 +129,16 @@ def test_prototype_indices_and_standins():
     variant = np.tile(np.arange(scatter.VARIANTS), len(scatter.KINDS))
     full = scatter.prototype_index(kind, variant)
     far = scatter.standin_index(np.arange(len(scatter.KINDS)))
-    np.testing.assert_array_equal(np.sort(np.concatenate([full, far])), np.arange(24))
+    np.testing.assert_array_equal(
+        np.sort(np.concatenate([full, far])),
+        np.arange(len(scatter.KINDS) * (scatter.VARIANTS + 1)),
+    )
     for kind in scatter.KINDS:
         fulls = [plants.prototype(kind, v) for v in range(scatter.VARIANTS)]
         standin = plants.prototype(kind, 0, True)
         assert len(standin) * 4 <= min(len(m) for m in fulls), kind
         # Variants differ in shape.
-        assert len({np.round(m.verts, 3).tobytes() for m in fulls}) == 3, kind
+        assert len({np.round(m.verts, 3).tobytes() for m in fulls}) == scatter.VARIANTS, kind
 
 
 def test_trees_have_a_trunk_under_a_canopy():
@@ -150,7 +153,7 @@ def test_trees_have_a_trunk_under_a_canopy():
             assert m.verts[leaf, 2].min() > 0.1, kind  # the canopy is held up by the trunk
     palm = plants.prototype("palm", 0)
     trunk = palm.verts[np.unique(palm.faces[palm.slots == plants.WOOD])]
-    assert trunk[trunk[:, 2] > 0.8, 0].mean() > 0.1  # a leaning trunk
+    assert trunk[trunk[:, 2] > 0.8 * trunk[:, 2].max(), 0].mean() > 0.1  # a leaning trunk
     conifer = plants.prototype("conifer", 0)
     leaf = conifer.verts[np.unique(conifer.faces[conifer.slots == plants.FOLIAGE])]
     top, low = leaf[leaf[:, 2] > 0.8], leaf[leaf[:, 2] < 0.3]
