@@ -541,7 +541,7 @@ PALM_FORMS = (
     # (fronds, lean, frond length, arch deg, dead fronds)
     (11, 0.22, 0.5, 95.0, 0),
     (13, 0.32, 0.46, 110.0, 2),  # a leaning coconut palm with dead fronds hanging
-    (9, 0.1, 0.55, 80.0, 1),  # nearly upright, long stiff fronds
+    (9, 0.16, 0.55, 80.0, 1),  # nearly upright, long stiff fronds
     (12, 0.4, 0.42, 120.0, 0),  # strongly bowed over the beach, drooping crown
 )
 """The four palm variants (cycled by ``variant``)."""

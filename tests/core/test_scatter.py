@@ -158,3 +158,131 @@ def test_trees_have_a_trunk_under_a_canopy():
     leaf = conifer.verts[np.unique(conifer.faces[conifer.slots == plants.FOLIAGE])]
     top, low = leaf[leaf[:, 2] > 0.8], leaf[leaf[:, 2] < 0.3]
     assert np.abs(top[:, :2]).max() < np.abs(low[:, :2]).max()  # a cone: narrow at the top
+
+
+def _components(faces: np.ndarray, n_verts: int) -> np.ndarray:
+    """Connected-component label of every vertex (vertices joined by faces)."""
+    label = np.arange(n_verts)
+    while True:
+        low = label[faces].min(axis=1)
+        new = label.copy()
+        np.minimum.at(new, faces.ravel(), np.repeat(low, 3))
+        new = new[new]  # pointer jumping: labels settle in a few rounds
+        if np.array_equal(new, label):
+            return label
+        label = new
+
+
+def _parts(m: plants.Prototype, slot: int) -> list[np.ndarray]:
+    """Vertex indices of each connected part made of ``slot``'s faces."""
+    faces = m.faces[m.slots == slot]
+    label = _components(faces, len(m.verts))
+    used = np.unique(faces)
+    return [used[label[used] == g] for g in np.unique(label[used])]
+
+
+def _thickness(v: np.ndarray) -> float:
+    """The smallest spread of a part's vertices (a tube's radius, about)."""
+    return float(np.linalg.svd(v - v.mean(axis=0), compute_uv=False)[-1] / len(v) ** 0.5)
+
+
+@pytest.mark.parametrize("variant", range(4))
+def test_broadleaf_has_branch_orders_and_clustered_leaves(variant):
+    m = plants.prototype("broadleaf", variant, seed=3)
+    stems = _parts(m, plants.WOOD)
+    # A trunk, first-order branches and their twigs: each stem is a tube of its own.
+    assert len(stems) >= 1 + 7 + 7 * 4
+    thick = np.array([_thickness(m.verts[s]) for s in stems])
+    trunk = int(np.argmax([np.ptp(m.verts[s, 2]) for s in stems]))
+    assert m.verts[stems[trunk], 2].min() < 0.02
+    order = np.sort(thick)
+    # Three generations, thinner each: the trunk, the branches (the thickest eighth of
+    # the rest), the twigs.
+    assert thick[trunk] > 1.2 * order[-len(stems) // 8 - 1] > 1.44 * np.median(order)
+    # Every stem but the trunk starts on another stem (a branch grows from its parent).
+    all_wood = np.concatenate(stems)
+    for k, s in enumerate(stems):
+        if k == trunk:
+            continue
+        others = np.setdiff1d(all_wood, s)
+        foot = m.verts[s[:3]].mean(axis=0)  # about the first ring's centre
+        assert np.linalg.norm(m.verts[others] - foot, axis=1).min() < 0.08
+    # Leaves in many separate clusters held out on the twigs, each its own shade.
+    clusters = _parts(m, plants.FOLIAGE)
+    assert len(clusters) >= 40
+    centres = np.array([m.verts[c].mean(axis=0) for c in clusters])
+    gap = np.linalg.norm(centres[:, None] - m.verts[all_wood][None], axis=2).min(axis=1)
+    assert np.median(gap) < 0.05
+    shades = np.array([m.shade[c].mean() for c in clusters])
+    assert np.all([np.ptp(m.shade[c]) == 0 for c in clusters])
+    assert len(np.unique(shades)) == len(clusters) and np.std(shades) > 0.2
+    # Crowns spread: wider than a third of the tree's height.
+    leaf = m.verts[np.concatenate(clusters)]
+    assert np.ptp(leaf[:, 0]) > 0.4 and np.ptp(leaf[:, 1]) > 0.4
+
+
+@pytest.mark.parametrize("variant", range(4))
+def test_palm_fronds_arch_and_carry_leaflets(variant):
+    m = plants.prototype("palm", variant, seed=3)
+    leaf = np.unique(m.faces[m.slots == plants.FOLIAGE])
+    trunk = _parts(m, plants.WOOD)[0]
+    crown = m.verts[trunk][np.argmax(m.verts[trunk, 2])]
+    # One shade per frond: the fronds are told apart by it.
+    fronds = [leaf[m.shade[leaf] == s] for s in np.unique(m.shade[leaf])]
+    assert len(fronds) >= 9
+    leaflets = _parts(m, plants.FOLIAGE)
+    assert len(leaflets) >= 20 * len(fronds)  # pairs of leaflets, apart from the rachis
+    bends, reaches = [], []
+    for f in fronds:
+        v = m.verts[f]
+        reach = np.linalg.norm(v[:, :2] - crown[:2], axis=1)
+        inner, outer = reach < reach.max() / 3, reach > 2 * reach.max() / 3
+        rise = [np.degrees(np.arctan(np.polyfit(reach[k], v[k, 2], 1)[0])) for k in (inner, outer)]
+        # Its heading falls from the crown to its tip: an arch, not a straight spoke.
+        bends.append(rise[0] - rise[1])
+        reaches.append(reach.max())
+    assert min(bends) > 5.0 and np.median(bends) > 25.0, np.round(bends)
+    assert np.median(reaches) > 0.2
+    # The trunk is curved: its middle is off the line from its foot to its top.
+    t = m.verts[trunk]
+    foot, top = t[np.argmin(t[:, 2])], t[np.argmax(t[:, 2])]
+    mid = t[np.abs(t[:, 2] - (foot[2] + top[2]) / 2) < 0.05].mean(axis=0)
+    line = foot + (top - foot) * (mid[2] - foot[2]) / (top[2] - foot[2])
+    assert (mid - line)[0] > 0.015  # bowed out towards +x, the way it leans
+
+
+@pytest.mark.parametrize("variant", range(4))
+def test_conifer_tiers_are_irregular_whorls(variant):
+    m = plants.prototype("conifer", variant, seed=3)
+    stems = _parts(m, plants.WOOD)
+    trunk = int(np.argmax([np.ptp(m.verts[s, 2]) for s in stems]))
+    feet = np.array([m.verts[s[:3], 2].mean() for k, s in enumerate(stems) if k != trunk])
+    tiers, per_tier = np.unique(np.round(feet, 4), return_counts=True)
+    assert len(tiers) >= 5 and per_tier.max() >= 4  # whorls of several branches
+    gaps = np.diff(tiers)
+    assert gaps.std() / gaps.mean() > 0.12  # unevenly spaced, not a regular stack
+    sprays = _parts(m, plants.FOLIAGE)
+    assert len(sprays) >= 4 * len(tiers)
+    # Lower tiers spread wider (the crown tapers), with noise from branch to branch.
+    reach = np.array([np.linalg.norm(m.verts[s, :2], axis=1).max() for s in sprays])
+    height = np.array([m.verts[s, 2].mean() for s in sprays])
+    low, high = height < np.median(height), height >= np.median(height)
+    assert reach[low].mean() > 1.3 * reach[high].mean()
+    assert np.std(reach[low]) > 0.1 * reach[low].mean()
+
+
+def test_variants_differ_and_stay_in_budget():
+    assert scatter.VARIANTS >= 4
+    for kind in scatter.TREES:
+        fulls = [plants.prototype(kind, v, seed=3) for v in range(scatter.VARIANTS)]
+        assert len({np.round(m.verts[:200], 3).tobytes() for m in fulls}) == len(fulls)
+        assert all(600 <= len(m) <= 4000 for m in fulls), [len(m) for m in fulls]
+        assert len(plants.prototype(kind, 0, True, seed=3)) <= 100
+    # The island's seed draws other plants of the same forms; the same seed, the same.
+    a, b = plants.prototype("broadleaf", 1, seed=3), plants.prototype("broadleaf", 1, seed=4)
+    assert not np.array_equal(a.verts[:50], b.verts[:50])
+    again = plants.BUILDERS["broadleaf"](1, False, np.random.default_rng([3, 1, 0, 7]))
+    np.testing.assert_array_equal(
+        again.verts,
+        plants.BUILDERS["broadleaf"](1, False, np.random.default_rng([3, 1, 0, 7])).verts,
+    )
