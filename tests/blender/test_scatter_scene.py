@@ -15,6 +15,7 @@ from pixels import render_cycles  # noqa: E402
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import scatter as core_scatter  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
+from chance_island_addon.scene import collections  # noqa: E402
 from chance_island_addon.scene import scatter as scatter_scene  # noqa: E402
 
 NOON = {"time_of_day": 12.0, "animate": False}
@@ -140,6 +141,22 @@ def test_moving_the_camera_close_swaps_stand_ins_for_full_plants(island):
         bpy.context.view_layer.update()
 
 
+def _proto(scene, name):
+    return collections.find_object(scene, scatter_scene.PROTO_ROLES[name])
+
+
+def test_prototype_meshes_are_valid_and_carry_leaf_shades(island):
+    scene, ob = island
+    for name in scatter_scene.PROTO_NAMES:
+        me = _proto(scene, name).data
+        n = len(me.vertices)
+        assert not me.validate(verbose=False), name  # nothing to fix in the attribute writes
+        leaf = np.empty(n, np.float32)
+        me.attributes[scatter_scene.LEAF_ATTRIBUTE].data.foreach_get("value", leaf)
+        if name.split()[0] in ("Broadleaf", "Conifer", "Palm") and "Far" not in name:
+            assert len(np.unique(leaf)) > 8 and len(me.polygons) > 500, name
+
+
 def _render(scene, path) -> np.ndarray:
     scene.render.resolution_x, scene.render.resolution_y = 160, 90
     return render_cycles(scene, path, samples=4, seed=0)[..., :3]
@@ -169,3 +186,28 @@ def test_trees_are_visible_and_tinted_per_instance(clean_scene, tmp_path):
     assert not [m.name for m in bpy.data.materials if "Scatter" in m.name]
     assert not [o.name for o in bpy.data.objects if "Scatter" in o.name]
     assert not [g.name for g in bpy.data.node_groups if "Scatter" in g.name]
+
+
+def test_foliage_is_shaded_per_leaf_cluster(clean_scene, tmp_path):
+    # The same trees rendered twice: every leaf cluster's ci_leaf at 0 (the darkest
+    # shade), then at 1 (the lightest): the foliage material must read it.
+    scene = clean_scene
+    ob = _build(scene, rocks=0.0, shrubs=0.0, grass=0.0)
+    n = len(ob.data.vertices)
+    magenta = np.tile(np.array([0.8, 0.0, 0.8, 1.0], np.float32), n)
+    ob.data.attributes["ci_color"].data.foreach_set("color", magenta)
+    ob.data.update()
+    means = []
+    for value in (0.0, 1.0):
+        for name in scatter_scene.PROTO_NAMES:
+            me = _proto(scene, name).data
+            attr = me.attributes[scatter_scene.LEAF_ATTRIBUTE]
+            attr.data.foreach_set("value", np.full(len(me.vertices), value, np.float32))
+            me.update()
+        ob.update_tag()
+        img = _render(scene, os.path.join(tmp_path, f"leaf{value}.png"))
+        r, g, b = img[..., 0], img[..., 1], img[..., 2]
+        trees = (r > g + 0.1) & (b > g + 0.1)
+        assert trees.sum() > 0.005 * trees.size
+        means.append(float(img[trees].mean()))
+    assert means[1] > 1.1 * means[0], means
