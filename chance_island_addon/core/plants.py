@@ -595,7 +595,7 @@ def _frond(
     for sign in (1.0, -1.0):
         out = _unit(sign * side[None] * 0.8 + tang * 0.55 + [0.0, 0.0, -0.45])
         tip = base + ln[:, None] * out
-        wid = 0.018 * (ln / ln.max())[:, None]
+        wid = 0.024 * (ln / ln.max())[:, None]
         mid = base + 0.45 * (tip - base)
         a, b = mid + wid * tang, mid - wid * tang
         v = np.stack([base, a, tip, b], axis=1).reshape(-1, 3)
