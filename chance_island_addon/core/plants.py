@@ -88,7 +88,7 @@ def _join(parts: list[tuple]) -> Prototype:
 
 def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
     """Unit icosphere: ``(verts (n, 3), triangles (m, 3))``, ``subdivisions`` times split."""
-    # The 24 prototypes ask for a few spheres 42 times: split each once per process.
+    # Every prototype build asks for a few spheres: split each once per process.
     verts, faces = _icosphere(subdivisions)
     return verts.copy(), faces.copy()
 
