@@ -346,9 +346,25 @@ def _blobs(
     return v.reshape(-1, 3), faces
 
 
-def _cluster_shade(rng: np.random.Generator, clusters: int, per: int) -> np.ndarray:
-    """One random 0..1 per leaf cluster, repeated on its ``per`` vertices (``ci_leaf``)."""
-    return np.repeat(rng.random(clusters), per)
+def _cluster_shade(
+    rng: np.random.Generator, centres: np.ndarray, per: int, light: float = 0.55
+) -> np.ndarray:
+    """One shade 0..1 per leaf cluster, repeated on its ``per`` vertices (``ci_leaf``).
+
+    A random part, and a ``light`` part from where the cluster sits in the crown: high
+    and outer clusters (that the sun and sky reach) lighter, low inner ones darker, as
+    the leaves inside a real crown are shaded by those around them. Sampling rays cannot
+    give that at a few samples, and without it a crown seen against the light is one
+    dark blot.
+    """
+    c = np.asarray(centres, float)
+    z = c[:, 2]
+    r = np.linalg.norm(c[:, :2] - c[:, :2].mean(axis=0), axis=1)
+    height = (z - z.min()) / max(np.ptp(z), 1e-9)
+    outer = r / max(r.max(), 1e-9)
+    place = 0.65 * height + 0.35 * outer
+    shade = (1 - light) * rng.random(len(c)) + light * place
+    return np.repeat(shade, per)
 
 
 def _shape_ratio(shape: str, r: np.ndarray) -> np.ndarray:
@@ -409,7 +425,7 @@ def broadleaf(
         c = top + np.array([[0.0, 0.0, -0.12], [0.16, 0.05, -0.22], [-0.12, -0.12, -0.2]])
         c[:, :2] *= spread
         v, f = _blobs(rng, c, np.array([0.3, 0.24, 0.24]) * spread, squash=0.7, lump=0.2)
-        parts.append((v, f, FOLIAGE, _cluster_shade(rng, 3, 12)))
+        parts.append((v, f, FOLIAGE, _cluster_shade(rng, c, 12)))
         return _join(parts)
     m0 = trunk.shape[1]
     radius0 = r0 * (1.25 - 0.75 * np.linspace(0, 1, m0))[None]
@@ -451,7 +467,7 @@ def broadleaf(
     size = np.clip(size, 0.05, 0.14) * (0.8 + 0.4 * rng.random(len(centres)))
     centres = centres + rng.normal(0, 0.02, centres.shape)
     v, f = _blobs(rng, centres, size, squash=0.55 + 0.25 * rng.random(len(centres)))
-    parts.append((v, f, FOLIAGE, _cluster_shade(rng, len(centres), 12)))
+    parts.append((v, f, FOLIAGE, _cluster_shade(rng, centres, 12)))
     return _join(parts)
 
 
@@ -523,7 +539,7 @@ def conifer(
     centres = branches[:, 0] + 0.55 * (branches[:, -1] - branches[:, 0])
     semi = np.column_stack([0.55 * ln, 0.36 * ln + 0.03, 0.16 * ln + 0.025])
     v, f = _blobs(rng, centres, semi, squash=1.0, lump=0.35, axes=axes)
-    shade = [_cluster_shade(rng, len(centres), 12)]
+    shade = [_cluster_shade(rng, centres, 12)]
     # The leader: a narrow spire at the top.
     sv, sf = _blobs(rng, np.array([[0.0, 0.0, 0.9]]), np.array([[0.05, 0.05, 0.11]]), 1.0, 0.2)
     parts.append(

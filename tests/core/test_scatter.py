@@ -215,7 +215,7 @@ def test_broadleaf_has_branch_orders_and_clustered_leaves(variant):
     assert np.median(gap) < 0.05
     shades = np.array([m.shade[c].mean() for c in clusters])
     assert np.all([np.ptp(m.shade[c]) == 0 for c in clusters])
-    assert len(np.unique(shades)) == len(clusters) and np.std(shades) > 0.2
+    assert len(np.unique(shades)) == len(clusters) and np.std(shades) > 0.12
     # Crowns spread: wider than a third of the tree's height.
     leaf = m.verts[np.concatenate(clusters)]
     assert np.ptp(leaf[:, 0]) > 0.4 and np.ptp(leaf[:, 1]) > 0.4
