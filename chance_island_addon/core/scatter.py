@@ -95,14 +95,18 @@ RULES: dict[str, KindRule] = {
     ),
     "palm": KindRule(150.0, (9.0, 14.0), 20.0, 0.02, 0.04, (0.16, 0.26, 0.05), (0.1, 0.24, 0.04)),
     "broadleaf": KindRule(
-        320.0, (9.0, 16.0), 32.0, 0.02, 0.05, (0.07, 0.16, 0.03), (0.03, 0.14, 0.02)
+        320.0, (9.0, 16.0), 32.0, 0.02, 0.05, (0.085, 0.185, 0.035), (0.04, 0.165, 0.025)
     ),
     "conifer": KindRule(
-        450.0, (12.0, 22.0), 40.0, 0.02, 0.04, (0.025, 0.085, 0.04), (0.015, 0.08, 0.035)
+        450.0, (12.0, 22.0), 40.0, 0.02, 0.04, (0.035, 0.105, 0.045), (0.022, 0.1, 0.04)
     ),
     "grass": KindRule(900.0, (0.5, 0.9), 30.0, 0.05, 0.3, (0.2, 0.25, 0.06), (0.1, 0.24, 0.04)),
 }
-"""Per-kind placement and look rules (sizes for a map of realistic scale, in metres)."""
+"""Per-kind placement and look rules (sizes for a map of realistic scale, in metres).
+
+The trees' greens are a little lighter than their leaves' own albedo: a branched crown of
+leaf clusters shades most of itself (the blobs before had no inside), and at a few samples
+the light it lets through its gaps is lost."""
 
 
 def _share(kind: str, label: str, default: float = 1.0) -> float:
