@@ -37,6 +37,7 @@ __all__ = [
     "wetness",
     "prototype_index",
     "standin_index",
+    "prototype_seed",
     "icosphere",
 ]
 
@@ -45,7 +46,7 @@ KINDS = ("rock", "bush", "palm", "broadleaf", "conifer", "grass")
 
 TREES = ("palm", "broadleaf", "conifer")
 
-VARIANTS = 3
+VARIANTS = 4
 """Prototype variants per kind."""
 
 MAX_CANDIDATES = 400_000
@@ -94,14 +95,18 @@ RULES: dict[str, KindRule] = {
     ),
     "palm": KindRule(150.0, (9.0, 14.0), 20.0, 0.02, 0.04, (0.16, 0.26, 0.05), (0.1, 0.24, 0.04)),
     "broadleaf": KindRule(
-        320.0, (9.0, 16.0), 32.0, 0.02, 0.05, (0.07, 0.16, 0.03), (0.03, 0.14, 0.02)
+        320.0, (9.0, 16.0), 32.0, 0.02, 0.05, (0.085, 0.185, 0.035), (0.04, 0.165, 0.025)
     ),
     "conifer": KindRule(
-        450.0, (12.0, 22.0), 40.0, 0.02, 0.04, (0.025, 0.085, 0.04), (0.015, 0.08, 0.035)
+        450.0, (12.0, 22.0), 40.0, 0.02, 0.04, (0.035, 0.105, 0.045), (0.022, 0.1, 0.04)
     ),
     "grass": KindRule(900.0, (0.5, 0.9), 30.0, 0.05, 0.3, (0.2, 0.25, 0.06), (0.1, 0.24, 0.04)),
 }
-"""Per-kind placement and look rules (sizes for a map of realistic scale, in metres)."""
+"""Per-kind placement and look rules (sizes for a map of realistic scale, in metres).
+
+The trees' greens are a little lighter than their leaves' own albedo: a branched crown of
+leaf clusters shades most of itself (the blobs before had no inside), and at a few samples
+the light it lets through its gaps is lost."""
 
 
 def _share(kind: str, label: str, default: float = 1.0) -> float:
@@ -228,6 +233,12 @@ class ScatterPoints:
 def prototype_index(kind: np.ndarray, variant: np.ndarray) -> np.ndarray:
     """Index of each instance's full prototype in the instancing order (kind-major)."""
     return (np.asarray(kind) * VARIANTS + np.asarray(variant)).astype(np.int32)
+
+
+def prototype_seed(seed: int, scatter_seed: int = 0) -> int:
+    """The seed of the island's plant shapes (:func:`.plants.prototype`), from its seed
+    and the scatter seed: another scatter draw grows other trees of the same forms."""
+    return int(np.random.default_rng([seed, scatter_seed, 0x7EE5]).integers(0, 2**31))
 
 
 def standin_index(kind: np.ndarray) -> np.ndarray:
