@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import os
 
 import numpy as np
 import pytest
@@ -12,15 +10,10 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from chance_island_addon import api  # noqa: E402
-from chance_island_addon.core import export  # noqa: E402
+from chance_island_addon.core import dem, export  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.scene import collections, terrain_mesh  # noqa: E402
 from chance_island_addon.scene import scatter as scatter_scene  # noqa: E402
-
-_TIFF = os.path.join(os.path.dirname(__file__), "..", "core", "tiff_files.py")
-_spec = importlib.util.spec_from_file_location("tiff_files", _TIFF)
-tiff_files = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(tiff_files)
 
 QUICK = {
     "sky": {"time_of_day": 12.0, "animate": False},
@@ -122,20 +115,20 @@ def test_a_topobathy_exr_keeps_its_own_sea(clean_scene, tmp_path):
 
 def test_a_geotiff_gives_its_cell_size_and_its_holes_are_refused(clean_scene, tmp_path):
     elevation, _, _ = _jacksboro()
-    dem = elevation[:64, :80].astype(np.float32)
+    patch = elevation[:64, :80].astype(np.float32)
     scale = (1 / 1200, 1 / 1200, 0.0)  # 3 arc-seconds
     tie = (0.0, 0.0, 0.0, -84.41, 36.73, 0.0)
     good = tmp_path / "good.tif"
-    good.write_bytes(tiff_files.geotiff_bytes(dem, scale, tie))
-    sea = float(np.percentile(dem, 30.0))
+    good.write_bytes(dem.geotiff_bytes(patch, scale, tie))
+    sea = float(np.percentile(patch, 30.0))
     report = api.generate_island(clean_scene, _params(file=str(good), sea_level=sea))
     cell = report.maps.params.extent / (report.maps.params.size - 1)
     assert cell == pytest.approx(111_320.0 / 1200, rel=1e-3)  # rows: a degree of latitude
     assert report.maps.params.size == 64  # columns resampled to square cells
-    holed = dem.copy()
+    holed = patch.copy()
     holed[10:12, 20:23] = -9999.0
     bad = tmp_path / "holes.tif"
-    bad.write_bytes(tiff_files.geotiff_bytes(holed, scale, tie, nodata=-9999))
+    bad.write_bytes(dem.geotiff_bytes(holed, scale, tie, nodata=-9999))
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     with pytest.raises(ValueError, match="6 cells without a value"):

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from tiff_files import geotiff_bytes
 
 from chance_island_addon.core import dem
 from chance_island_addon.core.terrain import TerrainParams
@@ -113,13 +112,13 @@ def test_square_cells_resample_the_columns_of_a_geographic_dem() -> None:
 
 def test_geotiff_tags_place_the_samples() -> None:
     values = np.zeros((16, 20), dtype=np.float32)
-    data = geotiff_bytes(values, (30.0, 25.0, 0.0), (0, 0, 0, 5e5, 4e6, 0), nodata=-9999)
+    data = dem.geotiff_bytes(values, (30.0, 25.0, 0.0), (0, 0, 0, 5e5, 4e6, 0), nodata=-9999)
     tags = dem.geotiff_tags(data)
     assert tags["pixel_scale"] == (30.0, 25.0, 0.0)
     assert tags["tiepoint"][3:5] == (5e5, 4e6)
     assert tags["nodata"] == "-9999"
     assert dem.geotiff_tags(b"\x89PNG\r\n\x1a\n" + bytes(32)) == {}
-    assert "nodata" not in dem.geotiff_tags(geotiff_bytes(values, (1, 1, 0), (0,) * 6))
+    assert "nodata" not in dem.geotiff_tags(dem.geotiff_bytes(values, (1, 1, 0), (0,) * 6))
 
 
 def test_a_real_dem_dressed_keeps_its_relief() -> None:
