@@ -29,7 +29,9 @@ from .erosion import (
     blur,
     cut_gullies,
     diffuse,
+    hillslope_slope,
     integrate_steady_state,
+    nonlinear_creep,
     solve_steady_state,
     talus,
     thermal_erosion,
@@ -37,7 +39,7 @@ from .erosion import (
 from .flow import FlowStack, accumulate, outlets, route
 from .grid import RELIEF_SIZE, resample_linear
 from .params import ProgressFn, TerrainParams
-from .relief import Relief
+from .relief import Relief, fbm
 
 __all__ = ["CarveResult", "carve", "cone_drainage"]
 
@@ -75,6 +77,17 @@ _COARSE_DIVISOR = 4  # the 128 and 256 levels run this fraction of the coarsest'
 _TOP_SWEEPS = 2
 _TOP_FROM = 1 << 30
 _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
+# Hillslopes: nonlinear creep (erosion.hillslope_slope) whose slope reaches 0.62 of the
+# critical slope _HILL_LENGTH_SHARE of the extent below a divide; the critical angle is
+# the talus angle ± _STRENGTH_SPREAD degrees, varying with the rock's strength (a smooth
+# field of _STRENGTH_OCTAVES octaves), so no one angle holds the faces everywhere.
+_HILL_LENGTH_SHARE = 0.02
+_CREEP_STEPS = 0
+_VALLEY_CREEP = 0
+_JOINT_SPREAD = 1.5  # cell-to-cell strength spread, in units of _STRENGTH_SPREAD
+_COLLAPSE_MARGIN = 0.0  # degrees above the local critical angle where faces collapse
+_STRENGTH_SPREAD = 7.0
+_STRENGTH_OCTAVES = 4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,6 +157,12 @@ def carve(
     skeleton = relief.heights - relief.base
     steep = talus(p.talus_angle)
     uplift = relief.uplift
+    # The rock's strength, -1..1 on the relief grid (its own generator: the levels' draws
+    # stay as they were), and the hillslope length in metres.
+    strength = np.float32(2.0) * fbm(
+        RELIEF_SIZE, _STRENGTH_OCTAVES, np.random.default_rng([seed, 7])
+    ) - np.float32(1.0)
+    hill_length = _HILL_LENGTH_SHARE * p.extent
     # Hillsides below the coarsest level's cell area are as steep as its channel heads.
     area0 = (p.extent / _AREA0_CELLS) ** 2
     target = None
@@ -151,7 +170,7 @@ def carve(
     # Valleys and gullies on the finest level when it is finer than the relief grid; not on
     # a volcano's cone (cut at its low talus angle, the gullies' walls reached 40-60° and the
     # cone no longer read as one).
-    cut = sizes[-1] > RELIEF_SIZE and p.crater == 0.0
+    cut = sizes[-1] >= RELIEF_SIZE and p.crater == 0.0
     k = 1.0
     for i, size in enumerate(sizes):
         if progress is not None:
@@ -189,6 +208,15 @@ def carve(
         up = up * ramp * (np.float32(1.0) + np.float32(2.0 * _NOISE) * noise)
         up = np.where(sub, up, np.float32(0.0)).astype(np.float32)
         jitter = rng.integers(0, 256, size=shape, dtype=np.uint8)
+        st = strength[box] if size == RELIEF_SIZE else resample_linear(strength, size, box)
+        # Joints: the strength varies from cell to cell too (its own generator).
+        joints = blur(np.random.default_rng([seed, size, 7]).random(shape, dtype=np.float32), 1)
+        joints -= np.float32(0.5)
+        st = st + np.float32(_JOINT_SPREAD / 0.5 * 3.0) * joints  # box mean of 9: std / 3
+        crit_deg = p.talus_angle + _STRENGTH_SPREAD * st.astype(np.float64)
+        del joints
+        crit = np.tan(np.radians(crit_deg))
+        del st
         r = rain[box] if size == RELIEF_SIZE else resample_linear(rain, size, box)
         if h is None:
             start = _block_mean(skeleton, RELIEF_SIZE // size)[box]
@@ -235,18 +263,18 @@ def carve(
             r,
             cell,
             k,
-            steep,
+            crit,
             sweeps,
             jitter,
             _DIFFUSION if size <= RELIEF_SIZE else 0,
             area0,
             None,
             (bump if _ROUGH_ALL and bump is not None else None),
+            hill_length=hill_length,
         )
         if size == sizes[-1] and cut:
-            # hb was integrated on that stack (finer than the relief grid, without creep).
             hb, ab = _valleys_and_gullies(
-                hb, stack, ab, up, sub, r, cell, k, steep, area0, jitter, p
+                hb, stack, ab, up, sub, r, cell, k, crit, area0, jitter, p, hill_length
             )
         out[box] = hb
         area[box] = ab
@@ -262,7 +290,12 @@ def carve(
         # The same slope-trimming reach in metres up to 1024² (the gullies' walls are
         # cells wide: finer maps need more passes); beyond, the cost grows too fast.
         passes = _COLLAPSE_PASSES * (min(max(1, h.shape[0] // 512), 2) if cut else 1)
-        h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, passes)
+        if _CREEP_STEPS:
+            h[box] = nonlinear_creep(rounded, land[box], cell, np.tan(np.radians(crit_deg)), _CREEP_STEPS)
+        else:
+            h[box] = thermal_erosion(
+                rounded, land[box], cell, p.talus_angle, 0, passes, crit_deg + _COLLAPSE_MARGIN
+            )
         sediment[box] = alluvium(h[box], area[box], cell)
     return CarveResult(excess=h, area=area, sediment=sediment, land=land, coast_cells=d_cells)
 
@@ -276,10 +309,11 @@ def _valleys_and_gullies(
     rain: np.ndarray,
     cell: float,
     k: float,
-    steep: float,
+    crit: np.ndarray,
     area0: float,
     jitter: np.ndarray,
     p: TerrainParams,
+    hill_length: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Deepen the finest level's valleys and cut gullies into its talus faces.
 
@@ -308,9 +342,10 @@ def _valleys_and_gullies(
         area,
         cell,
         k,
-        steep,
+        crit,
         area0,
         hill_area=(p.extent / _HILL_CELLS) ** 2,
+        hill_length=hill_length,
     )
     # 0 below the valleys' drainage, 1 above it, log-linear between (monotone along
     # the flow, so no cell sinks below its receiver).
@@ -319,9 +354,15 @@ def _valleys_and_gullies(
     w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
     w *= np.float32(_VALLEY_DEPTH)
     h = h - w * (h - hill)
-    h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE)
+    collapse = np.degrees(np.arctan(crit)) + _COLLAPSE_MARGIN
+    if _VALLEY_CREEP:
+        h = nonlinear_creep(h, land, cell, crit, _VALLEY_CREEP)
+    else:
+        h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE, collapse)
     # Faces at the talus slope: where the steady state's own slope would exceed it.
-    faces = up / (k * np.sqrt(area + area0)) >= 0.999 * steep
+    a = area + area0
+    faces = up / (k * np.sqrt(a)) >= 0.999 * crit * hillslope_slope(a / (cell * hill_length))
+    del a
     # Only the faces cut: all passes but the last route them on their own box (plus a
     # margin that drains them), whose border drains like the sea; the water they cut
     # with comes from higher ground, inside it. The last pass routes the whole land, so

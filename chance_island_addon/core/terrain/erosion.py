@@ -32,8 +32,10 @@ __all__ = [
     "cut_gullies",
     "diffuse",
     "fill_depressions",
+    "hillslope_slope",
     "incise",
     "integrate_steady_state",
+    "nonlinear_creep",
     "solve_steady_state",
     "thermal_erosion",
 ]
@@ -72,6 +74,35 @@ def fill_depressions(h: np.ndarray, outlet: np.ndarray) -> np.ndarray:
     return out
 
 
+def hillslope_slope(beta: np.ndarray) -> np.ndarray:
+    """Steady-state slope of a nonlinear-creep hillslope, as a fraction of ``S_c``.
+
+    Roering, Kirchner & Dietrich (1999): the flux ``q = D S / (1 - (S / S_c)²)`` carries
+    what the uplift adds upslope, ``q = U x``; with ``β = U x / (D S_c)`` the slope solves
+    ``β (1 - r²) = r`` for ``r = S / S_c``: ``r = 2β / (1 + sqrt(1 + 4β²))`` (the stable
+    root). ``r ≈ β`` near the divide (linear creep, a parabolic crest), 0.62 at ``β = 1``,
+    and it tends to 1 without reaching it, so no face stands at one angle.
+
+    Parameters
+    ----------
+    beta:
+        ``β`` per cell (>= 0), float64.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``r`` per cell, in ``[0, 1)``.
+    """
+    beta = np.asarray(beta, dtype=np.float64)
+    r = beta * beta
+    r *= 4.0
+    r += 1.0
+    np.sqrt(r, out=r)
+    r += 1.0
+    np.divide(2.0 * beta, r, out=r)
+    return r
+
+
 def integrate_steady_state(
     stack: FlowStack,
     base: np.ndarray,
@@ -79,10 +110,11 @@ def integrate_steady_state(
     area: np.ndarray,
     cell: float,
     erodibility: float,
-    talus_slope: float,
+    talus_slope: float | np.ndarray,
     area0: float = 0.0,
     min_slope: float = _MIN_SLOPE,
     hill_area: float = 0.0,
+    hill_length: float = 0.0,
 ) -> np.ndarray:
     """Heights of the stream-power steady state on a fixed drainage tree.
 
@@ -106,7 +138,9 @@ def integrate_steady_state(
     erodibility:
         ``K`` of the stream-power law.
     talus_slope:
-        Steepest slope (rise over run) a face keeps; ``inf`` for none.
+        Steepest slope (rise over run) a face keeps, one value or one per cell; ``inf``
+        for none. With ``hill_length`` it is the critical slope ``S_c`` of the hillslope
+        law, which faces approach but never reach.
     area0:
         m² added to every drainage area: below it a hillside is about as steep as a
         channel head, so divides do not steepen without end as the cells shrink.
@@ -117,6 +151,12 @@ def integrate_steady_state(
         ``A_h`` in m² (0: no such cap). Stock & Dietrich's (2003) colluvial valleys: above
         the hillslope scale the slope falls with the drainage area even where the uplift
         would hold it at the talus slope.
+    hill_length:
+        ``L`` in metres (0: a hard cap at ``talus_slope``). The hillslope's own steady
+        state under nonlinear creep (:func:`hillslope_slope`): a cell whose water comes
+        from ``x = (A_i + A_0) / cell`` metres upslope is no steeper than the slope that
+        carries ``U x`` downhill, convex at the divides (``S ≈ S_c x / L``), steepening
+        towards ``S_c`` far from them.
 
     Returns
     -------
@@ -130,11 +170,15 @@ def integrate_steady_state(
     a += area0
     s = uplift.ravel().astype(np.float64)
     s /= erodibility * a**M_EXPONENT
-    if hill_area > 0.0:
-        np.minimum(s, talus_slope * np.sqrt(np.minimum(hill_area / a, 1.0)), out=s)
+    if hill_length > 0.0:
+        cap = hillslope_slope(a * (1.0 / (cell * hill_length)))
+        cap *= np.ravel(talus_slope)
     else:
-        np.minimum(s, talus_slope, out=s)
-    del a
+        cap = np.broadcast_to(np.asarray(talus_slope, dtype=np.float64), s.shape)
+    if hill_area > 0.0:
+        cap = cap * np.sqrt(np.minimum(hill_area / a, 1.0))
+    np.minimum(s, np.ravel(cap), out=s)
+    del a, cap
     np.maximum(s, min_slope, out=s)
     s *= stack.distance
     s *= cell
@@ -279,6 +323,75 @@ def diffuse(h: np.ndarray, land: np.ndarray, passes: int, rate: float = 0.2) -> 
     return h
 
 
+def nonlinear_creep(
+    h: np.ndarray,
+    land: np.ndarray,
+    cell: float,
+    critical: float | np.ndarray,
+    steps: int,
+    most: float = 20.0,
+) -> np.ndarray:
+    """Explicit steps of Roering et al.'s (1999) nonlinear creep, ``q = D ∇z / (1 - (S/S_c)²)``.
+
+    The factor ``1 / (1 - (S / S_c)²)`` is capped at ``most`` and the time step is the
+    stable one at that cap, so faces near or above ``S_c`` relax at the fastest stable
+    rate while gentle ground (``S < S_c / 2``: a factor under 1.34 of ``most``'s 20) barely
+    moves: a soft collapse whose rate grows smoothly with the slope, not a cut to one
+    angle. Fluxes cross the four cell edges (the mean factor of the two cells), from the
+    central-difference gradient, so no direction is preferred; only ``land`` cells change.
+
+    Parameters
+    ----------
+    h:
+        Heights in metres.
+    land:
+        Bool cells that move (the others are a fixed base level).
+    cell:
+        Metres between neighbouring cells.
+    critical:
+        ``S_c`` (rise over run), one value or one per cell.
+    steps:
+        Explicit steps (0: ``h`` unchanged).
+    most:
+        Cap of the nonlinear factor (the stability limit's scale).
+
+    Returns
+    -------
+    numpy.ndarray
+        Float32 heights.
+    """
+    h = h.astype(np.float32, copy=True)
+    if steps <= 0:
+        return h
+    inv = (np.float32(1.0) / (np.float32(2.0 * cell) * np.asarray(critical, np.float32))) ** 2
+    hi = np.float32(1.0 - 1.0 / most)
+    rate = np.float32(0.24 / most)  # 4 edges × 0.24 < 1: stable at the cap
+    move = land.astype(np.float32)
+    for _ in range(steps):
+        hp = np.pad(h, 1, mode="edge")
+        gx = hp[1:-1, 2:] - hp[1:-1, :-2]
+        gy = hp[2:, 1:-1] - hp[:-2, 1:-1]
+        r = gx * gx
+        r += gy * gy
+        r *= inv  # (S / S_c)², with the central differences' 2 cells
+        np.minimum(r, hi, out=r)
+        f = np.float32(1.0) - r
+        np.divide(rate, f, out=f)
+        fx = f[:, 1:] + f[:, :-1]
+        fx *= h[:, 1:] - h[:, :-1]  # 2 × the flux eastwards across each edge (negated)
+        fy = f[1:, :] + f[:-1, :]
+        fy *= h[1:, :] - h[:-1, :]
+        dh = np.zeros_like(h)
+        dh[:, :-1] += fx
+        dh[:, 1:] -= fx
+        dh[:-1, :] += fy
+        dh[1:, :] -= fy
+        dh *= np.float32(0.5)
+        dh *= move
+        h += dh
+    return h
+
+
 def solve_steady_state(
     h: np.ndarray,
     uplift: np.ndarray,
@@ -286,7 +399,7 @@ def solve_steady_state(
     rain: np.ndarray,
     cell: float,
     erodibility: float,
-    talus_slope: float,
+    talus_slope: float | np.ndarray,
     sweeps: int,
     jitter: np.ndarray | None = None,
     diffusion: int = 1,
@@ -294,6 +407,7 @@ def solve_steady_state(
     target: float | None = None,
     rough: np.ndarray | None = None,
     min_slope: float = _MIN_SLOPE,
+    hill_length: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray, float, FlowStack]:
     """Route, accumulate, integrate the steady state; ``sweeps`` times.
 
@@ -323,7 +437,7 @@ def solve_steady_state(
         Optional highest height: after each sweep ``K`` is scaled by the ratio of the
         highest height to it (the steady state is nearly linear in ``1 / K``), so the
         next sweep reaches it.
-    min_slope:
+    min_slope, hill_length:
         See :func:`integrate_steady_state`.
     rough:
         Optional heights added to the surface the sweeps route on (not to the result),
@@ -348,7 +462,16 @@ def solve_steady_state(
             stack = route(h, outlet, jitter)
         area = accumulate(stack, weight)
         h = integrate_steady_state(
-            stack, base, uplift, area, cell, erodibility, talus_slope, area0, min_slope
+            stack,
+            base,
+            uplift,
+            area,
+            cell,
+            erodibility,
+            talus_slope,
+            area0,
+            min_slope,
+            hill_length=hill_length,
         )
         h = diffuse(h, ~outlet, diffusion)
         if target is not None and (top := float(h.max())) > 0.0:
@@ -382,6 +505,7 @@ def thermal_erosion(
     talus_deg: float,
     iterations: int,
     collapse_passes: int | None = None,
+    collapse_deg: np.ndarray | None = None,
 ) -> np.ndarray:
     """Relax slopes steeper than the talus angle.
 
@@ -407,6 +531,9 @@ def thermal_erosion(
     collapse_passes:
         Most collapse passes (default: until no face is too steep). A few passes trim
         single steep cells; a long face needs as many passes as it has cells.
+    collapse_deg:
+        Optional steepest angle per cell (degrees, ``h``'s shape) where faces collapse,
+        for rock whose strength varies; default ``talus_deg`` + 5° everywhere.
 
     Returns
     -------
@@ -419,7 +546,10 @@ def thermal_erosion(
         return h
     if box != (slice(0, h.shape[0]), slice(0, h.shape[1])):
         # Only mask cells give material away, and it lands at most one cell off them.
-        h[box] = thermal_erosion(h[box], mask[box], cell, talus_deg, iterations, collapse_passes)
+        part = None if collapse_deg is None else collapse_deg[box]
+        h[box] = thermal_erosion(
+            h[box], mask[box], cell, talus_deg, iterations, collapse_passes, part
+        )
         return h
     ny, nx = h.shape
     tan_t = math.tan(math.radians(talus_deg))
@@ -450,6 +580,11 @@ def thermal_erosion(
     # min(a + r, b + r) is min(a, b) + r exactly (rounding keeps the order): the cap is
     # min(lowest axis neighbour + r1, lowest diagonal neighbour + r2).
     rise1, rise2 = limits[0], limits[4]  # NEIGHBOURS: the axis ones first, then diagonals
+    if collapse_deg is not None:
+        # The rise of the cell being capped: its own rock's angle.
+        rise1 = np.tan(np.radians(np.minimum(collapse_deg, 89.0))).astype(np.float32)
+        rise1 *= np.float32(cell)
+        rise2 = rise1 * np.float32(math.sqrt(2.0))
     # Each pass reads the heights as they were at its start (hp) and runs on strips of
     # rows whose temporaries stay in the cache.
     rows = max(1, _STRIP_CELLS // max(nx, 1))
@@ -467,10 +602,10 @@ def thermal_erosion(
             # sd[i]: the lower of the left and right neighbours on padded row y0 + i.
             np.minimum(hp[y0 : y1 + 2, :-2], hp[y0 : y1 + 2, 2:], out=sd)
             np.minimum(sd[:-2], sd[2:], out=t)  # the diagonals
-            t += rise2
+            t += rise2 if collapse_deg is None else rise2[y0:y1]
             np.minimum(hp[y0:y1, 1:-1], hp[y0 + 2 : y1 + 2, 1:-1], out=c)  # above, below
             np.minimum(c, sd[1:-1], out=c)  # and left, right
-            c += rise1
+            c += rise1 if collapse_deg is None else rise1[y0:y1]
             np.minimum(c, t, out=c)
             np.greater(h[y0:y1], c, out=o)
             o &= mask[y0:y1]

@@ -17,9 +17,11 @@ from .flow import outlets
 
 __all__ = [
     "CarvingMeasures",
+    "FacetMeasures",
     "ReliefMeasures",
     "contour_sinuosity",
     "measure_carving",
+    "measure_facets",
     "measure_relief",
     "psd_slope",
     "slope_degrees",
@@ -331,4 +333,104 @@ def measure_carving(h: np.ndarray, land: np.ndarray | None = None) -> CarvingMea
         channel_concavity=float(np.median(t[channel])) if channel.any() else math.nan,
         sinuosity=contour_sinuosity(h, land, 0.5),
         psd_beta=psd_slope(h, land),
+    )
+
+
+# --- facets: slopes piled up at one angle, planes (issue 25) ----------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class FacetMeasures:
+    """How faceted the upland is (the upland: land above 20 % of its relief; degrees)."""
+
+    slope_mode: float
+    """Centre of the modal 1° bin of the upland slopes."""
+    talus_share: float
+    """Share of upland cells within ±1.5° of ``slope_mode``."""
+    planar_share: float
+    """Share of upland cells steeper than 15° whose 5×5 window a least-squares plane
+    explains with R² > 0.99."""
+    slope_p50: float
+    """Median upland slope."""
+
+    def as_dict(self) -> dict[str, float]:
+        """The measures by name (for reports)."""
+        return dataclasses.asdict(self)
+
+
+def plane_r2(h: np.ndarray, dx: float, dy: float | None = None) -> np.ndarray:
+    """R² of the least-squares plane through every cell's 5×5 window (edges repeated).
+
+    On the symmetric window the plane's two slopes are independent sums (``Σ u z / Σ u²``),
+    so the explained variance is ``(Σ u z)² / Σ u² + (Σ v z)² / Σ v²`` over the window's
+    total variance; 1 where the window is exactly flat (a plane too). ``dx``/``dy`` do not
+    change R² but keep the signature of the other measures.
+    """
+    del dx, dy  # R² is scale free
+    h = np.asarray(h, dtype=np.float64)
+    ny, nx = h.shape
+    hp = np.pad(h, 2, mode="edge")
+    s1 = np.zeros(h.shape)
+    s2 = np.zeros(h.shape)
+    su = np.zeros(h.shape)
+    sv = np.zeros(h.shape)
+    for v in range(-2, 3):
+        for u in range(-2, 3):
+            d = hp[2 + v : 2 + v + ny, 2 + u : 2 + u + nx] - h  # relative: no cancellation
+            s1 += d
+            s2 += d * d
+            if u:
+                su += u * d
+            if v:
+                sv += v * d
+    total = s2 - s1 * s1 / 25.0
+    explained = (su * su + sv * sv) / 50.0  # Σ u² = Σ v² = 50 on a 5×5 window
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r2 = explained / total
+    return np.where(total > 1e-12, np.minimum(r2, 1.0), 1.0)
+
+
+def measure_facets(
+    h: np.ndarray, dx: float, dy: float | None = None, land: np.ndarray | None = None
+) -> FacetMeasures:
+    """Slope mode, talus share, planar share and median slope of the upland (issue 25).
+
+    Parameters
+    ----------
+    h:
+        Heights in metres ``(ny, nx)``.
+    dx, dy:
+        Metres between columns and rows.
+    land:
+        Bool land; default ``h > 0``. The upland is the land above its lowest height plus
+        20 % of its relief.
+
+    Returns
+    -------
+    FacetMeasures
+        nan where there is no upland.
+    """
+    h = np.asarray(h, dtype=np.float32)
+    land = (h > 0) if land is None else np.asarray(land, dtype=bool)
+    if not land.any():
+        nan = math.nan
+        return FacetMeasures(nan, nan, nan, nan)
+    hl = h[land]
+    lo = float(hl.min())
+    upland = land & (h > lo + 0.2 * (float(hl.max()) - lo))
+    if not upland.any():
+        nan = math.nan
+        return FacetMeasures(nan, nan, nan, nan)
+    s = slope_degrees(h, dx, dy)
+    su = s[upland]
+    counts = np.bincount(np.floor(su).astype(np.int64))
+    mode = float(np.argmax(counts)) + 0.5
+    talus_share = float((np.abs(su - mode) <= 1.5).mean())
+    steep = upland & (s > 15.0)
+    planar = float((plane_r2(h, dx, dy)[steep] > 0.99).sum() / upland.sum())
+    return FacetMeasures(
+        slope_mode=mode,
+        talus_share=talus_share,
+        planar_share=planar,
+        slope_p50=float(np.median(su)),
     )
