@@ -370,9 +370,9 @@ def _valleys_and_gullies(
     weight = faces.astype(np.float32)
     args = (_GULLY_AREA * cell * cell, _GULLY_HEAD * cell * cell)
     win = bounding_box(faces, _GULLY_MARGIN)
-    if win is not None and _GULLY_PASSES > 1:
+    if win is not None and int(_GULLY_PASSES) > 1:
         cut, _ = cut_gullies(
-            h[win], land[win], rain[win], cell, *args, _GULLY_PASSES - 1, jitter[win], weight[win]
+            h[win], land[win], rain[win], cell, *args, int(_GULLY_PASSES) - 1, jitter[win], weight[win]
         )
         h = h.copy()
         h[win] = cut
