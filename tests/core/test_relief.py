@@ -26,6 +26,7 @@ from chance_island_addon.core.terrain.grid import box_sum
 from chance_island_addon.core.terrain.measures import (
     contour_sinuosity,
     measure_carving,
+    measure_facets,
     measure_relief,
     psd_slope,
     slope_degrees,
@@ -45,6 +46,11 @@ def measures(**kw):
 @pytest.mark.parametrize(("size", "seed"), [(256, 1), (256, 4), (512, 2), (512, 3), (384, 5)])
 def test_default_relief_reads_as_real_land(size: int, seed: int) -> None:
     r = measures(size=size, seed=seed)
+    # Carved, not the uplift's smooth skeleton: no 5x5 planes over the steep upland and a
+    # rough spectrum (erosion off: planar share 0.14-0.74, PSD beta 4.1-4.3).
+    m = maps(size=size, seed=seed)
+    assert measure_facets(m.heights, m.cell_size).planar_share <= 0.06
+    assert measure_carving(m.heights).psd_beta <= 3.6
     assert 5.0 <= r.slope_median <= 30.0
     assert r.slope_p95 < 60.0, "no needles"
     assert r.flat_fraction < 0.15, "not a slab"
@@ -171,6 +177,93 @@ def test_default_relief_is_comparable_to_a_real_dem() -> None:
     # Same family: median slopes within a factor of two, flat land of the same order.
     assert 0.5 * real.slope_median <= median <= 2.0 * real.slope_median
     assert flat <= max(3.0 * real.flat_fraction, 0.05)
+    # And no more planar faces than the real land has (3.5x its 1.7 %; erosion off: 14-74 %).
+    ones = np.ones(dem.shape, dtype=bool)
+    real_planar = measure_facets(dem, dx, dy, land=ones).planar_share
+    planar = [
+        measure_facets(maps(size=512, seed=s).heights, 1000.0 / 511).planar_share
+        for s in (1, 2, 3)
+    ]
+    assert float(np.median(planar)) <= 3.5 * real_planar
+
+
+# --- hillslopes: curved, not planes at one angle (issue 25) ---------------------------
+
+
+def test_facet_measures_of_the_real_dem() -> None:
+    dem, dx, dy = _dem()
+    f = measure_facets(dem, dx, dy, land=np.ones(dem.shape, dtype=bool))
+    assert f.slope_mode == 19.5
+    assert f.talus_share == pytest.approx(0.158, abs=0.003)
+    assert f.planar_share == pytest.approx(0.0166, abs=0.001)
+    assert f.slope_p50 == pytest.approx(15.57, abs=0.05)
+
+
+def test_facet_measures_of_simple_surfaces() -> None:
+    n = 64
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    ramp = 1.0 + xx * np.float32(math.tan(math.radians(30.3)))  # one plane at 30.3°
+    f = measure_facets(ramp, 1.0)
+    # Every upland window is the plane but those the map's edge cuts (edges repeated).
+    assert f.slope_mode == 30.5 and f.talus_share == 1.0 and f.planar_share > 0.9
+    assert f.slope_p50 == pytest.approx(30.3, abs=0.01)
+    # The same plane roughened at the cell scale: no window is a plane any more.
+    rough = ramp + 0.5 * np.random.default_rng(1).random((n, n)).astype(np.float32)
+    assert measure_facets(rough, 1.0).planar_share < 0.05
+    # A dome: slopes spread over many angles, its windows curved but smooth.
+    dome = np.maximum(40.0 - 0.02 * ((yy - 32) ** 2 + (xx - 32) ** 2), 0.0) + 1.0
+    fd = measure_facets(dome.astype(np.float32), 1.0)
+    assert fd.talus_share < 0.25
+
+
+@pytest.mark.parametrize(("size", "seed"), [(256, 4), (512, 2), (1024, 2)])
+def test_hillslopes_are_not_planes_at_one_angle(size: int, seed: int) -> None:
+    # Issue 25: with the old hard talus cap 256² s1 / 512² s2 / 1024² s2 gave talus shares
+    # 0.18 / 0.26 / 0.38 and planar shares 0.13 / 0.06 / 0.08 (real DEM 0.16 / 0.017);
+    # the slope mode stood at the cap (35.5° at 256², 36° talus) or at the stretched cap.
+    m = CARVED[size] if size in CARVED else maps(size=size, seed=seed)
+    assert m.params.seed == seed
+    f = measure_facets(m.heights, m.cell_size)
+    assert f.talus_share <= 0.18, f
+    assert f.planar_share <= 0.06, f
+    # The mode is not at one angle the faces stand on (the critical angle varies
+    # +-7° with the rock around the 36° talus angle).
+    assert f.slope_mode <= 36.0 if size == 256 else f.slope_mode <= 47.0, f
+    # Carved at every size, 256² included (it used to be the steady state alone). At
+    # 256² the valley fraction (0.21-0.30 on seeds 1-12) and the PSD slope (3.3-3.8) do
+    # not reach issue 17's 0.3 and 3.4 yet: only the channels' concavity is asserted there.
+    c = measure_carving(m.heights)
+    assert c.channel_concavity >= 0.3, c
+    if size > 256:
+        assert c.valley_fraction >= 0.3, c
+        assert 2.2 <= c.psd_beta <= 3.4, c
+    assert f.slope_p50 <= 36.0 if size == 256 else f.slope_p50 <= 47.0, f
+
+
+def test_hillslope_law_is_convex_then_steepens_without_reaching_the_critical_slope() -> None:
+    from chance_island_addon.core.terrain.erosion import hillslope_slope
+
+    beta = np.geomspace(1e-3, 1e3, 61)
+    r = hillslope_slope(beta)
+    assert (np.diff(r) > 0).all() and (r < 1.0).all()
+    np.testing.assert_allclose(r[:5], beta[:5], rtol=1e-5)  # linear creep at the divide
+    assert r[30] == pytest.approx((math.sqrt(5.0) - 1.0) / 2.0)  # beta = 1
+    np.testing.assert_allclose(beta * (1 - r * r), r, rtol=1e-9)  # Roering's balance
+    # On a tree: a 1-D hillslope draining away from its divide is convex (slope grows
+    # with the distance) and stays below S_c even where stream power would not hold it.
+    n = 64
+    h = np.tile(np.arange(n, dtype=np.float32), (4, 1))
+    outlet = np.zeros(h.shape, dtype=bool)
+    outlet[:, 0] = True
+    stack = route(h, outlet)
+    area = accumulate(stack, np.ones(h.shape, dtype=np.float32))
+    up = np.full(h.shape, 100.0, dtype=np.float32)
+    z = integrate_steady_state(
+        stack, np.zeros(h.shape, np.float32), up, area, 1.0, 1.0, 0.7, hill_length=8.0
+    )
+    s = np.diff(z[1])[::-1]  # slope from the divide downhill
+    assert (np.diff(s) >= -1e-6).all() and s.max() < 0.7 and s.max() > 0.6
+    assert s[0] < 0.2 * 0.7  # gentle at the divide: under a fifth of S_c
 
 
 # --- shores, shelf and cliffs ---------------------------------------------------------
@@ -274,7 +367,8 @@ def test_valleys_do_not_depend_on_the_size() -> None:
         hb = b.heights.reshape(256, f, 256, f).mean(axis=(1, 3))
         both = land & (hb > 0)
         sa, sb = box_sum(a.heights, 1), box_sum(hb.astype(np.float32), 1)
-        assert np.corrcoef(sa[both], sb[both])[0, 1] > 0.97
+        # (0.966 / 0.971 before 256² was carved too; now its own gullies: 0.956-0.97.)
+        assert np.corrcoef(sa[both], sb[both])[0, 1] > 0.95
         theirs = _main_valleys(b, 0.005).reshape(256, f, 256, f).any(axis=(1, 3))
         near = box_sum(theirs.astype(np.float32), 2) > 0
         assert near[main].mean() > 0.8

@@ -63,7 +63,7 @@ _HILL_CELLS = 160
 _VALLEY_FROM = 180
 _VALLEY_TO = 60
 _VALLEY_CELLS = 8  # and at least this many cells of the level (coarse maps: fewer, wider)
-_VALLEY_DEPTH = 0.4
+_VALLEY_DEPTH = 0.7
 _VALLEY_COLLAPSE = 8
 # Then gullies: _GULLY_PASSES passes of a transient incision on the faces at the talus
 # slope, heads at _GULLY_HEAD cells of drainage, F = 1 at _GULLY_AREA cells more.
@@ -84,7 +84,7 @@ _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
 _HILL_LENGTH_SHARE = 0.02
 _CREEP_STEPS = 0
 _VALLEY_CREEP = 0
-_JOINT_SPREAD = 1.5  # cell-to-cell strength spread, in units of _STRENGTH_SPREAD
+_JOINT_SPREAD = 1.0  # cell-to-cell strength spread, in units of _STRENGTH_SPREAD
 _COLLAPSE_MARGIN = 0.0  # degrees above the local critical angle where faces collapse
 _STRENGTH_SPREAD = 7.0
 _STRENGTH_OCTAVES = 4
@@ -291,7 +291,9 @@ def carve(
         # cells wide: finer maps need more passes); beyond, the cost grows too fast.
         passes = _COLLAPSE_PASSES * (min(max(1, h.shape[0] // 512), 2) if cut else 1)
         if _CREEP_STEPS:
-            h[box] = nonlinear_creep(rounded, land[box], cell, np.tan(np.radians(crit_deg)), _CREEP_STEPS)
+            h[box] = nonlinear_creep(
+                rounded, land[box], cell, np.tan(np.radians(crit_deg)), _CREEP_STEPS
+            )
         else:
             h[box] = thermal_erosion(
                 rounded, land[box], cell, p.talus_angle, 0, passes, crit_deg + _COLLAPSE_MARGIN
@@ -372,7 +374,14 @@ def _valleys_and_gullies(
     win = bounding_box(faces, _GULLY_MARGIN)
     if win is not None and int(_GULLY_PASSES) > 1:
         cut, _ = cut_gullies(
-            h[win], land[win], rain[win], cell, *args, int(_GULLY_PASSES) - 1, jitter[win], weight[win]
+            h[win],
+            land[win],
+            rain[win],
+            cell,
+            *args,
+            int(_GULLY_PASSES) - 1,
+            jitter[win],
+            weight[win],
         )
         h = h.copy()
         h[win] = cut

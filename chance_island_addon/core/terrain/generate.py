@@ -52,7 +52,7 @@ from .relief import (
 
 __all__ = ["generate_terrain"]
 
-_MAX_STRETCH = 1.15  # the final stretch to height_scale may always raise the top this much
+_MAX_STRETCH = 1.35  # the final stretch to height_scale may always raise the top this much
 _MOST_STRETCH = 2.0  # and never more than this
 
 
