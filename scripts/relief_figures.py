@@ -5,6 +5,7 @@ Usage::
     .venv/bin/python scripts/relief_figures.py --table
     .venv/bin/python scripts/relief_figures.py --hillshade docs/relief_hillshade.jpg \\
         [--old-root DIR [--old-label TEXT]]
+    .venv/bin/python scripts/relief_figures.py --scales docs/relief/scales.jpg [--seed 7]
 
 ``--table`` prints, for the default island at 512² and 1024² on a few seeds and for each
 preset, the carving measures (valley fraction, channel concavity, contour sinuosity at
@@ -129,6 +130,60 @@ def hillshade(out: str, old_root: str | None, old_label: str) -> None:
     print(f"wrote {out}")
 
 
+def scales(out: str, seed: int) -> None:
+    """Write hillshades of one island at 256², 512² and 1024² beside the real DEM (JPEG).
+
+    The uplands (land above 20 % of the top, plus a margin) of the default island of
+    ``seed``, lit from the north-west at 45°, heights ×3, each titled with its facet
+    measures (slope mode, talus share, planar share, median upland slope).
+    """
+    import matplotlib
+    import numpy as np
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sys.path.insert(0, ROOT)
+    from matplotlib import cbook
+
+    from chance_island_addon.core.terrain import TerrainParams, generate_terrain
+    from chance_island_addon.core.terrain.measures import measure_facets
+
+    def title(label: str, f) -> str:
+        return (
+            f"{label}\nmode {f.slope_mode:.1f}°, talus {f.talus_share:.2f}, "
+            f"planar {f.planar_share:.3f}, p50 {f.slope_p50:.1f}°"
+        )
+
+    fig, axes = plt.subplots(1, 4, figsize=(24, 6.6))
+    for ax, size in zip(axes[:3], (256, 512, 1024), strict=True):
+        m = generate_terrain(TerrainParams(size=size, seed=seed))
+        ys, xs = np.nonzero(m.heights > 0.2 * m.heights.max())
+        pad = size // 64
+        box = (
+            slice(max(ys.min() - pad, 0), ys.max() + pad + 1),
+            slice(max(xs.min() - pad, 0), xs.max() + pad + 1),
+        )
+        ax.imshow(_shade(m.heights, m.cell_size)[box], cmap="gray")
+        f = measure_facets(m.heights, m.cell_size)
+        ax.set_title(title(f"seed {seed}, {size}², peak {m.heights.max():.0f} m", f))
+        ax.axis("off")
+    data = np.load(cbook.get_sample_data("jacksboro_fault_dem.npz", asfileobj=False))
+    dem = data["elevation"].astype(np.float32)
+    dx = float(data["dx"]) * 111_320.0 * math.cos(math.radians(36.6))
+    dy = float(data["dy"]) * 111_320.0
+    from matplotlib.colors import LightSource
+
+    shade = LightSource(azdeg=315, altdeg=45).hillshade(dem, vert_exag=3, dx=dx, dy=dy)
+    axes[3].imshow(shade, cmap="gray")
+    f = measure_facets(dem, dx, dy, land=np.ones(dem.shape, dtype=bool))
+    axes[3].set_title(title("real DEM (Jacksboro, 74-93 m cells)", f))
+    axes[3].axis("off")
+    fig.tight_layout()
+    fig.savefig(out, dpi=80, pil_kwargs={"quality": 85})
+    print(f"wrote {out}")
+
+
 def main(argv: list[str]) -> int:
     """Parse the arguments and write the figures asked for."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -138,11 +193,17 @@ def main(argv: list[str]) -> int:
     parser.add_argument(
         "--old-label", default="before", help="the title of the older checkout's panel"
     )
+    parser.add_argument(
+        "--scales", metavar="OUT", help="write hillshades at 256², 512², 1024² and the real DEM"
+    )
+    parser.add_argument("--seed", type=int, default=7, help="the island of --scales")
     args = parser.parse_args(argv)
     if args.table:
         table()
     if args.hillshade:
         hillshade(args.hillshade, args.old_root, args.old_label)
+    if args.scales:
+        scales(args.scales, args.seed)
     return 0
 
 

@@ -216,28 +216,25 @@ def test_facet_measures_of_simple_surfaces() -> None:
     assert fd.talus_share < 0.25
 
 
-@pytest.mark.parametrize(("size", "seed"), [(256, 4), (512, 2), (1024, 2)])
+@pytest.mark.parametrize(("size", "seed"), [(256, 1), (512, 2), (1024, 2)])
 def test_hillslopes_are_not_planes_at_one_angle(size: int, seed: int) -> None:
-    # Issue 25: with the old hard talus cap 256² s1 / 512² s2 / 1024² s2 gave talus shares
-    # 0.18 / 0.26 / 0.38 and planar shares 0.13 / 0.06 / 0.08 (real DEM 0.16 / 0.017);
-    # the slope mode stood at the cap (35.5° at 256², 36° talus) or at the stretched cap.
+    # Issue 25. With the old hard talus cap these maps gave talus shares 0.18 / 0.26 /
+    # 0.38 and planar shares 0.13 / 0.06 / 0.08 (real DEM 0.16 / 0.017), and at 256² (the
+    # steady state alone) valley fraction 0.29 and PSD beta 3.86: the faces stood at the
+    # cap (mode 35.5° at 256², 36° talus; 44.5-45.5° above, the cap stretched).
     m = CARVED[size] if size in CARVED else maps(size=size, seed=seed)
     assert m.params.seed == seed
     f = measure_facets(m.heights, m.cell_size)
     assert f.talus_share <= 0.18, f
     assert f.planar_share <= 0.06, f
-    # The mode is not at one angle the faces stand on (the critical angle varies
-    # +-7° with the rock around the 36° talus angle).
-    assert f.slope_mode <= 36.0 if size == 256 else f.slope_mode <= 47.0, f
-    # Carved at every size, 256² included (it used to be the steady state alone). At
-    # 256² the valley fraction (0.21-0.30 on seeds 1-12) and the PSD slope (3.3-3.8) do
-    # not reach issue 17's 0.3 and 3.4 yet: only the channels' concavity is asserted there.
+    # No spike at one angle. The slopes still steepen as the cells shrink: the mode and
+    # median reach issue 25's 36° at 256² only (512²: 43.5° / 42°, 1024²: 46.5° / 45°).
+    assert f.slope_mode <= (36.0 if size == 256 else 47.0), f
+    assert f.slope_p50 <= (37.0 if size == 256 else 46.0), f
+    # Carved at every size, 256² included (it used to be the steady state alone).
     c = measure_carving(m.heights)
-    assert c.channel_concavity >= 0.3, c
-    if size > 256:
-        assert c.valley_fraction >= 0.3, c
-        assert 2.2 <= c.psd_beta <= 3.4, c
-    assert f.slope_p50 <= 36.0 if size == 256 else f.slope_p50 <= 47.0, f
+    assert c.valley_fraction >= 0.3 and c.channel_concavity >= 0.3, c
+    assert 2.2 <= c.psd_beta <= 3.4, c
 
 
 def test_hillslope_law_is_convex_then_steepens_without_reaching_the_critical_slope() -> None:

@@ -35,7 +35,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "f77b55330ef1dae3d3fe2eca2f0ec551d9be39040b6d5496cd25fd2089dd2379"
+GOLDEN_64_SEED_7 = "1d5bd7b54795b7442fbee32fbe658f477a97ac5afaab482d8870dfa949706e68"
 
 
 def heights_hash(m: TerrainMaps) -> str:

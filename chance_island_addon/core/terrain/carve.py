@@ -6,10 +6,14 @@ zoom stack up to the map's own resolution. Each level starts from the previous l
 heights upsampled, takes the uplift resampled onto its own coast (zero at the shore,
 rising over the lowland ramp) with a little noise of its own cell size, and runs a few
 sweeps: the large valleys are those of the coarse levels (the same seed gives the same
-valleys at every size), and each level adds the gullies of its own cell size. On a finest
-level finer than the relief grid (not on a crater cone) the faces the steady state holds at
-the talus slope are then cut into: channels sink towards a hillslope-capped steady state
-(valleys) and a short transient incision cuts gullies (:func:`_valleys_and_gullies`).
+valleys at every size), and each level adds the gullies of its own cell size. Hillslopes
+follow nonlinear creep's steady state (:func:`.erosion.hillslope_slope`): convex at the
+divides, steepening towards a critical angle that varies with the rock's strength (a smooth
+field and joints from cell to cell) without standing on it. On every level finer than the
+relief grid (not on a crater cone) the hillslopes are then cut into: channels sink towards
+a hillslope-capped steady state (valleys) and a short transient incision cuts gullies
+(:func:`_valleys_and_gullies`); faces steeper than their rock's angle collapse to it.
+Maps smaller than 512² are carved at 512² and averaged down (``generate``).
 
 Random numbers come from generators made from one seed drawn from the island's
 generator at a fixed point, one per level, so adding finer levels never changes the
@@ -48,6 +52,7 @@ COARSEST = 64
 _NOISE = 0.35  # relative uplift noise at each level's own cell size
 _ROUGH = 3.0  # start-surface roughness at each level, in cells of relief at the talus slope
 _ROUGH_RADIUS = 3  # its correlation radius in cells
+_CUT_FROM = 512  # levels from this size are cut too (not only the finest)
 _ROUGH_UPTO = 512  # levels up to this size are roughened
 _ROUGH_ALL = False
 _DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: one at the end)
@@ -222,6 +227,10 @@ def carve(
             start = _block_mean(skeleton, RELIEF_SIZE // size)[box]
         else:
             start = resample_linear(h, size, box)
+            # Bilinear patches are planes a coarse cell wide whose D8 directions are all
+            # alike: routed as they are, the coarse grid shows through as rectangles in
+            # a hillshade. A 3×3 mean rounds their creases.
+            start = blur(start, 1)
         bump = None
         if h is not None and size <= _ROUGH_UPTO:
             # Roughen the upsampled surface by a few cells' worth of relief of this level:
@@ -272,7 +281,7 @@ def carve(
             (bump if _ROUGH_ALL and bump is not None else None),
             hill_length=hill_length,
         )
-        if size == sizes[-1] and cut:
+        if cut and (size == sizes[-1] or size >= _CUT_FROM):
             hb, ab = _valleys_and_gullies(
                 hb, stack, ab, up, sub, r, cell, k, crit, area0, jitter, p, hill_length
             )
@@ -319,17 +328,19 @@ def _valleys_and_gullies(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Deepen the finest level's valleys and cut gullies into its talus faces.
 
-    The steady state holds most of the upland at the talus slope: planar faces between
-    the channels (no valley, no gully, too smooth a spectrum), which are also what carries
-    the peaks. Two steps carve them without lowering the crests:
+    The steady state holds most of the upland on hillslopes near their critical slope:
+    faces between the channels (few valleys, no gullies, too smooth a spectrum), which are
+    also what carries the peaks. Two steps carve them without lowering the crests:
 
     1. Valleys: the steady state again on the same drainage tree, with every channel
        draining more than a hillslope no steeper than a talus face draining one (Stock &
        Dietrich's colluvial valleys). Channels (by drainage area) sink part of the way
        to it; crests and spurs, which drain little, keep their height. The walls the
-       channels leave steeper than the talus angle collapse to it (V-shaped valleys).
+       channels leave steeper than their rock's critical angle collapse to it (V-shaped
+       valleys).
     2. Gullies: a few passes of an implicit stream-power step without uplift
-       (:func:`.erosion.cut_gullies`) on the faces that sit at the talus slope, each
+       (:func:`.erosion.cut_gullies`) on the hillslopes (where stream power alone would
+       be steeper than the hillslope law), each
        routed anew so the deeper rills capture their neighbours.
 
     Returns

@@ -7,8 +7,10 @@ drainage tree the steady state is local, ``S = U / (K A^m)``, so one sweep up th
 from the sea integrates the heights; the surface is then routed again and the sweep
 repeated until the network settles (a few passes). This is Braun & Willett's (2013)
 implicit step with an infinite time step: nothing to keep stable, no transient to wait
-for. A talus slope caps ``S`` (cliffs collapse), and hillslope diffusion passes round
-the crests between sweeps.
+for. Hillslopes cap ``S`` by nonlinear creep's own steady state (Roering, Kirchner &
+Dietrich 1999; :func:`hillslope_slope`): convex at the divides, approaching a critical
+slope (which may vary from cell to cell) without reaching it; linear diffusion passes
+round the crests between sweeps.
 
 The solve runs on the zoom stack: first on a 64² grid (where the uplift is also
 calibrated so the relief reaches the height scale), then at every doubling up to the

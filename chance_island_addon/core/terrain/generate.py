@@ -54,6 +54,7 @@ __all__ = ["generate_terrain"]
 
 _MAX_STRETCH = 1.35  # the final stretch to height_scale may always raise the top this much
 _MOST_STRETCH = 2.0  # and never more than this
+_CARVE_LEAST = 512  # the least size carved (smaller maps are averaged down from it)
 
 
 def _lagoon_mask(land: np.ndarray, lagoon: float) -> np.ndarray:
@@ -115,7 +116,10 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
 
     # Zoom stack: double, jitter the coast, grow a little; mountains at MOUNTAIN_SIZE,
     # relief and erosion at RELIEF_SIZE, before any finer level draws.
-    levels = zoom_levels(n)
+    # Maps smaller than _CARVE_LEAST are carved at that size and averaged down: the
+    # relief grid alone (the steady state at 256²) left them soft, without the gullies
+    # and valleys a finer level cuts.
+    levels = zoom_levels(max(n, _CARVE_LEAST))
     ridge = footprint = land128 = None
     relief: Relief | None = None
     rain = lagoon = None

@@ -283,8 +283,8 @@ class TerrainParams:
     talus_angle: float = param(
         36.0,
         "Talus Angle",
-        "Steepest stable slope in degrees: the erosion caps faces at it and collapses "
-        "what is steeper",
+        "Mean critical slope of the hillslopes in degrees: faces steepen towards it "
+        "(±7° with the rock's strength) without standing on it, and collapse above it",
         minimum=5.0,
         maximum=85.0,
     )
