@@ -52,7 +52,6 @@ COARSEST = 64
 _NOISE = 0.35  # relative uplift noise at each level's own cell size
 _ROUGH = 3.0  # start-surface roughness at each level, in cells of relief at the talus slope
 _ROUGH_RADIUS = 3  # its correlation radius in cells
-_CUT_FROM = 512  # levels from this size are cut too (not only the finest)
 _ROUGH_UPTO = 512  # levels up to this size are roughened
 _ROUGH_ALL = False
 _DIFFUSION = 1  # creep passes after every sweep up to the relief grid (finer: one at the end)
@@ -89,7 +88,7 @@ _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
 _HILL_LENGTH_SHARE = 0.02
 _CREEP_STEPS = 0
 _VALLEY_CREEP = 0
-_JOINT_SPREAD = 1.0  # cell-to-cell strength spread, in units of _STRENGTH_SPREAD
+_JOINT_SPREAD = 1.0  # joints: cell-to-cell strength noise (std about 0.6 of _STRENGTH_SPREAD, ~4°)
 _COLLAPSE_MARGIN = 0.0  # degrees above the local critical angle where faces collapse
 _STRENGTH_SPREAD = 7.0
 _STRENGTH_OCTAVES = 4
@@ -281,7 +280,9 @@ def carve(
             (bump if _ROUGH_ALL and bump is not None else None),
             hill_length=hill_length,
         )
-        if cut and (size == sizes[-1] or size >= _CUT_FROM):
+        if cut and size > RELIEF_SIZE:
+            # Every level finer than the relief grid cuts its valleys and gullies (hb was
+            # integrated on that stack, without creep); a finer level starts from them.
             hb, ab = _valleys_and_gullies(
                 hb, stack, ab, up, sub, r, cell, k, crit, area0, jitter, p, hill_length
             )
@@ -372,7 +373,7 @@ def _valleys_and_gullies(
         h = nonlinear_creep(h, land, cell, crit, _VALLEY_CREEP)
     else:
         h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE, collapse)
-    # Faces at the talus slope: where the steady state's own slope would exceed it.
+    # The hillslopes: where stream power alone would be steeper than the hillslope law.
     a = area + area0
     faces = up / (k * np.sqrt(a)) >= 0.999 * crit * hillslope_slope(a / (cell * hill_length))
     del a

@@ -176,7 +176,7 @@ def integrate_steady_state(
         cap = hillslope_slope(a * (1.0 / (cell * hill_length)))
         cap *= np.ravel(talus_slope)
     else:
-        cap = np.broadcast_to(np.asarray(talus_slope, dtype=np.float64), s.shape)
+        cap = np.broadcast_to(np.asarray(talus_slope, dtype=np.float64).ravel(), s.shape)
     if hill_area > 0.0:
         cap = cap * np.sqrt(np.minimum(hill_area / a, 1.0))
     np.minimum(s, np.ravel(cap), out=s)
