@@ -403,8 +403,8 @@ def _valleys_and_gullies(
 def cone_drainage(h: np.ndarray, land: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
     """Drainage area (m²) and valley-floor sediment (m) of a finished surface ``h``.
 
-    Used where the heights are built rather than carved (a volcano's cone): the water
-    is routed on the very surface the map keeps.
+    Used where the heights are built rather than carved (a volcano's cone) or carved on
+    a finer grid than the map's: the water is routed on the very surface the map keeps.
     """
     outlet = outlets(~land)
     area = accumulate(route(h, outlet), np.full(h.shape, cell * cell, dtype=np.float32))

@@ -120,12 +120,14 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
     # relief grid alone (the steady state at 256²) left them soft, without the gullies
     # and valleys a finer level cuts.
     levels = zoom_levels(max(n, _CARVE_LEAST))
+    own = zoom_levels(n)  # the map's own level: its coast
     ridge = footprint = land128 = None
     relief: Relief | None = None
     rain = lagoon = None
     cone: tuple[float, ...] | None = None
     erosion_seed = 0
     lands: dict[int, np.ndarray] = {}
+    own_land = None
     for level in range(1, levels + 1):
         done = 0.05 + 0.3 * level / levels
         report(done, f"zooming to {BASE_SIZE << level}")
@@ -175,7 +177,12 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
         if land.shape[0] > RELIEF_SIZE:
             assert lagoon is not None
             lands[land.shape[0]] = land & ~resample_nearest(lagoon, land.shape[0])
+        if level == own:
+            own_land = land
     del direction
+    # The coast of the map's own level (a finer level carved only the relief).
+    assert own_land is not None
+    land = own_land
     assert relief is not None and rain is not None and lagoon is not None
 
     # Heights: the stream-power steady state against the uplift, carved level by level
@@ -225,6 +232,10 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
     del fade
     if cone is None:
         h += excess
+        if top > n:
+            # Carved on a finer grid: the water is routed anew on this map's own surface,
+            # so its channels are 8-connected down to its own sea.
+            area, sediment = cone_drainage(h, land, cell)
     else:
         # A volcano's cone is built by its eruptions, not lifted and carved: it stands on
         # the shore at its own angle of repose, with its crater and gullies, and its water
