@@ -556,7 +556,14 @@ def _stratovolcano_measures(h: np.ndarray, cell: float) -> dict[str, float]:
     land = h > 0
     yy, xx = np.indices(h.shape)
     hi = h > 0.6 * h.max()
-    cy, cx = yy[hi].mean(), xx[hi].mean()
+    # The vent: the centroid of the crater's closed bowl (the ground above 60 % of the
+    # top is lopsided where the coast is nearer on one side).
+    from chance_island_addon.core.terrain.flow import outlets
+
+    bowl = hi & (fill_depressions(h, outlets(~land)) - h > 0.01 * h.max())
+    cy, cx = (
+        (yy[bowl].mean(), xx[bowl].mean()) if bowl.sum() > 20 else (yy[hi].mean(), xx[hi].mean())
+    )
     r = np.hypot(yy - cy, xx - cx) * cell
     s = slope_degrees(h, cell)
     k = (r / cell).astype(int)
@@ -582,7 +589,27 @@ def _stratovolcano_measures(h: np.ndarray, cell: float) -> dict[str, float]:
         return np.fft.irfft(f, ang.size)
 
     a1, a2 = around(r1), around(1.15 * r1)
+    # The rim around the crater: the crest of every ray (its highest cell between half
+    # and 1.6 times the rim radius), in 36 sectors of the azimuth (wide enough to hold
+    # a rim cell at 256²).
+    sector = ((np.arctan2(yy - cy, xx - cx) + np.pi) / (2 * np.pi) * 36).astype(int) % 36
+    ring = land & (r > 0.5 * rim_r) & (r < 1.6 * rim_r)
+    crest = np.full(36, -np.inf)
+    np.maximum.at(crest, sector[ring], h[ring])
+    crest_r = np.full(36, np.nan)
+    for i in range(36):
+        sel = ring & (sector == i)
+        if sel.any():
+            crest_r[i] = r[sel][np.argmax(h[sel])]
+    seen = np.isfinite(crest)
+    crest, crest_r = crest[seen], crest_r[seen]
+    floor = float(h[r < 0.5 * rim_r].min())
+    med = float(np.median(crest))
+    low = float(crest.min())
     return {
+        "breach": (med - low) / (med - floor),
+        "breach_width": float((crest < med - 0.5 * (med - low)).mean()),
+        "rim_wander": float(crest_r.std() / rim_r),
         "rim_r": rim_r,
         "rim_h": rim_h,
         "depth": rim_h - float(h[r < 0.5 * rim_r].min()),
@@ -618,3 +645,9 @@ def test_volcanic_reads_as_a_stratovolcano(size: int, seed: int) -> None:
     # the fall line.
     assert v["gullies"] >= 0.03, v
     assert v["radial"] >= 0.5, v
+    # An irregular rim breached on one side (issue 25; the round rim before: breach
+    # 0.02-0.12, wander 0.01-0.05; now 0.58-0.63 and 0.07-0.09): its lowest sector well
+    # below the rest, in one narrow notch, and the crest's radius wandering.
+    assert v["breach"] >= 0.3, v
+    assert v["breach_width"] <= 0.2, v
+    assert v["rim_wander"] >= 0.06, v

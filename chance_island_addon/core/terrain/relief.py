@@ -280,6 +280,12 @@ _GULLIES = 18  # radial gullies reaching up to the rim's shoulder
 _GULLY_DEPTH = 0.18  # their deepest cut, a fraction of the rim height (< 0.24 keeps them draining)
 _CRATER_WALL = 1.0  # the crater's inner wall at the rim: tan 45°
 _CRATER_POWER = 2.5  # the bowl's profile 1 - (r / r_c)^this: its floor flattens as it grows
+_RIM_WOBBLE = 0.12  # the rim's radius wanders by about this share (harmonics 2, 3, 5, 8)
+_RIM_JAG = 0.06  # and its height by this share of the crater's depth
+_BREACH_DEPTH = 0.6  # the breach lowers the rim by this share of the crater's depth
+_BREACH_WIDTH = 0.3  # radians: the notch's half-width (a Gaussian in the azimuth)
+_BREACH_REACH = 0.5  # its barranco fades out by this share of the way to the foot
+_JAG_REACH = 0.08  # the rim's jaggedness, by this share
 
 
 def stratovolcano(
@@ -300,7 +306,9 @@ def stratovolcano(
     to ``_FOOT`` of that at the foot (``H`` makes it so where the coast is as far as its
     median).
     The summit crater (``crater`` × the cone radius) is a flat-floored bowl
-    ``H - D (1 - (r / r_c)^2.5)`` with 45° walls at a sharp rim, ``D = r_c / 2.5``.
+    ``H - D (1 - (r / r_c)^2.5)`` with 45° walls at a sharp rim, ``D = r_c / 2.5``; the
+    rim's radius and height wander with the azimuth, and one side is breached: a notch
+    ``_BREACH_DEPTH × D`` deep whose floor runs out down the flank as a barranco.
     Radial gullies (``_GULLIES`` from the shoulder, twice as many from mid-flank)
     meander in angle and are deepest at mid-flank, fading to nothing at the rim and
     the foot; their depth falls slower than the cone towards the foot, so every gully
@@ -374,11 +382,39 @@ def stratovolcano(
         w = bell if start == 0.0 else bell * np.clip((u - start) / 0.25, 0.0, 1.0)
         cut = np.maximum(cut, trough * strength * w * np.float32(0.6 if start else 1.0))
     cone_h -= cut * np.float32(_GULLY_DEPTH * top)
-    # The crater: a flat-floored bowl inside a sharp rim.
+    # The crater: a flat-floored bowl inside a sharp rim, the rim irregular (its radius
+    # and height wander with a few harmonics of the azimuth) and breached on one side,
+    # where a collapse or an outflow cut a notch whose floor runs out down the flank as
+    # the deepest barranco. Drawn after the gullies: they stay as they were.
     depth = np.float32(_CRATER_WALL * rc / _CRATER_POWER)
-    q = np.minimum(r / np.float32(rc), 1.0) ** np.float32(_CRATER_POWER)
+    wobble = np.zeros(h.shape, dtype=np.float32)
+    jag = np.zeros(h.shape, dtype=np.float32)
+    for m in (2, 3, 5, 8):
+        a, b = rng.uniform(0.0, 2.0 * math.pi, 2)
+        wobble += np.float32(_RIM_WOBBLE / math.sqrt(m)) * np.sin(np.float32(m) * theta + a)
+        jag += np.float32(1.0 / math.sqrt(m)) * np.sin(np.float32(m) * theta + b)
+    rim_r = np.float32(rc) * (np.float32(1.0) + wobble)
+    del wobble
+    breach_at = rng.uniform(-math.pi, math.pi)
+    off = np.angle(np.exp(1j * (theta.astype(np.float64) - breach_at))).astype(np.float32)
+    notch = np.exp(-((off / np.float32(_BREACH_WIDTH)) ** 2))
+    del off
+    # How far the rim is lowered: the breach (a share of the crater's depth) plus the
+    # rim's own jaggedness, fading down the flank (the barranco) and into the bowl.
+    breach = depth * np.float32(_BREACH_DEPTH) * notch
+    jagged = depth * np.float32(_RIM_JAG) * (jag + np.float32(1.2))
+    del jag, notch
+    q = np.minimum(r / rim_r, 1.0) ** np.float32(_CRATER_POWER)
     bowl = np.float32(top) - depth * (np.float32(1.0) - q)
-    cone_h = np.where(r < rc, bowl, cone_h)
+    # The notch's floor crosses the rim into the bowl.
+    bowl = np.minimum(bowl, np.float32(top) - breach - jagged)
+    fall = np.clip(np.float32(1.0) - u / np.float32(_BREACH_REACH), 0.0, 1.0)
+    cone_h -= breach * fall * fall
+    fall = np.clip(np.float32(1.0) - u / np.float32(_JAG_REACH), 0.0, 1.0)
+    cone_h -= jagged * fall * fall
+    del fall, breach, jagged
+    inside = r < rim_r
+    cone_h = np.where(inside, bowl, cone_h)
     return np.where(dist > 0, np.maximum(h, cone_h), h).astype(np.float32)
 
 
