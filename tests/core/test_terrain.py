@@ -35,7 +35,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "9b270629c473daa08cee9b5c9447d607acf6fbf564ff5e1c8bc654ca182368c7"
+GOLDEN_64_SEED_7 = "7c7545a179a12ea8901f6eb346e689ecae2c09a682fe43f029e65f8853a25622"
 
 
 def heights_hash(m: TerrainMaps) -> str:

@@ -400,14 +400,20 @@ def _valleys_and_gullies(
     return cut_gullies(h, land, rain, cell, *args, 1, jitter, weight)
 
 
-def cone_drainage(h: np.ndarray, land: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
-    """Drainage area (m²) and valley-floor sediment (m) of a finished surface ``h``.
+def cone_drainage(
+    h: np.ndarray, land: np.ndarray, cell: float, rain: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Drainage area (m², rain-weighted with ``rain``) and valley-floor sediment (m) of a
+    finished surface ``h``.
 
     Used where the heights are built rather than carved (a volcano's cone) or carved on
     a finer grid than the map's: the water is routed on the very surface the map keeps.
     """
     outlet = outlets(~land)
-    area = accumulate(route(h, outlet), np.full(h.shape, cell * cell, dtype=np.float32))
+    weight = np.full(h.shape, cell * cell, dtype=np.float32)
+    if rain is not None:
+        weight *= rain.astype(np.float32)
+    area = accumulate(route(h, outlet), weight)
     return area, alluvium(h, area, cell)
 
 

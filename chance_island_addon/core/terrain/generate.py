@@ -116,10 +116,11 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
 
     # Zoom stack: double, jitter the coast, grow a little; mountains at MOUNTAIN_SIZE,
     # relief and erosion at RELIEF_SIZE, before any finer level draws.
-    # Maps smaller than _CARVE_LEAST are carved at that size and averaged down: the
-    # relief grid alone (the steady state at 256²) left them soft, without the gullies
-    # and valleys a finer level cuts.
-    levels = zoom_levels(max(n, _CARVE_LEAST))
+    # Maps from 129² up to _CARVE_LEAST are carved at that size and averaged down: the
+    # relief grid alone (the steady state at 256², the default size) left them soft,
+    # without the gullies and valleys a finer level cuts. Smaller previews keep the
+    # relief grid's.
+    levels = zoom_levels(max(n, _CARVE_LEAST) if n > _CARVE_LEAST // 4 else n)
     own = zoom_levels(n)  # the map's own level: its coast
     ridge = footprint = land128 = None
     relief: Relief | None = None
@@ -235,7 +236,7 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
         if top > n:
             # Carved on a finer grid: the water is routed anew on this map's own surface,
             # so its channels are 8-connected down to its own sea.
-            area, sediment = cone_drainage(h, land, cell)
+            area, sediment = cone_drainage(h, land, cell, resample_linear(rain, n))
     else:
         # A volcano's cone is built by its eruptions, not lifted and carved: it stands on
         # the shore at its own angle of repose, with its crater and gullies, and its water
