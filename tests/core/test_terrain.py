@@ -35,7 +35,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "7c7545a179a12ea8901f6eb346e689ecae2c09a682fe43f029e65f8853a25622"
+GOLDEN_64_SEED_7 = "293a62d6d31c92f0e853f0652f0419a5184490c3e0135500fdb2bc734db01241"
 
 
 def heights_hash(m: TerrainMaps) -> str:

@@ -33,9 +33,7 @@ from .erosion import (
     blur,
     cut_gullies,
     diffuse,
-    hillslope_slope,
     integrate_steady_state,
-    nonlinear_creep,
     solve_steady_state,
     talus,
     thermal_erosion,
@@ -72,6 +70,7 @@ _VALLEY_COLLAPSE = 8
 # Then gullies: _GULLY_PASSES passes of a transient incision on the faces at the talus
 # slope, heads at _GULLY_HEAD cells of drainage, F = 1 at _GULLY_AREA cells more.
 _GULLY_PASSES = 4
+_CUT_LEVEL = 512  # a level cut even when finer ones follow
 _GULLY_HEAD = 24
 _GULLY_AREA = 4
 _GULLY_MARGIN = 4  # cells around the faces' box that drain them
@@ -86,10 +85,7 @@ _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
 # the talus angle ± _STRENGTH_SPREAD degrees, varying with the rock's strength (a smooth
 # field of _STRENGTH_OCTAVES octaves), so no one angle holds the faces everywhere.
 _HILL_LENGTH_SHARE = 0.02
-_CREEP_STEPS = 0
-_VALLEY_CREEP = 0
 _JOINT_SPREAD = 1.0  # joints: cell-to-cell strength noise (std about 0.6 of _STRENGTH_SPREAD, ~4°)
-_COLLAPSE_MARGIN = 0.0  # degrees above the local critical angle where faces collapse
 _STRENGTH_SPREAD = 7.0
 _STRENGTH_OCTAVES = 4
 
@@ -217,9 +213,9 @@ def carve(
         joints = blur(np.random.default_rng([seed, size, 7]).random(shape, dtype=np.float32), 1)
         joints -= np.float32(0.5)
         st = st + np.float32(_JOINT_SPREAD / 0.5 * 3.0) * joints  # box mean of 9: std / 3
-        crit_deg = p.talus_angle + _STRENGTH_SPREAD * st.astype(np.float64)
+        crit_deg = np.float32(p.talus_angle) + np.float32(_STRENGTH_SPREAD) * st
         del joints
-        crit = np.tan(np.radians(crit_deg))
+        crit = np.tan(np.radians(crit_deg))  # float32: the slope cap needs no more
         del st
         r = rain[box] if size == RELIEF_SIZE else resample_linear(rain, size, box)
         if h is None:
@@ -280,9 +276,10 @@ def carve(
             (bump if _ROUGH_ALL and bump is not None else None),
             hill_length=hill_length,
         )
-        if cut and size > RELIEF_SIZE:
-            # Every level finer than the relief grid cuts its valleys and gullies (hb was
-            # integrated on that stack, without creep); a finer level starts from them.
+        if cut and (size == sizes[-1] or size == _CUT_LEVEL):
+            # The finest level cuts its valleys and gullies (hb was integrated on that
+            # stack, without creep), and so does the 512² level, where the default
+            # islands are carved: every finer map starts from the same valleys.
             hb, ab = _valleys_and_gullies(
                 hb, stack, ab, up, sub, r, cell, k, crit, area0, jitter, p, hill_length
             )
@@ -300,14 +297,7 @@ def carve(
         # The same slope-trimming reach in metres up to 1024² (the gullies' walls are
         # cells wide: finer maps need more passes); beyond, the cost grows too fast.
         passes = _COLLAPSE_PASSES * (min(max(1, h.shape[0] // 512), 2) if cut else 1)
-        if _CREEP_STEPS:
-            h[box] = nonlinear_creep(
-                rounded, land[box], cell, np.tan(np.radians(crit_deg)), _CREEP_STEPS
-            )
-        else:
-            h[box] = thermal_erosion(
-                rounded, land[box], cell, p.talus_angle, 0, passes, crit_deg + _COLLAPSE_MARGIN
-            )
+        h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, passes, crit_deg)
         sediment[box] = alluvium(h[box], area[box], cell)
     return CarveResult(excess=h, area=area, sediment=sediment, land=land, coast_cells=d_cells)
 
@@ -368,15 +358,10 @@ def _valleys_and_gullies(
     w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
     w *= np.float32(_VALLEY_DEPTH)
     h = h - w * (h - hill)
-    collapse = np.degrees(np.arctan(crit)) + _COLLAPSE_MARGIN
-    if _VALLEY_CREEP:
-        h = nonlinear_creep(h, land, cell, crit, _VALLEY_CREEP)
-    else:
-        h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE, collapse)
-    # The hillslopes: where stream power alone would be steeper than the hillslope law.
-    a = area + area0
-    faces = up / (k * np.sqrt(a)) >= 0.999 * crit * hillslope_slope(a / (cell * hill_length))
-    del a
+    collapse = np.degrees(np.arctan(crit))  # faces collapse at their rock's own angle
+    h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE, collapse)
+    # The faces: where stream power alone would be steeper than the rock's angle.
+    faces = up / (k * np.sqrt(area + area0)) >= 0.999 * crit
     # Only the faces cut: all passes but the last route them on their own box (plus a
     # margin that drains them), whose border drains like the sea; the water they cut
     # with comes from higher ground, inside it. The last pass routes the whole land, so

@@ -37,7 +37,6 @@ __all__ = [
     "hillslope_slope",
     "incise",
     "integrate_steady_state",
-    "nonlinear_creep",
     "solve_steady_state",
     "thermal_erosion",
 ]
@@ -88,20 +87,23 @@ def hillslope_slope(beta: np.ndarray) -> np.ndarray:
     Parameters
     ----------
     beta:
-        ``β`` per cell (>= 0), float64.
+        ``β`` per cell (>= 0); float32 stays float32, anything else becomes float64.
 
     Returns
     -------
     numpy.ndarray
         ``r`` per cell, in ``[0, 1)``.
     """
-    beta = np.asarray(beta, dtype=np.float64)
+    beta = np.asarray(beta)
+    if beta.dtype != np.float32:
+        beta = beta.astype(np.float64)
+    one, four = beta.dtype.type(1.0), beta.dtype.type(4.0)
     r = beta * beta
-    r *= 4.0
-    r += 1.0
+    r *= four
+    r += one
     np.sqrt(r, out=r)
-    r += 1.0
-    np.divide(2.0 * beta, r, out=r)
+    r += one
+    np.divide(beta + beta, r, out=r)
     return r
 
 
@@ -173,7 +175,8 @@ def integrate_steady_state(
     s = uplift.ravel().astype(np.float64)
     s /= erodibility * a**M_EXPONENT
     if hill_length > 0.0:
-        cap = hillslope_slope(a * (1.0 / (cell * hill_length)))
+        # float32 is plenty for a cap (the heights are integrated in float64).
+        cap = hillslope_slope((a * (1.0 / (cell * hill_length))).astype(np.float32))
         cap *= np.ravel(talus_slope)
     else:
         cap = np.broadcast_to(np.asarray(talus_slope, dtype=np.float64).ravel(), s.shape)
@@ -322,75 +325,6 @@ def diffuse(h: np.ndarray, land: np.ndarray, passes: int, rate: float = 0.2) -> 
         lap -= np.float32(4.0) * h
         lap *= k
         h += np.where(land, lap, np.float32(0.0))
-    return h
-
-
-def nonlinear_creep(
-    h: np.ndarray,
-    land: np.ndarray,
-    cell: float,
-    critical: float | np.ndarray,
-    steps: int,
-    most: float = 20.0,
-) -> np.ndarray:
-    """Explicit steps of Roering et al.'s (1999) nonlinear creep, ``q = D ∇z / (1 - (S/S_c)²)``.
-
-    The factor ``1 / (1 - (S / S_c)²)`` is capped at ``most`` and the time step is the
-    stable one at that cap, so faces near or above ``S_c`` relax at the fastest stable
-    rate while gentle ground (``S < S_c / 2``: a factor under 1.34 of ``most``'s 20) barely
-    moves: a soft collapse whose rate grows smoothly with the slope, not a cut to one
-    angle. Fluxes cross the four cell edges (the mean factor of the two cells), from the
-    central-difference gradient, so no direction is preferred; only ``land`` cells change.
-
-    Parameters
-    ----------
-    h:
-        Heights in metres.
-    land:
-        Bool cells that move (the others are a fixed base level).
-    cell:
-        Metres between neighbouring cells.
-    critical:
-        ``S_c`` (rise over run), one value or one per cell.
-    steps:
-        Explicit steps (0: ``h`` unchanged).
-    most:
-        Cap of the nonlinear factor (the stability limit's scale).
-
-    Returns
-    -------
-    numpy.ndarray
-        Float32 heights.
-    """
-    h = h.astype(np.float32, copy=True)
-    if steps <= 0:
-        return h
-    inv = (np.float32(1.0) / (np.float32(2.0 * cell) * np.asarray(critical, np.float32))) ** 2
-    hi = np.float32(1.0 - 1.0 / most)
-    rate = np.float32(0.24 / most)  # 4 edges × 0.24 < 1: stable at the cap
-    move = land.astype(np.float32)
-    for _ in range(steps):
-        hp = np.pad(h, 1, mode="edge")
-        gx = hp[1:-1, 2:] - hp[1:-1, :-2]
-        gy = hp[2:, 1:-1] - hp[:-2, 1:-1]
-        r = gx * gx
-        r += gy * gy
-        r *= inv  # (S / S_c)², with the central differences' 2 cells
-        np.minimum(r, hi, out=r)
-        f = np.float32(1.0) - r
-        np.divide(rate, f, out=f)
-        fx = f[:, 1:] + f[:, :-1]
-        fx *= h[:, 1:] - h[:, :-1]  # 2 × the flux eastwards across each edge (negated)
-        fy = f[1:, :] + f[:-1, :]
-        fy *= h[1:, :] - h[:-1, :]
-        dh = np.zeros_like(h)
-        dh[:, :-1] += fx
-        dh[:, 1:] -= fx
-        dh[:-1, :] += fy
-        dh[1:, :] -= fy
-        dh *= np.float32(0.5)
-        dh *= move
-        h += dh
     return h
 
 
