@@ -7,10 +7,12 @@ Usage::
         [--old-root DIR [--old-label TEXT]]
     .venv/bin/python scripts/relief_figures.py --scales docs/relief/scales.jpg [--seed 7]
 
-``--table`` prints, for the default island at 512² and 1024² on a few seeds and for each
-preset, the carving measures (valley fraction, channel concavity, contour sinuosity at
-30/50/70 %, PSD slope) and the relief measures (slopes, coast, depressions), then the same
-for matplotlib's real Jacksboro DEM. ``--hillshade`` draws the default island (seed 1,
+``--table`` prints, for the default island at 256², 512² and 1024² on a few seeds and for
+each preset, the carving measures (valley fraction, channel concavity, contour sinuosity at
+30/50/70 %, PSD slope), the relief measures (slopes, coast, depressions) and the facet
+measures (upland slope mode, talus share, planar share, median), then the same for
+matplotlib's real Jacksboro DEM. ``--scales`` draws one island's hillshade at 256², 512²
+and 1024² beside the real DEM's. ``--hillshade`` draws the default island (seed 1,
 512², its uplands) lit from the north-west at 45°, heights ×3; with ``--old-root`` (a
 checkout of an older version of the add-on) that version's island beside it. matplotlib is
 needed (a development dependency, never a runtime one).
@@ -42,11 +44,13 @@ def _row(label: str, h, cell: float, land=None, dy: float | None = None) -> str:
     from chance_island_addon.core.terrain.measures import (
         contour_sinuosity,
         measure_carving,
+        measure_facets,
         measure_relief,
     )
 
     c = measure_carving(h, land)
     r = measure_relief(h, cell, dy, land=land)
+    f = measure_facets(h, cell, dy, land=land)
     lm = (h > 0) if land is None else land
     sin = "/".join(f"{contour_sinuosity(h, lm, s):.1f}" for s in (0.3, 0.5, 0.7))
     coast = (
@@ -57,7 +61,8 @@ def _row(label: str, h, cell: float, land=None, dy: float | None = None) -> str:
     return (
         f"| {label} | {c.valley_fraction:.2f} | {c.channel_concavity:.2f} | {sin} | "
         f"{c.psd_beta:.2f} | {r.slope_median:.1f}° | {r.slope_p95:.1f}° | {coast} | "
-        f"{100 * r.depression_fraction:.2f} % | {float(h.max()):.0f} m |"
+        f"{100 * r.depression_fraction:.2f} % | {float(h.max()):.0f} m | "
+        f"{f.slope_mode:.1f}° / {f.talus_share:.2f} / {f.planar_share:.3f} / {f.slope_p50:.1f}° |"
     )
 
 
@@ -71,10 +76,11 @@ def table() -> None:
 
     print(
         "| terrain | valley fraction | channel concavity | sinuosity 30/50/70 % | PSD β | "
-        "slope median | slope p95 | coast median | coast > 35° | in depressions | peak |"
+        "slope median | slope p95 | coast median | coast > 35° | in depressions | peak | "
+        "upland slope mode / talus share / planar share / median |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for size, seeds in ((512, (1, 2, 3, 4)), (1024, (1, 2, 3))):
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for size, seeds in ((256, (1, 7)), (512, (1, 2, 3, 4)), (1024, (1, 2, 3))):
         for seed in seeds:
             m = generate_terrain(TerrainParams(size=size, seed=seed))
             print(_row(f"Default {size}² seed {seed}", m.heights, m.cell_size), flush=True)
