@@ -94,9 +94,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
     # A large island crossed by long, high, branching ranges with sharp crests and deep
     # valleys.
-    # Many long ranges and a steep talus: stronger erosion keeps the faces below it, so
-    # the uplift along the ranges is carved into sharp crests and deep valleys (at the
-    # talus angle everywhere the faces would be planes).
+    # Many long ranges and a steep critical angle: stronger erosion than the default
+    # carves the uplift along the ranges into sharp crests and deep valleys; 1.6 (2.5
+    # with the hard talus cap) lets the peaks reach about 150 m at 256²-512² (134 m at
+    # 2.5) with the same carving measures.
     "Alpine": {
         "land_passes": 20,
         "mountain_seeds": 8,
@@ -108,7 +109,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "hills": 0.12,
         "cliffs": 0.2,
         "cliff_height": 25.0,
-        "erosion_strength": 2.5,
+        "erosion_strength": 1.6,
         "talus_angle": 52.0,
     },
 }
