@@ -9,11 +9,11 @@ sweeps: the large valleys are those of the coarse levels (the same seed gives th
 valleys at every size), and each level adds the gullies of its own cell size. Hillslopes
 follow nonlinear creep's steady state (:func:`.erosion.hillslope_slope`): convex at the
 divides, steepening towards a critical angle that varies with the rock's strength (a smooth
-field and joints from cell to cell) without standing on it. On every level finer than the
-relief grid (not on a crater cone) the hillslopes are then cut into: channels sink towards
+field and joints from cell to cell) without standing on it. On the finest level and on the
+512² level (not on a crater cone) the hillslopes are then cut into: channels sink towards
 a hillslope-capped steady state (valleys) and a short transient incision cuts gullies
 (:func:`_valleys_and_gullies`); faces steeper than their rock's angle collapse to it.
-Maps smaller than 512² are carved at 512² and averaged down (``generate``).
+Maps of 129² to 512² are carved at 512² and averaged down (``generate``).
 
 Random numbers come from generators made from one seed drawn from the island's
 generator at a fixed point, one per level, so adding finer levels never changes the
@@ -67,8 +67,9 @@ _VALLEY_TO = 60
 _VALLEY_CELLS = 8  # and at least this many cells of the level (coarse maps: fewer, wider)
 _VALLEY_DEPTH = 0.7
 _VALLEY_COLLAPSE = 8
-# Then gullies: _GULLY_PASSES passes of a transient incision on the faces at the talus
-# slope, heads at _GULLY_HEAD cells of drainage, F = 1 at _GULLY_AREA cells more.
+# Then gullies: _GULLY_PASSES passes of a transient incision on the faces stream power
+# alone would hold steeper than their rock's angle, heads at _GULLY_HEAD cells of
+# drainage, F = 1 at _GULLY_AREA cells more.
 _GULLY_PASSES = 4
 _CUT_LEVEL = 512  # a level cut even when finer ones follow
 _GULLY_HEAD = 24
@@ -167,9 +168,9 @@ def carve(
     area0 = (p.extent / _AREA0_CELLS) ** 2
     target = None
     h = None
-    # Valleys and gullies on the finest level when it is finer than the relief grid; not on
-    # a volcano's cone (cut at its low talus angle, the gullies' walls reached 40-60° and the
-    # cone no longer read as one).
+    # Valleys and gullies on the finest level (and the 512² one); not on a volcano's cone
+    # (cut at its low talus angle, the gullies' walls reached 40-60° and the cone no
+    # longer read as one).
     cut = sizes[-1] >= RELIEF_SIZE and p.crater == 0.0
     k = 1.0
     for i, size in enumerate(sizes):
@@ -212,7 +213,8 @@ def carve(
         # Joints: the strength varies from cell to cell too (its own generator).
         joints = blur(np.random.default_rng([seed, size, 7]).random(shape, dtype=np.float32), 1)
         joints -= np.float32(0.5)
-        st = st + np.float32(_JOINT_SPREAD / 0.5 * 3.0) * joints  # box mean of 9: std / 3
+        # (a 3×3 mean of uniform -0.5..0.5 has a std of 0.096: ×6 makes it 0.58)
+        st = st + np.float32(6.0 * _JOINT_SPREAD) * joints
         crit_deg = np.float32(p.talus_angle) + np.float32(_STRENGTH_SPREAD) * st
         del joints
         crit = np.tan(np.radians(crit_deg))  # float32: the slope cap needs no more
@@ -317,7 +319,7 @@ def _valleys_and_gullies(
     p: TerrainParams,
     hill_length: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Deepen the finest level's valleys and cut gullies into its talus faces.
+    """Deepen a level's valleys and cut gullies into its faces.
 
     The steady state holds most of the upland on hillslopes near their critical slope:
     faces between the channels (few valleys, no gullies, too smooth a spectrum), which are
@@ -330,9 +332,9 @@ def _valleys_and_gullies(
        channels leave steeper than their rock's critical angle collapse to it (V-shaped
        valleys).
     2. Gullies: a few passes of an implicit stream-power step without uplift
-       (:func:`.erosion.cut_gullies`) on the hillslopes (where stream power alone would
-       be steeper than the hillslope law), each
-       routed anew so the deeper rills capture their neighbours.
+       (:func:`.erosion.cut_gullies`) on the faces (where stream power alone would be
+       steeper than the rock's angle), each routed anew so the deeper rills capture
+       their neighbours.
 
     Returns
     -------
@@ -369,14 +371,14 @@ def _valleys_and_gullies(
     weight = faces.astype(np.float32)
     args = (_GULLY_AREA * cell * cell, _GULLY_HEAD * cell * cell)
     win = bounding_box(faces, _GULLY_MARGIN)
-    if win is not None and int(_GULLY_PASSES) > 1:
+    if win is not None and _GULLY_PASSES > 1:
         cut, _ = cut_gullies(
             h[win],
             land[win],
             rain[win],
             cell,
             *args,
-            int(_GULLY_PASSES) - 1,
+            _GULLY_PASSES - 1,
             jitter[win],
             weight[win],
         )
