@@ -180,10 +180,10 @@ def test_default_relief_is_comparable_to_a_real_dem() -> None:
     # And no more planar faces than the real land has (3.5x its 1.7 %; erosion off: 14-74 %).
     ones = np.ones(dem.shape, dtype=bool)
     real_planar = measure_facets(dem, dx, dy, land=ones).planar_share
-    planar = [
-        measure_facets(maps(size=512, seed=s).heights, 1000.0 / 511).planar_share
-        for s in (1, 2, 3)
-    ]
+    planar = []
+    for s in (1, 2, 3):
+        m = maps(size=512, seed=s)
+        planar.append(measure_facets(m.heights, m.cell_size).planar_share)
     assert float(np.median(planar)) <= 3.5 * real_planar
 
 
