@@ -160,7 +160,10 @@ def integrate_steady_state(
         state under nonlinear creep (:func:`hillslope_slope`): a cell whose water comes
         from ``x = (A_i + A_0) / cell`` metres upslope is no steeper than the slope that
         carries ``U x`` downhill, convex at the divides (``S ≈ S_c x / L``), steepening
-        towards ``S_c`` far from them.
+        towards ``S_c`` far from them. ``β = x / L``: the creep's ``D`` is taken in
+        proportion to the uplift, so ``L = D S_c / U`` is one length everywhere (with
+        ``β`` growing with ``U`` the ranges' hillslopes alone would steepen, and the
+        carving measures fell below the tests' bounds).
 
     Returns
     -------
