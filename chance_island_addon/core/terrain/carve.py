@@ -6,10 +6,14 @@ zoom stack up to the map's own resolution. Each level starts from the previous l
 heights upsampled, takes the uplift resampled onto its own coast (zero at the shore,
 rising over the lowland ramp) with a little noise of its own cell size, and runs a few
 sweeps: the large valleys are those of the coarse levels (the same seed gives the same
-valleys at every size), and each level adds the gullies of its own cell size. On a finest
-level finer than the relief grid (not on a crater cone) the faces the steady state holds at
-the talus slope are then cut into: channels sink towards a hillslope-capped steady state
-(valleys) and a short transient incision cuts gullies (:func:`_valleys_and_gullies`).
+valleys at every size), and each level adds the gullies of its own cell size. Hillslopes
+follow nonlinear creep's steady state (:func:`.erosion.hillslope_slope`): convex at the
+divides, steepening towards a critical angle that varies with the rock's strength (a smooth
+field and joints from cell to cell) without standing on it. On the finest level and on the
+512² level (not on a crater cone) the hillslopes are then cut into: channels sink towards
+a hillslope-capped steady state (valleys) and a short transient incision cuts gullies
+(:func:`_valleys_and_gullies`); faces steeper than their rock's angle collapse to it.
+Maps of 129² to 512² are carved at 512² and averaged down (``generate``).
 
 Random numbers come from generators made from one seed drawn from the island's
 generator at a fixed point, one per level, so adding finer levels never changes the
@@ -37,7 +41,7 @@ from .erosion import (
 from .flow import FlowStack, accumulate, outlets, route
 from .grid import RELIEF_SIZE, resample_linear
 from .params import ProgressFn, TerrainParams
-from .relief import Relief
+from .relief import Relief, fbm
 
 __all__ = ["CarveResult", "carve", "cone_drainage"]
 
@@ -61,11 +65,13 @@ _HILL_CELLS = 160
 _VALLEY_FROM = 180
 _VALLEY_TO = 60
 _VALLEY_CELLS = 8  # and at least this many cells of the level (coarse maps: fewer, wider)
-_VALLEY_DEPTH = 0.4
+_VALLEY_DEPTH = 0.7
 _VALLEY_COLLAPSE = 8
-# Then gullies: _GULLY_PASSES passes of a transient incision on the faces at the talus
-# slope, heads at _GULLY_HEAD cells of drainage, F = 1 at _GULLY_AREA cells more.
+# Then gullies: _GULLY_PASSES passes of a transient incision on the faces stream power
+# alone would hold steeper than their rock's angle, heads at _GULLY_HEAD cells of
+# drainage, F = 1 at _GULLY_AREA cells more.
 _GULLY_PASSES = 4
+_CUT_LEVEL = 512  # a level cut even when finer ones follow
 _GULLY_HEAD = 24
 _GULLY_AREA = 4
 _GULLY_MARGIN = 4  # cells around the faces' box that drain them
@@ -75,6 +81,14 @@ _COARSE_DIVISOR = 4  # the 128 and 256 levels run this fraction of the coarsest'
 _TOP_SWEEPS = 2
 _TOP_FROM = 1 << 30
 _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
+# Hillslopes: nonlinear creep (erosion.hillslope_slope) whose slope reaches 0.62 of the
+# critical slope _HILL_LENGTH_SHARE of the extent below a divide; the critical angle is
+# the talus angle ± _STRENGTH_SPREAD degrees, varying with the rock's strength (a smooth
+# field of _STRENGTH_OCTAVES octaves), so no one angle holds the faces everywhere.
+_HILL_LENGTH_SHARE = 0.02
+_JOINT_SPREAD = 1.0  # joints: cell-to-cell strength noise (std about 0.6 of _STRENGTH_SPREAD, ~4°)
+_STRENGTH_SPREAD = 7.0
+_STRENGTH_OCTAVES = 4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,14 +158,20 @@ def carve(
     skeleton = relief.heights - relief.base
     steep = talus(p.talus_angle)
     uplift = relief.uplift
+    # The rock's strength, -1..1 on the relief grid (its own generator: the levels' draws
+    # stay as they were), and the hillslope length in metres.
+    strength = np.float32(2.0) * fbm(
+        RELIEF_SIZE, _STRENGTH_OCTAVES, np.random.default_rng([seed, 7])
+    ) - np.float32(1.0)
+    hill_length = _HILL_LENGTH_SHARE * p.extent
     # Hillsides below the coarsest level's cell area are as steep as its channel heads.
     area0 = (p.extent / _AREA0_CELLS) ** 2
     target = None
     h = None
-    # Valleys and gullies on the finest level when it is finer than the relief grid; not on
-    # a volcano's cone (cut at its low talus angle, the gullies' walls reached 40-60° and the
-    # cone no longer read as one).
-    cut = sizes[-1] > RELIEF_SIZE and p.crater == 0.0
+    # Valleys and gullies on the finest level (and the 512² one); not on a volcano's cone
+    # (cut at its low talus angle, the gullies' walls reached 40-60° and the cone no
+    # longer read as one).
+    cut = sizes[-1] >= RELIEF_SIZE and p.crater == 0.0
     k = 1.0
     for i, size in enumerate(sizes):
         if progress is not None:
@@ -189,11 +209,25 @@ def carve(
         up = up * ramp * (np.float32(1.0) + np.float32(2.0 * _NOISE) * noise)
         up = np.where(sub, up, np.float32(0.0)).astype(np.float32)
         jitter = rng.integers(0, 256, size=shape, dtype=np.uint8)
+        st = strength[box] if size == RELIEF_SIZE else resample_linear(strength, size, box)
+        # Joints: the strength varies from cell to cell too (its own generator).
+        joints = blur(np.random.default_rng([seed, size, 7]).random(shape, dtype=np.float32), 1)
+        joints -= np.float32(0.5)
+        # (a 3×3 mean of uniform -0.5..0.5 has a std of 0.096: ×6 makes it 0.58)
+        st = st + np.float32(6.0 * _JOINT_SPREAD) * joints
+        crit_deg = np.float32(p.talus_angle) + np.float32(_STRENGTH_SPREAD) * st
+        del joints
+        crit = np.tan(np.radians(crit_deg))  # float32: the slope cap needs no more
+        del st
         r = rain[box] if size == RELIEF_SIZE else resample_linear(rain, size, box)
         if h is None:
             start = _block_mean(skeleton, RELIEF_SIZE // size)[box]
         else:
             start = resample_linear(h, size, box)
+            # Bilinear patches are planes a coarse cell wide whose D8 directions are all
+            # alike: routed as they are, the coarse grid shows through as rectangles in
+            # a hillshade. A 3×3 mean rounds their creases.
+            start = blur(start, 1)
         bump = None
         if h is not None and size <= _ROUGH_UPTO:
             # Roughen the upsampled surface by a few cells' worth of relief of this level:
@@ -235,18 +269,21 @@ def carve(
             r,
             cell,
             k,
-            steep,
+            crit,
             sweeps,
             jitter,
             _DIFFUSION if size <= RELIEF_SIZE else 0,
             area0,
             None,
             (bump if _ROUGH_ALL and bump is not None else None),
+            hill_length=hill_length,
         )
-        if size == sizes[-1] and cut:
-            # hb was integrated on that stack (finer than the relief grid, without creep).
+        if cut and (size == sizes[-1] or size == _CUT_LEVEL):
+            # The finest level cuts its valleys and gullies (hb was integrated on that
+            # stack, without creep), and so does the 512² level, where the default
+            # islands are carved: every finer map starts from the same valleys.
             hb, ab = _valleys_and_gullies(
-                hb, stack, ab, up, sub, r, cell, k, steep, area0, jitter, p
+                hb, stack, ab, up, sub, r, cell, k, crit, area0, jitter, p, hill_length
             )
         out[box] = hb
         area[box] = ab
@@ -262,7 +299,7 @@ def carve(
         # The same slope-trimming reach in metres up to 1024² (the gullies' walls are
         # cells wide: finer maps need more passes); beyond, the cost grows too fast.
         passes = _COLLAPSE_PASSES * (min(max(1, h.shape[0] // 512), 2) if cut else 1)
-        h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, passes)
+        h[box] = thermal_erosion(rounded, land[box], cell, p.talus_angle, 0, passes, crit_deg)
         sediment[box] = alluvium(h[box], area[box], cell)
     return CarveResult(excess=h, area=area, sediment=sediment, land=land, coast_cells=d_cells)
 
@@ -276,25 +313,28 @@ def _valleys_and_gullies(
     rain: np.ndarray,
     cell: float,
     k: float,
-    steep: float,
+    crit: np.ndarray,
     area0: float,
     jitter: np.ndarray,
     p: TerrainParams,
+    hill_length: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Deepen the finest level's valleys and cut gullies into its talus faces.
+    """Deepen a level's valleys and cut gullies into its faces.
 
-    The steady state holds most of the upland at the talus slope: planar faces between
-    the channels (no valley, no gully, too smooth a spectrum), which are also what carries
-    the peaks. Two steps carve them without lowering the crests:
+    The steady state holds most of the upland on hillslopes near their critical slope:
+    faces between the channels (few valleys, no gullies, too smooth a spectrum), which are
+    also what carries the peaks. Two steps carve them without lowering the crests:
 
     1. Valleys: the steady state again on the same drainage tree, with every channel
        draining more than a hillslope no steeper than a talus face draining one (Stock &
        Dietrich's colluvial valleys). Channels (by drainage area) sink part of the way
        to it; crests and spurs, which drain little, keep their height. The walls the
-       channels leave steeper than the talus angle collapse to it (V-shaped valleys).
+       channels leave steeper than their rock's critical angle collapse to it (V-shaped
+       valleys).
     2. Gullies: a few passes of an implicit stream-power step without uplift
-       (:func:`.erosion.cut_gullies`) on the faces that sit at the talus slope, each
-       routed anew so the deeper rills capture their neighbours.
+       (:func:`.erosion.cut_gullies`) on the faces (where stream power alone would be
+       steeper than the rock's angle), each routed anew so the deeper rills capture
+       their neighbours.
 
     Returns
     -------
@@ -308,9 +348,10 @@ def _valleys_and_gullies(
         area,
         cell,
         k,
-        steep,
+        crit,
         area0,
         hill_area=(p.extent / _HILL_CELLS) ** 2,
+        hill_length=hill_length,
     )
     # 0 below the valleys' drainage, 1 above it, log-linear between (monotone along
     # the flow, so no cell sinks below its receiver).
@@ -319,9 +360,10 @@ def _valleys_and_gullies(
     w = np.clip((np.log(area) - lo) / (hi - lo), 0.0, 1.0).astype(np.float32)
     w *= np.float32(_VALLEY_DEPTH)
     h = h - w * (h - hill)
-    h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE)
-    # Faces at the talus slope: where the steady state's own slope would exceed it.
-    faces = up / (k * np.sqrt(area + area0)) >= 0.999 * steep
+    collapse = np.degrees(np.arctan(crit))  # faces collapse at their rock's own angle
+    h = thermal_erosion(h, land, cell, p.talus_angle, 0, _VALLEY_COLLAPSE, collapse)
+    # The faces: where stream power alone would be steeper than the rock's angle.
+    faces = up / (k * np.sqrt(area + area0)) >= 0.999 * crit
     # Only the faces cut: all passes but the last route them on their own box (plus a
     # margin that drains them), whose border drains like the sea; the water they cut
     # with comes from higher ground, inside it. The last pass routes the whole land, so
@@ -331,21 +373,34 @@ def _valleys_and_gullies(
     win = bounding_box(faces, _GULLY_MARGIN)
     if win is not None and _GULLY_PASSES > 1:
         cut, _ = cut_gullies(
-            h[win], land[win], rain[win], cell, *args, _GULLY_PASSES - 1, jitter[win], weight[win]
+            h[win],
+            land[win],
+            rain[win],
+            cell,
+            *args,
+            _GULLY_PASSES - 1,
+            jitter[win],
+            weight[win],
         )
         h = h.copy()
         h[win] = cut
     return cut_gullies(h, land, rain, cell, *args, 1, jitter, weight)
 
 
-def cone_drainage(h: np.ndarray, land: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
-    """Drainage area (m²) and valley-floor sediment (m) of a finished surface ``h``.
+def cone_drainage(
+    h: np.ndarray, land: np.ndarray, cell: float, rain: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Drainage area (m², rain-weighted with ``rain``) and valley-floor sediment (m) of a
+    finished surface ``h``.
 
-    Used where the heights are built rather than carved (a volcano's cone): the water
-    is routed on the very surface the map keeps.
+    Used where the heights are built rather than carved (a volcano's cone) or carved on
+    a finer grid than the map's: the water is routed on the very surface the map keeps.
     """
     outlet = outlets(~land)
-    area = accumulate(route(h, outlet), np.full(h.shape, cell * cell, dtype=np.float32))
+    weight = np.full(h.shape, cell * cell, dtype=np.float32)
+    if rain is not None:
+        weight *= rain.astype(np.float32)
+    area = accumulate(route(h, outlet), weight)
     return area, alluvium(h, area, cell)
 
 

@@ -52,8 +52,9 @@ from .relief import (
 
 __all__ = ["generate_terrain"]
 
-_MAX_STRETCH = 1.15  # the final stretch to height_scale may always raise the top this much
+_MAX_STRETCH = 1.35  # the final stretch to height_scale may always raise the top this much
 _MOST_STRETCH = 2.0  # and never more than this
+_CARVE_LEAST = 512  # the least size carved (smaller maps are averaged down from it)
 
 
 def _lagoon_mask(land: np.ndarray, lagoon: float) -> np.ndarray:
@@ -115,13 +116,19 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
 
     # Zoom stack: double, jitter the coast, grow a little; mountains at MOUNTAIN_SIZE,
     # relief and erosion at RELIEF_SIZE, before any finer level draws.
-    levels = zoom_levels(n)
+    # Maps from 129² up to _CARVE_LEAST are carved at that size and averaged down: the
+    # relief grid alone (the steady state at 256², the default size) left them soft,
+    # without the gullies and valleys a finer level cuts. Smaller previews keep the
+    # relief grid's.
+    levels = zoom_levels(max(n, _CARVE_LEAST) if n > _CARVE_LEAST // 4 else n)
+    own = zoom_levels(n)  # the map's own level: its coast
     ridge = footprint = land128 = None
     relief: Relief | None = None
     rain = lagoon = None
     cone: tuple[float, ...] | None = None
     erosion_seed = 0
     lands: dict[int, np.ndarray] = {}
+    own_land = None
     for level in range(1, levels + 1):
         done = 0.05 + 0.3 * level / levels
         report(done, f"zooming to {BASE_SIZE << level}")
@@ -171,7 +178,12 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
         if land.shape[0] > RELIEF_SIZE:
             assert lagoon is not None
             lands[land.shape[0]] = land & ~resample_nearest(lagoon, land.shape[0])
+        if level == own:
+            own_land = land
     del direction
+    # The coast of the map's own level (a finer level carved only the relief).
+    assert own_land is not None
+    land = own_land
     assert relief is not None and rain is not None and lagoon is not None
 
     # Heights: the stream-power steady state against the uplift, carved level by level
@@ -221,6 +233,10 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
     del fade
     if cone is None:
         h += excess
+        if top > n:
+            # Carved on a finer grid: the water is routed anew on this map's own surface,
+            # so its channels are 8-connected down to its own sea.
+            area, sediment = cone_drainage(h, land, cell, resample_linear(rain, n))
     else:
         # A volcano's cone is built by its eruptions, not lifted and carved: it stands on
         # the shore at its own angle of repose, with its crater and gullies, and its water
