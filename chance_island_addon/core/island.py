@@ -69,11 +69,18 @@ class IslandParams:
     def from_values(cls, values: dict[str, dict[str, Any]]) -> IslandParams:
         """Build from ``{part: {field: value}}``; missing fields take their defaults.
 
+        A camera azimuth given without saying how the camera faces (``--camera-azimuth``
+        alone on the command line) is that azimuth: it wins over the default facing,
+        which follows the sun.
+
         Raises
         ------
         ValueError
             From the first invalid field, naming it.
         """
+        cam = values.get("camera", {})
+        if "azimuth" in cam and "facing" not in cam:
+            values = {**values, "camera": {**cam, "facing": "azimuth"}}
         return cls(
             {name: from_mapping(pcls, values.get(name, {})) for name, pcls in PARTS.items()}
         )

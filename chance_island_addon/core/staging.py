@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from .params import param, validate_fields
+from .sky import SkyParams, moon_vector, sun_vector
 from .terrain import TerrainMaps
 
 __all__ = [
@@ -26,6 +27,12 @@ __all__ = [
     "look_rotation",
     "Framing",
     "frame_island",
+    "frame_land",
+    "land_points",
+    "shot_azimuth",
+    "parse_target",
+    "target_point",
+    "REFERENCE_LENS",
     "horizon_pitch",
     "sky_fraction",
     "view_rotation",
@@ -35,6 +42,10 @@ __all__ = [
     "LOOP_EXPRESSION",
     "DEFAULT_FRAME_RANGE",
 ]
+
+REFERENCE_LENS = 35.0
+"""Lens (mm) of the standpoint an aimed camera shoots from: the default shot's. A longer
+lens aimed at a target from there magnifies it, as a photographer zooms in."""
 
 DEFAULT_FRAME_RANGE = (1, 240)
 """Frame range a scene gets when its island is first created (10 s at 24 fps)."""
@@ -78,12 +89,43 @@ class CameraParams:
         minimum=0.0,
         maximum=0.6,
     )
+    facing: str = param(
+        "sun",
+        "Facing",
+        "How the camera's direction is chosen",
+        choices=(
+            (
+                "sun",
+                "Sun Behind",
+                "The camera stands on the sun's side of the island (the moon's by night), "
+                "Sun Angle round from it, so the land it sees is lit",
+            ),
+            ("azimuth", "Azimuth", "The camera looks from Azimuth"),
+        ),
+    )
+    sun_angle: float = param(
+        35.0,
+        "Sun Angle",
+        "With Facing Sun Behind: degrees the camera stands round from the sun's direction "
+        "(0: the sun straight behind it, flat light; 35: light over the shoulder)",
+        minimum=-120.0,
+        maximum=120.0,
+    )
     azimuth: float = param(
         0.0,
         "Azimuth",
-        "Direction the camera looks from, degrees counter-clockwise; 0 = from the south",
+        "Direction the camera looks from, degrees counter-clockwise; 0 = from the south "
+        "(with Facing Azimuth; given on the command line it sets Facing Azimuth)",
         minimum=-360.0,
         maximum=360.0,
+    )
+    target: str = param(
+        "centre",
+        "Target",
+        "What a still or orbiting camera looks at: 'centre' (the whole island framed), "
+        "'peak' (the highest land) or a point 'x,y,z' in metres; aimed at a target the "
+        "camera stands where the default lens frames the island, so a long lens "
+        "magnifies the target",
     )
     lens: float = param(35.0, "Focal Length", "Lens in millimetres", minimum=8.0, maximum=300.0)
     orbit_turns: int = param(
@@ -124,6 +166,66 @@ class CameraParams:
 
     def __post_init__(self) -> None:
         validate_fields(self)
+        try:
+            parse_target(self.target)
+        except ValueError as err:
+            raise ValueError(f"CameraParams.target = {self.target!r}: {err}") from None
+
+
+def parse_target(text: str) -> str | tuple[float, float, float]:
+    """``"centre"`` / ``"peak"`` (any case, ``"center"`` too) or a point ``"x,y,z"``.
+
+    Raises
+    ------
+    ValueError
+        For anything else.
+    """
+    word = text.strip().lower()
+    if word in ("centre", "center", ""):
+        return "centre"
+    if word == "peak":
+        return "peak"
+    try:
+        xyz = tuple(float(v) for v in word.split(","))
+    except ValueError:
+        xyz = ()
+    if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
+        raise ValueError("expected 'centre', 'peak' or a point 'x,y,z' in metres")
+    return xyz
+
+
+def shot_azimuth(camera: CameraParams, sky: SkyParams) -> float:
+    """The camera's azimuth (degrees, :attr:`CameraParams.azimuth`'s convention).
+
+    With ``facing == "sun"`` the camera stands on the side of the island the sun lights
+    at the first frame (the moon by night), ``sun_angle`` round from it: the lit side
+    faces the camera and the sky it looks into is the one away from the sun, not a
+    bright band over a silhouette. Otherwise ``camera.azimuth``.
+    """
+    if camera.facing != "sun":
+        return float(camera.azimuth)
+    hour = sky.time_of_day % 24.0
+    light = sun_vector(hour, sky.latitude, sky.sun_heading)
+    if light[2] < 0.0:
+        light = moon_vector(hour, sky.latitude, sky.sun_heading)
+    # Azimuth a puts the camera at (sin a, -cos a) from what it looks at.
+    towards = math.degrees(math.atan2(float(light[0]), -float(light[1])))
+    return float((towards + camera.sun_angle + 180.0) % 360.0 - 180.0)
+
+
+def target_point(text: str, maps: TerrainMaps) -> np.ndarray | None:
+    """The world point a camera's ``target`` names; None for ``"centre"`` (framed).
+
+    ``"peak"`` is the highest land cell, at its height.
+    """
+    target = parse_target(text)
+    if target == "centre":
+        return None
+    if target == "peak":
+        iy, ix = np.unravel_index(int(np.argmax(maps.heights)), maps.heights.shape)
+        xy = cell_positions(maps, np.array(iy), np.array(ix))
+        return np.array([float(xy[0]), float(xy[1]), max(float(maps.heights[iy, ix]), 0.0)])
+    return np.asarray(target, float)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -365,6 +467,107 @@ def frame_island(
     pitch, rot, distance = next(f for f in fits if f[2] <= 1.15 * best)
     distance = max(float(distance), 1e-6)
     return Framing(pivot + u * distance, rot, pivot, distance, float(pitch))
+
+
+def land_points(maps: TerrainMaps, bounds: IslandBounds, cells: int = 160) -> np.ndarray:
+    """World points of the land to frame, ``(n, 3)``: land cells on a grid of about
+    ``cells`` per side, each at its height plus a tree's (2 % of the island radius)."""
+    step = max(1, maps.heights.shape[0] // cells)
+    h = maps.heights[::step, ::step]
+    iy, ix = np.nonzero(maps.land[::step, ::step] > 0.5)
+    if iy.size == 0:
+        return bounds.centre[None, :].copy()
+    xy = cell_positions(maps, iy * step, ix * step)
+    return np.column_stack([xy, np.maximum(h[iy, ix], 0.0) + 0.02 * bounds.radius])
+
+
+def _golden_min(f, lo: float, hi: float, steps: int = 48) -> float:
+    """Minimum of a convex function of one variable on ``[lo, hi]`` (golden section)."""
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    a, b = lo, hi
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(steps):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = f(d)
+    return (a + b) / 2.0
+
+
+def frame_land(
+    points: np.ndarray,
+    bounds: IslandBounds,
+    fov_x: float,
+    fov_y: float,
+    elevation_deg: float,
+    azimuth_deg: float,
+    fill: float = 0.96,
+    sky: float = 0.3,
+) -> Framing:
+    """The still shot: the land as large as the frame allows under a horizon ``sky`` of
+    the picture's height from the top.
+
+    The camera's turn is fixed first (looking from ``azimuth``, pitched down so the
+    horizon sits ``sky`` from the top, or more where the elevation asks to look down
+    further: ``elevation - fov_y / 2``); then its position is the nearest from which
+    every land point lies within ``fill`` of the frame's half-width and half-height and
+    below the horizon. For a fixed turn a point's picture coordinates are linear in the
+    camera's position across the view (``a`` right, ``b`` up) and its distance ``D``
+    back along the view, so the distance each needs is a convex function of ``a`` alone
+    (the width) and of ``b`` alone (the height): two one-dimensional minimisations.
+    :func:`frame_island` fits the land's bounding box from a fixed pivot instead: its
+    corners above the sea and the pitch rule gave the island 10-13 % of the frame.
+
+    Parameters
+    ----------
+    points:
+        World points to hold in the frame (:func:`land_points`).
+    bounds:
+        From :func:`island_bounds`.
+    fov_x, fov_y:
+        Fields of view (radians).
+    elevation_deg:
+        A steep elevation pitches the view down past the sky rule (high camera).
+    azimuth_deg:
+        As :func:`frame_island`'s.
+    fill:
+        Fraction of the half-width and half-height the land may use.
+    sky:
+        Fraction of the picture's height above the horizon.
+
+    Returns
+    -------
+    Framing
+        ``pivot``: the land's middle a third of the way up the peaks (an orbit's centre).
+    """
+    pitch = max(horizon_pitch(fov_y, sky), math.radians(elevation_deg) - fov_y / 2.0)
+    rot = view_rotation(azimuth_deg, pitch)
+    right, up, look = rot[:, 0], rot[:, 1], -rot[:, 2]
+    origin = bounds.centre
+    rel = np.asarray(points, float) - origin
+    pr, pu, pl = rel @ right, rel @ up, rel @ look
+    half_y = math.tan(fov_y / 2.0)
+    tx, ty = math.tan(fov_x / 2.0) * fill, half_y * fill
+    # The land stays a little under the horizon (tan(pitch) up the picture: level rays).
+    top = max(min(ty, math.tan(pitch) - 0.04 * half_y), 0.05 * half_y)
+
+    def need_x(a: float) -> float:
+        return float(np.max(np.abs(pr - a) / tx - pl))
+
+    def need_y(b: float) -> float:
+        return float(np.max(np.maximum((pu - b) / top, (b - pu) / ty) - pl))
+
+    a = _golden_min(need_x, float(pr.min()), float(pr.max()) + 1e-9)
+    b = _golden_min(need_y, float(pu.min()), float(pu.max()) + 1e-9)
+    distance = max(need_x(a), need_y(b), 1e-6)
+    position = origin + a * right + b * up - distance * look
+    pivot = origin + np.array([0.0, 0.0, bounds.top / 3.0])
+    return Framing(position, rot, pivot, float(np.linalg.norm(position - pivot)), float(pitch))
 
 
 def coast_radii(maps: TerrainMaps, bounds: IslandBounds, bins: int = 72) -> np.ndarray:

@@ -31,15 +31,68 @@ COAST_KEYS = 48
 FRAMES_KEY = "ci_frame_range_initialised"
 
 
-def fields_of_view(scene: bpy.types.Scene, cam: bpy.types.Camera) -> tuple[float, float]:
-    """Horizontal and vertical field of view (radians) of ``cam`` rendering ``scene``."""
+def fields_of_view(
+    scene: bpy.types.Scene, cam: bpy.types.Camera, angle: float | None = None
+) -> tuple[float, float]:
+    """Horizontal and vertical field of view (radians) of ``cam`` rendering ``scene``
+    (with ``angle``: of that lens angle on ``cam``'s sensor instead of its own)."""
     from ..core.frustum import blender_fov_y
 
     r = scene.render
     aspect = (r.resolution_x * r.pixel_aspect_x) / max(r.resolution_y * r.pixel_aspect_y, 1e-9)
-    fov_y = blender_fov_y(cam.angle, aspect, cam.sensor_fit)
+    fov_y = blender_fov_y(cam.angle if angle is None else angle, aspect, cam.sensor_fit)
     fov_x = 2.0 * math.atan(math.tan(fov_y / 2.0) * aspect)
     return fov_x, fov_y
+
+
+def still_framing(
+    scene: bpy.types.Scene,
+    params: IslandParams,
+    maps: TerrainMaps,
+    cam: bpy.types.Camera,
+    bounds: staging.IslandBounds | None = None,
+) -> tuple[staging.Framing, np.ndarray | None]:
+    """The island camera's framing at the first frame, and the point it is aimed at.
+
+    ``still``: :func:`..core.staging.frame_land` (the land as large as the frame allows
+    under the sky); ``orbit``: :func:`..core.staging.frame_island` fitted from every
+    azimuth. Both look from :func:`..core.staging.shot_azimuth`. Aimed at a target
+    (not ``centre``) the camera stands where the framing at the
+    :data:`..core.staging.REFERENCE_LENS` puts it and turns to the target.
+
+    Returns
+    -------
+    (framing, target)
+        ``target`` is None for ``centre``.
+    """
+    p = params.camera
+    bounds = bounds or staging.island_bounds(maps)
+    azimuth = staging.shot_azimuth(p, params.sky)
+    target = staging.target_point(p.target, maps)
+    fov_x, fov_y = fields_of_view(scene, cam)
+    if target is not None:
+        fov_x, fov_y = fields_of_view(
+            scene, cam, 2.0 * math.atan(cam.sensor_width / (2.0 * staging.REFERENCE_LENS))
+        )
+    if p.move == "orbit":
+        framing = staging.frame_island(
+            bounds, fov_x, fov_y, p.elevation, azimuth, sky=p.sky, orbit=True
+        )
+    else:
+        points = staging.land_points(maps, bounds)
+        framing = staging.frame_land(points, bounds, fov_x, fov_y, p.elevation, azimuth, sky=p.sky)
+    if target is not None:
+        position, pivot = framing.position, framing.pivot
+        if p.move == "orbit":
+            # The orbit turns about the target's vertical, at the framed distance.
+            pivot = np.array([target[0], target[1], pivot[2]])
+            position = position - framing.pivot + pivot
+        rotation = staging.look_rotation(position, target)
+        pitch = math.asin(max(-1.0, min(1.0, float(rotation[2, 2]))))
+        framing = staging.Framing(
+            position, rotation, pivot, float(np.linalg.norm(position - pivot)), pitch
+        )
+    return framing, target
 
 
 def _matrix(position: np.ndarray, rotation: np.ndarray) -> Matrix:
@@ -100,10 +153,11 @@ def build_camera(
 
     bounds = staging.island_bounds(maps)
     fov_x, fov_y = fields_of_view(scene, cam_data)
-    framing = staging.frame_island(
-        bounds, fov_x, fov_y, p.elevation, p.azimuth, sky=p.sky, orbit=p.move == "orbit"
-    )
+    framing, aim_at = still_framing(scene, params, maps, cam_data, bounds)
     position, target, distance = framing.position, framing.pivot, framing.distance
+    if aim_at is not None:
+        # What the lens sees is the aimed point: the orbiting light's distance.
+        distance = float(np.linalg.norm(aim_at - position))
     # Far enough for the far-field sea out to the horizon (scene/water.py).
     far = max(distance + bounds.extent * 3.0, 1.01 * water.far_reach(bounds.extent))
     cam_data.clip_start = max(distance / 2000.0, 0.01)

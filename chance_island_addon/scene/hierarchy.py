@@ -196,7 +196,7 @@ def _glow_follows_the_lamps(scene: bpy.types.Scene) -> None:
     set_driver(mat.node_tree, path, -1, f"{full!r}*e/{power!r}", [("e", lamp, "energy")])
 
 
-def _still_view(scene: bpy.types.Scene, camera_params: staging.CameraParams, bounds):
+def _still_view(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps, bounds):
     """The default shot's position, rotation and fields of view: the island camera's
     framing at the first frame (for a coast flight too: the gimbal keeps the place
     composed for the still shot), or None without an island camera."""
@@ -204,10 +204,7 @@ def _still_view(scene: bpy.types.Scene, camera_params: staging.CameraParams, bou
     if cam is None:
         return None
     fov_x, fov_y = camera.fields_of_view(scene, cam.data)
-    p = camera_params
-    framing = staging.frame_island(
-        bounds, fov_x, fov_y, p.elevation, p.azimuth, sky=p.sky, orbit=p.move == "orbit"
-    )
+    framing, _ = camera.still_framing(scene, params, maps, cam.data, bounds)
     return np.asarray(framing.position), np.asarray(framing.rotation), fov_x, fov_y
 
 
@@ -237,7 +234,7 @@ def site_of_gimbal(
     shot of the island camera, away from the lighthouse (its ``(foot, outward)``; None:
     found here); None keeps it over the mountains (no camera, or no land cell in the
     frame)."""
-    view = _still_view(scene, params.camera, bounds)
+    view = _still_view(scene, params, maps, bounds)
     if view is None:
         return None
     pos, rot, fov_x, fov_y = view
