@@ -432,12 +432,13 @@ LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {
 
 
 def apply_look(scene: bpy.types.Scene) -> None:
-    """The island's colour management: AgX with its Punchy look, tuned once for every hour.
+    """The island's colour management: AgX with its Punchy look, tuned once for every hour,
+    and an exposure the hour drives (a driver: the day's animation keeps it right).
 
     The Generate operator and ``scripts/render.py`` call it after a build; scripts calling
     :func:`generate_island` keep their scene's own view transform unless they call it.
     """
-    sky.apply_colour_management(scene)
+    sky.apply_colour_management(scene, part_params(scene, "sky"))
 
 
 def cull_for_frames(scene: bpy.types.Scene, frames: list[int] | None = None) -> culling.CullReport:

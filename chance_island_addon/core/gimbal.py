@@ -32,6 +32,8 @@ __all__ = [
     "project",
     "lighthouse_site",
     "lamp_power",
+    "plinth",
+    "PLINTH",
     "AXES",
     "ORBIT_REACH",
     "BEAM_REACH",
@@ -45,6 +47,11 @@ lights locally and the night stays moonlit (issue 11)."""
 BEAM_REACH = 0.6
 """The lighthouse beam gives ``2 * light_power`` W/m² this fraction of the island radius
 out: a lit patch on the sea where the 18 degree cone lands, nothing elsewhere."""
+
+
+PLINTH = 0.5
+"""On a site the gimbal stands on a plinth: its centre is ``1.05 + PLINTH`` reaches above the
+highest land under it, a monument on the headland rather than rings hung in the air."""
 
 
 def lamp_power(irradiance: float, distance: float) -> float:
@@ -76,7 +83,7 @@ class HierarchyParams:
         3, "Rings", "Nested gimbal rings; each turns about a different axis", minimum=3, maximum=6
     )
     size: float = param(
-        0.08,
+        0.04,
         "Gimbal Size",
         "Outer ring radius as a fraction of the island radius",
         minimum=0.01,
@@ -445,7 +452,7 @@ def gimbal_site(
         for dx in range(-k, k + 1, max(1, k // 3)):
             sl = hp[k + dy : k + dy + hs.shape[0], k + dx : k + dx + hs.shape[1]]
             np.maximum(hmax, sl, out=hmax)
-    centres = np.stack([xx[iy, ix], yy[iy, ix], hmax[iy, ix] + 1.05 * reach], -1)
+    centres = np.stack([xx[iy, ix], yy[iy, ix], hmax[iy, ix] + (1.05 + PLINTH) * reach], -1)
     # How far the gimbal's top rises over the land behind it (negative: in front).
     cx, cy, in_frame, over = _rise(centres, reach, top, cam_pos, cam_rot, fov_x, fov_y, True)
     for pos, rot in views:
@@ -468,6 +475,26 @@ def gimbal_site(
     score = np.where(valid, score, np.inf)
     best = int(np.argmin(score))
     return tuple(float(v) for v in centres[best])
+
+
+def plinth(
+    maps: TerrainMaps, site: Sequence[float], reach: float, outer: float
+) -> tuple[np.ndarray, float, float]:
+    """The column the gimbal stands on at ``site``: ``(foot, height, radius)``.
+
+    It rises from a little below the lowest land under it (so it never floats on a
+    slope) to just under the gimbal's reach; its radius is a fifth of the outer ring's.
+    """
+    radius = 0.2 * outer
+    extent, cell = maps.params.extent, maps.cell_size
+    k = max(1, int(math.ceil(radius / cell)))
+    ix = int(round((site[0] + extent / 2.0) / cell))
+    iy = int(round((site[1] + extent / 2.0) / cell))
+    window = maps.heights[max(iy - k, 0) : iy + k + 1, max(ix - k, 0) : ix + k + 1]
+    ground = float(window.min()) if window.size else 0.0
+    foot = np.array([site[0], site[1], ground - 0.1 * outer])
+    top = site[2] - reach
+    return foot, max(top - foot[2], 0.1 * outer), radius
 
 
 def lighthouse_site(

@@ -62,6 +62,7 @@ __all__ = [
     "sun_euler",
     "driver_expressions",
     "hour_for_elevation",
+    "exposure",
 ]
 
 SKY_TYPES = (
@@ -100,6 +101,19 @@ LOOK = "AgX - Punchy"
 bright sun and the dark night in range; its Punchy look restores the saturation AgX
 takes from skies (a golden horizon read pale, a noon sky white, without it)."""
 EXPOSURE = 0.0
+"""Exposure (stops) with the sun high: the noon land reads at AgX's own exposure."""
+EXPOSURE_LOW = 1.0
+"""Exposure with the sun near the horizon (golden and blue hour): its light is a few
+times weaker than at noon, and at 0 the lit land of the default golden-hour shot read at
+a median luma of 0.11 (0.17 with this)."""
+EXPOSURE_NIGHT = 0.5
+"""Exposure by night: the moonlit land reads as land, the night stays dark."""
+EXPOSURE_SUN = (0.14, 0.64)
+"""Sines of the sun's elevation (8 to 40 degrees) over which the exposure goes from
+:data:`EXPOSURE_LOW` to :data:`EXPOSURE` as the sun climbs."""
+EXPOSURE_DUSK = (-0.2, -0.035)
+"""... and (-11.5 to -2 degrees) from :data:`EXPOSURE_NIGHT` to :data:`EXPOSURE_LOW` as it
+comes up to the horizon. Short numbers: the driver's expression has 255 characters."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -335,6 +349,21 @@ def lamp_factor(elevation: float | np.ndarray) -> np.ndarray:
     return LAMP_DAY + (1.0 - LAMP_DAY) * on
 
 
+def exposure(elevation: float | np.ndarray) -> np.ndarray:
+    """View exposure (stops) for a sun elevation (radians): the land reads at every hour.
+
+    ``NIGHT + (LOW - NIGHT) * s(DUSK) + (DAY - LOW) * s(SUN)`` with :data:`EXPOSURE_NIGHT`,
+    :data:`EXPOSURE_LOW` and :data:`EXPOSURE` (day), ``s`` a smoothstep over the sine of
+    the elevation (what the driver reads: its expression stays within 255 characters).
+    """
+    up = np.sin(np.asarray(elevation, float))
+    dusk = smoothstep(EXPOSURE_DUSK[0], EXPOSURE_DUSK[1], up)
+    day = smoothstep(EXPOSURE_SUN[0], EXPOSURE_SUN[1], up)
+    return (
+        EXPOSURE_NIGHT + (EXPOSURE_LOW - EXPOSURE_NIGHT) * dusk + (EXPOSURE - EXPOSURE_LOW) * day
+    )
+
+
 def sun_euler(direction: np.ndarray) -> tuple[float, float, float]:
     """XYZ Euler angles of a Blender light whose -Z axis travels along ``-direction``.
 
@@ -391,7 +420,8 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
         ``moon_rot_x``, ``moon_rot_z`` (light objects), ``sun_energy``, ``sun_r``,
         ``sun_g``, ``sun_b``, ``moon_energy``, ``night``, ``depression`` (radians the
         sun is below the horizon, for the blue hour: :func:`twilight_factor`),
-        ``lamps`` (the hierarchy lamps' share of their power) and ``moon_x``,
+        ``lamps`` (the hierarchy lamps' share of their power), ``exposure`` (the view
+        exposure: :func:`exposure`) and ``moon_x``,
         ``moon_y``, ``moon_z`` (:func:`moon_vector`, for the moon's disc in the world).
         ``sun_energy`` reads one variable, :data:`OVERCAST_VARIABLE` (the world's
         overcast amount); the others only ``frame``. Each is shorter than
@@ -438,6 +468,13 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
             f"*smoothstep({_num(LAMP_ON[0])},{_num(LAMP_ON[1])},-{el})"
         ),
     }
+    s_dusk = [_num(v) for v in EXPOSURE_DUSK]
+    s_sun = [_num(v) for v in EXPOSURE_SUN]
+    out["exposure"] = (
+        f"{_num(EXPOSURE_NIGHT)}+{_num(EXPOSURE_LOW - EXPOSURE_NIGHT)}"
+        f"*smoothstep({s_dusk[0]},{s_dusk[1]},{up})"
+        f"-{_num(EXPOSURE_LOW - EXPOSURE)}*smoothstep({s_sun[0]},{s_sun[1]},{up})"
+    )
     for i, ch in enumerate("rgb"):
         out[f"sun_{ch}"] = f"{_num(low[i])}+{_num(high[i] - low[i])}*{w}"
     return out

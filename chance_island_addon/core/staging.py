@@ -104,11 +104,12 @@ class CameraParams:
         ),
     )
     sun_angle: float = param(
-        35.0,
+        50.0,
         "Sun Angle",
-        "With Facing Sun Behind: degrees the camera stands round from the sun's direction "
-        "(0: the sun straight behind it, flat light; 35: light over the shoulder)",
-        minimum=-120.0,
+        "With Facing Sun Behind: the most degrees the still camera turns round from the "
+        "sun's direction, either way, to where the island fills the frame most (light "
+        "over the shoulder; 0: the sun straight behind it, flat light)",
+        minimum=0.0,
         maximum=120.0,
     )
     azimuth: float = param(
@@ -204,13 +205,69 @@ def shot_azimuth(camera: CameraParams, sky: SkyParams) -> float:
     """
     if camera.facing != "sun":
         return float(camera.azimuth)
+    return sun_side_azimuth(sky) + float(camera.sun_angle) / 2.0
+
+
+def sun_side_azimuth(sky: SkyParams) -> float:
+    """The azimuth of a camera with the sun (the moon by night) straight behind it at
+    the first frame, degrees in [-180, 180)."""
     hour = sky.time_of_day % 24.0
     light = sun_vector(hour, sky.latitude, sky.sun_heading)
     if light[2] < 0.0:
         light = moon_vector(hour, sky.latitude, sky.sun_heading)
     # Azimuth a puts the camera at (sin a, -cos a) from what it looks at.
     towards = math.degrees(math.atan2(float(light[0]), -float(light[1])))
-    return float((towards + camera.sun_angle + 180.0) % 360.0 - 180.0)
+    return float((towards + 180.0) % 360.0 - 180.0)
+
+
+def frame_share(
+    points: np.ndarray, framing: Framing, fov_x: float, fov_y: float, cols: int = 96
+) -> float:
+    """Estimated share of the picture the land covers: ``points`` (:func:`land_points`)
+    projected onto a grid of ``cols`` columns (16:9 rows), the cells hit counted."""
+    rows = max(1, round(cols * math.tan(fov_y / 2.0) / math.tan(fov_x / 2.0)))
+    local = (np.asarray(points, float) - framing.position) @ framing.rotation
+    depth = -local[:, 2]
+    ok = depth > 1e-9
+    x = local[ok, 0] / depth[ok] / math.tan(fov_x / 2.0)
+    y = local[ok, 1] / depth[ok] / math.tan(fov_y / 2.0)
+    inside = (np.abs(x) < 1.0) & (np.abs(y) < 1.0)
+    ix = np.clip(((x[inside] + 1.0) / 2.0 * cols).astype(int), 0, cols - 1)
+    iy = np.clip(((y[inside] + 1.0) / 2.0 * rows).astype(int), 0, rows - 1)
+    return float(np.unique(iy * cols + ix).size / (rows * cols))
+
+
+def frame_land_facing_sun(
+    points: np.ndarray,
+    bounds: IslandBounds,
+    fov_x: float,
+    fov_y: float,
+    camera: CameraParams,
+    sky: SkyParams,
+    candidates: int = 4,
+) -> tuple[Framing, float]:
+    """:func:`frame_land` from the azimuth, within ``camera.sun_angle`` of the sun's side
+    either way, where the land fills most of the frame (:func:`frame_share`).
+
+    The candidates lie between a fifth of ``sun_angle`` and all of it on both sides:
+    light over either shoulder, not straight from behind (flat, no relief). An island
+    seen along its short axis filled 0.22 of the default frame, along its long one
+    more.
+
+    Returns
+    -------
+    (framing, azimuth)
+    """
+    base = sun_side_azimuth(sky)
+    turns = np.linspace(0.2, 1.0, candidates) * camera.sun_angle
+    best = None
+    for turn in np.concatenate([turns, -turns]):
+        az = float((base + turn + 180.0) % 360.0 - 180.0)
+        fr = frame_land(points, bounds, fov_x, fov_y, camera.elevation, az, sky=camera.sky)
+        share = frame_share(points, fr, fov_x, fov_y)
+        if best is None or share > best[0] + 1e-9:
+            best = (share, fr, az)
+    return best[1], best[2]
 
 
 def target_point(text: str, maps: TerrainMaps) -> np.ndarray | None:
@@ -565,6 +622,15 @@ def frame_land(
     a = _golden_min(need_x, float(pr.min()), float(pr.max()) + 1e-9)
     b = _golden_min(need_y, float(pu.min()), float(pu.max()) + 1e-9)
     distance = max(need_x(a), need_y(b), 1e-6)
+    # Where the width binds there is room up and down: the camera rises half-way to
+    # where the land would touch the frame's foot, so it looks down on more of it (a
+    # bigger footprint: 0.25 -> 0.28 of the default frame; all the way, 0.31, left the
+    # near shore cut by the frame and a wide empty sea under the horizon).
+    lo, hi = b, b + distance
+    for _ in range(40):
+        mid = (lo + hi) / 2.0
+        lo, hi = (mid, hi) if need_y(mid) <= distance else (lo, mid)
+    b = (b + lo) / 2.0
     position = origin + a * right + b * up - distance * look
     pivot = origin + np.array([0.0, 0.0, bounds.top / 3.0])
     return Framing(position, rot, pivot, float(np.linalg.norm(position - pivot)), float(pitch))

@@ -78,6 +78,9 @@ def still_framing(
         framing = staging.frame_island(
             bounds, fov_x, fov_y, p.elevation, azimuth, sky=p.sky, orbit=True
         )
+    elif p.facing == "sun":
+        points = staging.land_points(maps, bounds)
+        framing, _ = staging.frame_land_facing_sun(points, bounds, fov_x, fov_y, p, params.sky)
     else:
         points = staging.land_points(maps, bounds)
         framing = staging.frame_land(points, bounds, fov_x, fov_y, p.elevation, azimuth, sky=p.sky)

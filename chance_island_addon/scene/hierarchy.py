@@ -31,7 +31,8 @@ MATERIALS = {
     "metal": (f"{PREFIX}Hierarchy Metal", "CI Hierarchy Metal"),
     "glow": (f"{PREFIX}Hierarchy Glow", "CI Hierarchy Glow"),
     # The gimbal's own spheres: the same glow, dimmed by day (_glow_follows_the_lamps).
-    "gimbal_glow": (f"{PREFIX}Gimbal Glow", "CI Hierarchy Glow"),
+    "gimbal_glow": (f"{PREFIX}Gimbal Glow", "CI Gimbal Glow"),
+    "stone": (f"{PREFIX}Hierarchy Stone", "CI Hierarchy Stone"),
 }
 
 # Orbiting light: height of its circle above the camera's view axis, as a fraction of
@@ -152,11 +153,14 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
         metal = material("metal")
         # One evaluation of the layer for both: the gimbal keeps clear of the lighthouse.
         site = _lighthouse_site(scene, maps, bounds) if p.lighthouse else None
-        _build_gimbal(scene, params, bounds, maps, _unit_sphere("gimbal_glow"), metal, built, site)
+        dimmed = _unit_sphere("gimbal_glow")
+        _build_gimbal(scene, params, bounds, maps, dimmed, metal, built, site)
         if p.orbit_light:
             _build_orbit_light(scene, p, bounds, sphere, built)
         if p.lighthouse:
-            _build_lighthouse(scene, p, bounds, maps, sphere, metal, built, site)
+            # Its lamp is lit as the lamps are (dim by day): at full glow by day it was the
+            # brightest thing in the foreground of the default shot.
+            _build_lighthouse(scene, p, bounds, maps, dimmed, metal, built, site)
     _remove_stale(scene, built)
     sky.apply_lamp_drivers(scene, params.sky)
     _glow_follows_the_lamps(scene)
@@ -166,8 +170,8 @@ def _glow_follows_the_lamps(scene: bpy.types.Scene) -> None:
     """The gimbal's glowing spheres shine as the lamps do: their emission is the spec's
     times the lamps' share of their night power (a driver reading a lamp's driven
     energy: 5 % by day, all of it at night). At full glow by day they were the brightest
-    things in the default shot, seven times the island's mean brightness. The lamps'
-    own bulbs (the orbiting light's sphere, the lighthouse lamp) keep their glow."""
+    things in the default shot, seven times the island's mean brightness. The lighthouse
+    lamp shares their material; the orbiting light's bulb keeps its glow."""
     from .. import nodes
     from .drivers import set_driver
 
@@ -256,6 +260,12 @@ def _build_gimbal(scene, params, bounds, maps, sphere, metal, built, lighthouse)
     nodes = gimbal.gimbal_nodes(p, bounds, maps, site)
     # Where the turning, pulsing gimbal can be over the loop (still-camera culling).
     centre, reach = nodes[0].location, gimbal.gimbal_reach(nodes)
+    if site is not None:
+        # A monument on the headland: the gimbal turns on top of a stone column.
+        foot, height, radius = gimbal.plinth(maps, site, reach, p.size * bounds.radius)
+        v, f = tower(height, radius / 0.8, seg=16)
+        me = mesh_from_arrays(f"{PREFIX}Gimbal Plinth", v, f, material("stone"))
+        _place(scene, "gimbal_plinth", "Gimbal Plinth", me, None, foot, built=built)
     for node in nodes:
         if node.kind == "ring":
             v, f = torus(node.radius, node.tube)

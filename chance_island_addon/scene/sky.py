@@ -63,15 +63,33 @@ def build_sky(scene: bpy.types.Scene, params: SkyParams) -> bpy.types.World:
     return world
 
 
-def apply_colour_management(scene: bpy.types.Scene) -> None:
-    """The view transform, look and exposure tuned once for all hours (core.sky)."""
+EXPOSURE_PATH = "view_settings.exposure"
+"""On the scene: the view exposure, driven by the hour (:func:`..core.sky.exposure`)."""
+
+
+def apply_colour_management(scene: bpy.types.Scene, params: SkyParams | None = None) -> None:
+    """The view transform and look tuned once for all hours (core.sky), and the exposure
+    driven by the sun's elevation (``params``; without them the day's exposure)."""
     view = scene.view_settings
     try:
         view.view_transform = core_sky.VIEW_TRANSFORM
         view.look = core_sky.LOOK
     except TypeError:  # a colour configuration without AgX or its looks: keep the user's
         pass
-    view.exposure = core_sky.EXPOSURE
+    if params is None:
+        try:
+            scene.driver_remove(EXPOSURE_PATH)
+        except TypeError:
+            pass
+        view.exposure = core_sky.EXPOSURE
+        return
+    expr = core_sky.driver_expressions(params, scene.frame_start)["exposure"]
+    set_driver(scene, EXPOSURE_PATH, -1, expr)
+
+
+def _exposure_driven(scene: bpy.types.Scene) -> bool:
+    anim = scene.animation_data
+    return anim is not None and anim.drivers.find(EXPOSURE_PATH) is not None
 
 
 def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
@@ -112,6 +130,8 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
     moon.data.color = core_sky.MOON_COLOUR
     set_driver(moon.data, "energy", -1, expr["moon_energy"])
     apply_lamp_drivers(scene, params)
+    if _exposure_driven(scene):  # the island's look is applied: its exposure follows
+        apply_colour_management(scene, params)
     # Make the values right at once (a render or the viewport re-evaluates anyway).
     tree.update_tag()
     sun.update_tag()

@@ -184,15 +184,22 @@ def test_camera_frames_the_whole_island(clean_scene, extent):
     build(clean_scene, terrain={"extent": extent, "height_scale": extent / 8})
     scene, cam = clean_scene, clean_scene.camera
     corners = _land_corners(scene)
+    terrain = obj(scene, "terrain")
+    co = np.empty(len(terrain.data.vertices) * 3, np.float32)
+    terrain.data.attributes["position"].data.foreach_get("vector", co)
+    co = co.reshape(-1, 3)
+    land = [Vector(p) for p in co[co[:, 2] > 0.5][::5]]
     for move in ("still", "orbit"):
         build(
             scene,
             terrain={"extent": extent, "height_scale": extent / 8},
             camera={"move": move},
         )
+        # The still shot fits the land itself (its box's corners lie out at sea); the
+        # orbit the box, from every side.
         for frame in (1, 60, 130):
             scene.frame_set(frame)
-            for c in corners:
+            for c in land if move == "still" else corners:
                 v = world_to_camera_view(scene, cam, c)
                 assert 0.0 < v.x < 1.0 and 0.0 < v.y < 1.0 and v.z > 0, (move, frame, v)
 
@@ -255,7 +262,12 @@ NOON = {"time_of_day": 12.0, "animate": False}
 
 def _partial_view(scene, **extra):
     """A coast flight rendered for a few frames: the camera sees part of the island."""
-    values = {"camera": {"move": "coast"}, "scatter": {"density": 6.0}, "sky": dict(NOON)}
+    # A 70 mm lens: at 35 mm these first frames see the gimbal on its headland too.
+    values = {
+        "camera": {"move": "coast", "lens": 70.0},
+        "scatter": {"density": 6.0},
+        "sky": dict(NOON),
+    }
     for k, v in extra.items():
         values.setdefault(k, {}).update(v)
     build(scene, **values)
@@ -322,7 +334,7 @@ def test_objects_never_in_view_are_excluded_from_rendering(clean_scene):
 def test_still_camera_culls_with_one_frustum_and_no_frame_walk(clean_scene):
     """A camera that never moves culls once; what it hides is out of view at every frame."""
     scene = clean_scene
-    report, _ = build(scene, camera={"lens": 70.0}, scatter={"density": 6.0})
+    report, _ = build(scene, camera={"lens": 70.0, "facing": "azimuth"}, scatter={"density": 6.0})
     assert report.culling.still and report.culling.frames == 1
     # Turn the (still) camera aside: part of the island and of the hierarchy is out.
     scene.camera.rotation_euler.z -= 0.3
