@@ -58,14 +58,14 @@ def default_shot(addon, tmp_path_factory):
 
 def test_default_shot_frames_the_island_large(default_shot):
     """Land (terrain and plants above 0.3 m) covers 0.2-0.45 of the default frame
-    (0.28 measured; today's main: 0.13, its box-fitted framing from a fixed pivot)."""
+    (0.28 measured; today's main: 0.126, its box-fitted framing from a fixed pivot)."""
     stats = default_shot[3]
     assert 0.2 <= stats["island_share"] <= 0.45, stats
 
 
 def test_default_shot_land_reads(default_shot):
     """The median Rec. 709 luma of the land's pixels is at least 0.12 (0.21 measured;
-    main, with the golden-hour sun in front of the camera: 0.05)."""
+    main, with the golden-hour sun in front of the camera: 0.033)."""
     stats = default_shot[3]
     assert stats["land_luma"] >= 0.12, stats
 
@@ -80,7 +80,7 @@ def test_default_shot_has_the_sun_behind_the_camera(default_shot):
     bounds = staging.island_bounds(report.maps)
     out = np.array(scene.camera.matrix_world.translation)[:2] - bounds.centre[:2]
     cos = float(sun @ out / (np.linalg.norm(sun) * np.linalg.norm(out)))
-    assert cos >= math.cos(math.radians(params.camera.sun_angle)) - 1e-6, cos
+    assert cos >= math.cos(math.radians(params.camera.sun_angle + 15.0)), cos
 
 
 def _small(**parts):

@@ -257,3 +257,29 @@ def test_far_sea_ring_meets_the_grid_and_reaches_the_horizon():
     assert (cross > 0).all()
     with pytest.raises(ValueError):
         far_sea_rings(half, 4000.0)
+
+
+def test_exposure_by_the_hour_and_its_driver_agree():
+    """Noon at AgX's own exposure, a stop more with the sun low, half a stop by night;
+    the driver's expression (evaluated here as Blender's simple expressions would) is
+    the numpy curve."""
+    import math
+
+    from chance_island_addon.core import sky
+
+    assert float(sky.exposure(math.radians(65.0))) == pytest.approx(sky.EXPOSURE)
+    assert float(sky.exposure(math.radians(5.0))) == pytest.approx(sky.EXPOSURE_LOW)
+    assert float(sky.exposure(math.radians(-30.0))) == pytest.approx(sky.EXPOSURE_NIGHT)
+    params = sky.SkyParams(day_length=48)
+    expr = sky.driver_expressions(params)["exposure"]
+    assert len(expr) < sky.MAX_EXPRESSION
+
+    def smoothstep(a, b, x):
+        t = min(max((x - a) / (b - a), 0.0), 1.0)
+        return t * t * (3 - 2 * t)
+
+    for frame in (1, 7, 13, 20, 31, 44):
+        env = {"frame": frame, "cos": math.cos, "sin": math.sin, "smoothstep": smoothstep}
+        hour = sky.time_at_frame(params, frame, 1)
+        el = float(sky.sun_elevation(hour, params.latitude))
+        assert eval(expr, env) == pytest.approx(float(sky.exposure(el)), abs=1e-6)

@@ -298,3 +298,69 @@ def test_camera_params_validate():
         gimbal.HierarchyParams(rings=2)
     with pytest.raises(ValueError, match="density"):
         scatter.ScatterParams(density=-1.0)
+
+
+@pytest.mark.parametrize("azimuth", [0.0, 75.0, 200.0])
+def test_frame_land_holds_every_land_point_under_the_horizon(maps, azimuth):
+    """The still shot: every land point inside the frame and below the horizon, the
+    horizon where ``sky`` puts it, and tighter than the box-fitted framing."""
+    b = staging.island_bounds(maps)
+    pts = staging.land_points(maps, b)
+    fr = staging.frame_land(pts, b, FOV_X, FOV_Y, 14.0, azimuth, sky=0.3)
+    x, y, depth = gimbal.project(pts, fr.position, fr.rotation, FOV_X, FOV_Y)
+    assert (depth > 0).all() and (np.abs(x) <= 0.96 + 1e-6).all()
+    horizon = math.tan(fr.pitch) / math.tan(FOV_Y / 2)
+    assert (y < horizon).all() and (y >= -0.96 - 1e-6).all()
+    assert staging.sky_fraction(fr.pitch, FOV_Y) == pytest.approx(0.3, abs=1e-6)
+    # The land fills the width (within a few per cent at one side or the other).
+    assert max(x.max(), -x.min()) > 0.9
+    old = staging.frame_island(b, FOV_X, FOV_Y, 14.0, azimuth, sky=0.3)
+    fit = staging.frame_share(pts, fr, FOV_X, FOV_Y)
+    assert fit > 1.3 * staging.frame_share(pts, old, FOV_X, FOV_Y)
+
+
+@pytest.mark.parametrize("hour", [7.0, 12.0, 18.4, 23.0])
+def test_facing_the_sun_puts_it_behind_the_camera(maps, hour):
+    """With Facing Sun Behind the camera stands on the sun's side (the moon's by night):
+    the island-to-camera direction within ``sun_angle`` of the light's."""
+    from chance_island_addon.core import sky
+
+    sky_p = sky.SkyParams(time_of_day=hour)
+    cam = staging.CameraParams()
+    b = staging.island_bounds(maps)
+    pts = staging.land_points(maps, b)
+    fr, az = staging.frame_land_facing_sun(pts, b, FOV_X, FOV_Y, cam, sky_p)
+    light = sky.sun_vector(hour, sky_p.latitude, sky_p.sun_heading)
+    if light[2] < 0:
+        light = -light
+    # The azimuth turns 0.2-1 sun_angle from the light's side: light over a shoulder
+    # (straight from behind it is flat and shows no relief).
+    turn = abs((az - staging.sun_side_azimuth(sky_p) + 180.0) % 360.0 - 180.0)
+    assert 0.2 * cam.sun_angle - 1e-6 <= turn <= cam.sun_angle + 1e-6
+    # Where the camera stands (shifted across its view to fit the land): the sun's side.
+    out = fr.position[:2] - b.centre[:2]
+    cos = light[:2] @ out / (np.linalg.norm(light[:2]) * np.linalg.norm(out))
+    assert cos >= math.cos(math.radians(cam.sun_angle + 15.0)), cos
+    fixed = staging.CameraParams(facing="azimuth", azimuth=33.0)
+    assert staging.shot_azimuth(fixed, sky_p) == 33.0
+
+
+def test_camera_targets_parse_and_resolve(maps):
+    assert staging.parse_target(" Centre ") == "centre"
+    assert staging.parse_target("peak") == "peak"
+    assert staging.parse_target("1, -2.5, 30") == (1.0, -2.5, 30.0)
+    for bad in ("summit", "1,2", "1,2,nan"):
+        with pytest.raises(ValueError, match="target"):
+            staging.CameraParams(target=bad)
+    peak = staging.target_point("peak", maps)
+    assert peak[2] == pytest.approx(maps.heights.max())
+    assert staging.target_point("centre", maps) is None
+
+
+def test_explicit_azimuth_sets_the_facing():
+    from chance_island_addon.core.island import IslandParams
+
+    assert IslandParams.from_values({}).camera.facing == "sun"
+    assert IslandParams.from_values({"camera": {"azimuth": 10.0}}).camera.facing == "azimuth"
+    both = {"camera": {"azimuth": 10.0, "facing": "sun"}}
+    assert IslandParams.from_values(both).camera.facing == "sun"
