@@ -33,6 +33,7 @@ __all__ = [
     "lighthouse_site",
     "lamp_power",
     "plinth",
+    "facing_heading",
     "PLINTH",
     "AXES",
     "ORBIT_REACH",
@@ -194,12 +195,14 @@ def gimbal_nodes(
     bounds: IslandBounds,
     maps: TerrainMaps,
     site: tuple[float, float, float] | None = None,
+    heading: float = 0.0,
 ) -> list[Node]:
     """The gimbal's nodes, parents first, sized and placed from the island.
 
     The root stands at ``site`` (:func:`gimbal_site`: on the land, in front of the
     island's skyline as the camera sees it); without one it hangs above the mountains
-    nearest the middle of the land. Ring 0 stands
+    nearest the middle of the land. It is turned ``heading`` radians about Z (see
+    :func:`facing_heading`: the outer ring's face towards the camera). Ring 0 stands
     upright and turns about Z; ring ``i`` (child of ring ``i - 1``, in its plane)
     turns about local X, Y, X ... so all three axes are used. Each ring carries two
     spheres that scale in and out, and the innermost ring a sphere at the centre.
@@ -208,7 +211,8 @@ def gimbal_nodes(
     if site is None:
         cx, cy, top = _mountain_centre(maps, bounds)
         site = (cx, cy, top + p.clearance * outer)
-    nodes = [Node("Gimbal", None, "empty", tuple(float(v) for v in site))]
+    root_turn = (0.0, 0.0, float(heading))
+    nodes = [Node("Gimbal", None, "empty", tuple(float(v) for v in site), root_turn)]
     parent = "Gimbal"
     for i in range(p.rings):
         radius = outer * 0.8**i
@@ -475,6 +479,14 @@ def gimbal_site(
     score = np.where(valid, score, np.inf)
     best = int(np.argmin(score))
     return tuple(float(v) for v in centres[best])
+
+
+def facing_heading(site: Sequence[float], camera: Sequence[float]) -> float:
+    """The root's turn about Z (radians) that shows the camera the outer ring's face at
+    the first frame: the upright ring's axis (the root's local Y) points at the camera.
+    Edge on, as at heading 0 from the sun's side, the rings read as a thin mast."""
+    dx, dy = float(camera[0]) - float(site[0]), float(camera[1]) - float(site[1])
+    return math.atan2(-dx, dy)
 
 
 def plinth(

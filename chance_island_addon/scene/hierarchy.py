@@ -257,7 +257,9 @@ def _build_gimbal(scene, params, bounds, maps, sphere, metal, built, lighthouse)
     p = params.hierarchy
     objects: dict[str, bpy.types.Object] = {}
     site = site_of_gimbal(scene, params, bounds, maps, lighthouse)
-    nodes = gimbal.gimbal_nodes(p, bounds, maps, site)
+    view = _still_view(scene, params, maps, bounds) if site is not None else None
+    heading = gimbal.facing_heading(site, view[0]) if view is not None else 0.0
+    nodes = gimbal.gimbal_nodes(p, bounds, maps, site, heading)
     # Where the turning, pulsing gimbal can be over the loop (still-camera culling).
     centre, reach = nodes[0].location, gimbal.gimbal_reach(nodes)
     if site is not None:

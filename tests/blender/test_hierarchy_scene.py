@@ -90,8 +90,9 @@ def test_gimbal_motion_is_the_core_channels(clean_scene):
     _, params = build(clean_scene)
     scene = clean_scene
     maps = generate_terrain(params.terrain)
-    site = tuple(bpy.data.objects["CI Gimbal"].location)
-    nodes = gimbal.gimbal_nodes(params.hierarchy, staging.island_bounds(maps), maps, site)
+    root = bpy.data.objects["CI Gimbal"]
+    site, heading = tuple(root.location), root.rotation_euler.z
+    nodes = gimbal.gimbal_nodes(params.hierarchy, staging.island_bounds(maps), maps, site, heading)
     axes = set()
     for frame in (5, 100):
         scene.frame_set(frame)

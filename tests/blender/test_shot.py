@@ -146,7 +146,8 @@ def test_long_lens_aimed_at_the_peak(clean_scene, tmp_path):
 
 def test_gimbal_stands_on_a_plinth_on_the_land(clean_scene):
     """The gimbal is a monument: its column stands on the land under it and reaches up
-    to just under the rings' sweep, and the outer ring is a small share of the island."""
+    to just under the rings' sweep, the outer ring is a small share of the island and
+    faces the camera at the first frame."""
     scene = clean_scene
     params, report = build(scene, {"terrain": {"size": 64, "seed": 3}})
     plinth = collections.find_object(scene, "gimbal_plinth")
@@ -168,3 +169,9 @@ def test_gimbal_stands_on_a_plinth_on_the_land(clean_scene):
     outer = max(abs(v.co.x) for v in ring.data.vertices)
     assert top < centre[2] - outer  # under the turning rings
     assert outer < 0.06 * staging.island_bounds(maps).radius
+    # At the first frame the outer ring shows the camera its face, not its edge.
+    scene.frame_set(scene.frame_start)
+    axis = np.array(ring.matrix_world.col[2][:3])
+    towards = np.array(scene.camera.matrix_world.translation) - centre
+    towards[2] = 0.0
+    assert abs(axis @ towards) / np.linalg.norm(towards) > 0.95, axis
