@@ -84,7 +84,7 @@ class HierarchyParams:
         3, "Rings", "Nested gimbal rings; each turns about a different axis", minimum=3, maximum=6
     )
     size: float = param(
-        0.04,
+        0.03,
         "Gimbal Size",
         "Outer ring radius as a fraction of the island radius",
         minimum=0.01,
