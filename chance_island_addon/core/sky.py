@@ -102,12 +102,13 @@ bright sun and the dark night in range; its Punchy look restores the saturation 
 takes from skies (a golden horizon read pale, a noon sky white, without it)."""
 EXPOSURE = 0.0
 """Exposure (stops) with the sun high: the noon land reads at AgX's own exposure."""
-EXPOSURE_LOW = 1.0
+EXPOSURE_LOW = 0.6
 """Exposure with the sun near the horizon (golden and blue hour): its light is a few
 times weaker than at noon, and at 0 the lit land of the default golden-hour shot read at
-a median luma of 0.11 (0.17 with this)."""
-EXPOSURE_NIGHT = 0.5
-"""Exposure by night: the moonlit land reads as land, the night stays dark."""
+a median luma of 0.11 (0.17 with this; a full stop, 0.21, also lifted the dry golden sky
+into AgX's shoulder, so rain greyed it less than issue 12 measured)."""
+EXPOSURE_NIGHT = 0.0
+"""Exposure by night: AgX's own, the night stays night (the moonlit land at 0.01)."""
 EXPOSURE_SUN = (0.14, 0.64)
 """Sines of the sun's elevation (8 to 40 degrees) over which the exposure goes from
 :data:`EXPOSURE_LOW` to :data:`EXPOSURE` as the sun climbs."""

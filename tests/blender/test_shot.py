@@ -64,7 +64,7 @@ def test_default_shot_frames_the_island_large(default_shot):
 
 
 def test_default_shot_land_reads(default_shot):
-    """The median Rec. 709 luma of the land's pixels is at least 0.12 (0.21 measured;
+    """The median Rec. 709 luma of the land's pixels is at least 0.12 (0.17 measured;
     main, with the golden-hour sun in front of the camera: 0.033)."""
     stats = default_shot[3]
     assert stats["land_luma"] >= 0.12, stats
@@ -101,8 +101,8 @@ def test_an_explicit_azimuth_still_wins(clean_scene):
 
 def test_exposure_follows_the_hour(clean_scene):
     """The view exposure is driven by the sun's elevation (a saved file keeps it): the
-    numpy curve at every frame of a short day, brighter at dusk than at noon, and a
-    night that stays darker than dusk."""
+    numpy curve at every frame of a short day, brighter with the sun low than at noon or
+    by night."""
     scene = clean_scene
     params, _ = build(scene, _small(sky={"time_of_day": 0.0, "day_length": 48}))
     seen = {}
@@ -115,7 +115,7 @@ def test_exposure_follows_the_hour(clean_scene):
         seen[hour] = want
     noon, night = seen[12.0], seen[0.0]
     dusk = float(core_sky.exposure(math.radians(2.0)))
-    assert dusk > night > noon
+    assert dusk > night and dusk > noon
 
 
 def test_long_lens_aimed_at_the_peak(clean_scene, tmp_path):

@@ -260,7 +260,7 @@ def test_far_sea_ring_meets_the_grid_and_reaches_the_horizon():
 
 
 def test_exposure_by_the_hour_and_its_driver_agree():
-    """Noon at AgX's own exposure, a stop more with the sun low, half a stop by night;
+    """Noon and night at AgX's own exposure, more with the sun low;
     the driver's expression (evaluated here as Blender's simple expressions would) is
     the numpy curve."""
     import math
