@@ -30,7 +30,8 @@ OWNER = "hierarchy"
 MATERIALS = {
     "metal": (f"{PREFIX}Hierarchy Metal", "CI Hierarchy Metal"),
     "glow": (f"{PREFIX}Hierarchy Glow", "CI Hierarchy Glow"),
-    # The gimbal's own spheres: the same glow, dimmed by day (_glow_follows_the_lamps).
+    # The gimbal's own spheres: the glow on a dark amber glass, dimmed by day
+    # (_glow_follows_the_lamps).
     "gimbal_glow": (f"{PREFIX}Gimbal Glow", "CI Gimbal Glow"),
     "stone": (f"{PREFIX}Hierarchy Stone", "CI Hierarchy Stone"),
 }
@@ -158,9 +159,7 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
         if p.orbit_light:
             _build_orbit_light(scene, p, bounds, sphere, built)
         if p.lighthouse:
-            # Its lamp is lit as the lamps are (dim by day): at full glow by day it was the
-            # brightest thing in the foreground of the default shot.
-            _build_lighthouse(scene, p, bounds, maps, dimmed, metal, built, site)
+            _build_lighthouse(scene, p, bounds, maps, sphere, metal, built, site)
     _remove_stale(scene, built)
     sky.apply_lamp_drivers(scene, params.sky)
     _glow_follows_the_lamps(scene)
@@ -170,8 +169,9 @@ def _glow_follows_the_lamps(scene: bpy.types.Scene) -> None:
     """The gimbal's glowing spheres shine as the lamps do: their emission is the spec's
     times the lamps' share of their night power (a driver reading a lamp's driven
     energy: 5 % by day, all of it at night). At full glow by day they were the brightest
-    things in the default shot, seven times the island's mean brightness. The lighthouse
-    lamp shares their material; the orbiting light's bulb keeps its glow."""
+    things in the default shot, seven times the island's mean brightness. The lamps'
+    own bulbs (the orbiting light's sphere, the lighthouse lamp) keep their glow: a
+    lighthouse's lamp shines at golden hour (and bloom has its sources)."""
     from .. import nodes
     from .drivers import set_driver
 
