@@ -182,7 +182,7 @@ def parse_target(text: str) -> str | tuple[float, float, float]:
         For anything else.
     """
     word = text.strip().lower()
-    if word in ("centre", "center", ""):
+    if word in ("centre", "center"):
         return "centre"
     if word == "peak":
         return "peak"

@@ -1,6 +1,8 @@
 """The scene camera: a view that frames the island, and optional moves over the frame range.
 
-- ``still``: an elevated view from ``azimuth`` that fits the whole island;
+- ``still``: a level view under the sky that fits the land as large as the frame allows,
+  from the sun's side of the island (or from ``azimuth``), optionally aimed at a target
+  (:func:`still_framing`);
 - ``orbit``: the same view on a rig at the island's centre, turning about Z by a
   simple-expression driver (``orbit_turns`` per loop of the frame range);
 - ``coast``: a flight along the coast, out at sea: keyframed location and a keyframed

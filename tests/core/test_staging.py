@@ -349,7 +349,7 @@ def test_camera_targets_parse_and_resolve(maps):
     assert staging.parse_target(" Centre ") == "centre"
     assert staging.parse_target("peak") == "peak"
     assert staging.parse_target("1, -2.5, 30") == (1.0, -2.5, 30.0)
-    for bad in ("summit", "1,2", "1,2,nan"):
+    for bad in ("summit", "1,2", "1,2,nan", ""):
         with pytest.raises(ValueError, match="target"):
             staging.CameraParams(target=bad)
     peak = staging.target_point("peak", maps)
