@@ -32,6 +32,9 @@ __all__ = [
     "project",
     "lighthouse_site",
     "lamp_power",
+    "plinth",
+    "facing_heading",
+    "PLINTH",
     "AXES",
     "ORBIT_REACH",
     "BEAM_REACH",
@@ -45,6 +48,11 @@ lights locally and the night stays moonlit (issue 11)."""
 BEAM_REACH = 0.6
 """The lighthouse beam gives ``2 * light_power`` W/m² this fraction of the island radius
 out: a lit patch on the sea where the 18 degree cone lands, nothing elsewhere."""
+
+
+PLINTH = 0.5
+"""On a site the gimbal stands on a plinth: its centre is ``1.05 + PLINTH`` reaches above the
+highest land under it, a monument on the headland rather than rings hung in the air."""
 
 
 def lamp_power(irradiance: float, distance: float) -> float:
@@ -76,7 +84,7 @@ class HierarchyParams:
         3, "Rings", "Nested gimbal rings; each turns about a different axis", minimum=3, maximum=6
     )
     size: float = param(
-        0.08,
+        0.03,
         "Gimbal Size",
         "Outer ring radius as a fraction of the island radius",
         minimum=0.01,
@@ -187,12 +195,14 @@ def gimbal_nodes(
     bounds: IslandBounds,
     maps: TerrainMaps,
     site: tuple[float, float, float] | None = None,
+    heading: float = 0.0,
 ) -> list[Node]:
     """The gimbal's nodes, parents first, sized and placed from the island.
 
     The root stands at ``site`` (:func:`gimbal_site`: on the land, in front of the
     island's skyline as the camera sees it); without one it hangs above the mountains
-    nearest the middle of the land. Ring 0 stands
+    nearest the middle of the land. It is turned ``heading`` radians about Z (see
+    :func:`facing_heading`: the outer ring's face towards the camera). Ring 0 stands
     upright and turns about Z; ring ``i`` (child of ring ``i - 1``, in its plane)
     turns about local X, Y, X ... so all three axes are used. Each ring carries two
     spheres that scale in and out, and the innermost ring a sphere at the centre.
@@ -201,7 +211,8 @@ def gimbal_nodes(
     if site is None:
         cx, cy, top = _mountain_centre(maps, bounds)
         site = (cx, cy, top + p.clearance * outer)
-    nodes = [Node("Gimbal", None, "empty", tuple(float(v) for v in site))]
+    root_turn = (0.0, 0.0, float(heading))
+    nodes = [Node("Gimbal", None, "empty", tuple(float(v) for v in site), root_turn)]
     parent = "Gimbal"
     for i in range(p.rings):
         radius = outer * 0.8**i
@@ -445,7 +456,7 @@ def gimbal_site(
         for dx in range(-k, k + 1, max(1, k // 3)):
             sl = hp[k + dy : k + dy + hs.shape[0], k + dx : k + dx + hs.shape[1]]
             np.maximum(hmax, sl, out=hmax)
-    centres = np.stack([xx[iy, ix], yy[iy, ix], hmax[iy, ix] + 1.05 * reach], -1)
+    centres = np.stack([xx[iy, ix], yy[iy, ix], hmax[iy, ix] + (1.05 + PLINTH) * reach], -1)
     # How far the gimbal's top rises over the land behind it (negative: in front).
     cx, cy, in_frame, over = _rise(centres, reach, top, cam_pos, cam_rot, fov_x, fov_y, True)
     for pos, rot in views:
@@ -468,6 +479,34 @@ def gimbal_site(
     score = np.where(valid, score, np.inf)
     best = int(np.argmin(score))
     return tuple(float(v) for v in centres[best])
+
+
+def facing_heading(site: Sequence[float], camera: Sequence[float]) -> float:
+    """The root's turn about Z (radians) that shows the camera the outer ring's face at
+    the first frame: the upright ring's axis (the root's local Y) points at the camera.
+    Edge on, as at heading 0 from the sun's side, the rings read as a thin mast."""
+    dx, dy = float(camera[0]) - float(site[0]), float(camera[1]) - float(site[1])
+    return math.atan2(-dx, dy)
+
+
+def plinth(
+    maps: TerrainMaps, site: Sequence[float], reach: float, outer: float
+) -> tuple[np.ndarray, float, float]:
+    """The column the gimbal stands on at ``site``: ``(foot, height, radius)``.
+
+    It rises from a little below the lowest land under it (so it never floats on a
+    slope) to just under the gimbal's reach; its radius is a fifth of the outer ring's.
+    """
+    radius = 0.2 * outer
+    extent, cell = maps.params.extent, maps.cell_size
+    k = max(1, int(math.ceil(radius / cell)))
+    ix = int(round((site[0] + extent / 2.0) / cell))
+    iy = int(round((site[1] + extent / 2.0) / cell))
+    window = maps.heights[max(iy - k, 0) : iy + k + 1, max(ix - k, 0) : ix + k + 1]
+    ground = float(window.min()) if window.size else 0.0
+    foot = np.array([site[0], site[1], ground - 0.1 * outer])
+    top = site[2] - reach
+    return foot, max(top - foot[2], 0.1 * outer), radius
 
 
 def lighthouse_site(

@@ -30,8 +30,10 @@ OWNER = "hierarchy"
 MATERIALS = {
     "metal": (f"{PREFIX}Hierarchy Metal", "CI Hierarchy Metal"),
     "glow": (f"{PREFIX}Hierarchy Glow", "CI Hierarchy Glow"),
-    # The gimbal's own spheres: the same glow, dimmed by day (_glow_follows_the_lamps).
-    "gimbal_glow": (f"{PREFIX}Gimbal Glow", "CI Hierarchy Glow"),
+    # The gimbal's own spheres: the glow on a dark amber glass, dimmed by day
+    # (_glow_follows_the_lamps).
+    "gimbal_glow": (f"{PREFIX}Gimbal Glow", "CI Gimbal Glow"),
+    "stone": (f"{PREFIX}Hierarchy Stone", "CI Hierarchy Stone"),
 }
 
 # Orbiting light: height of its circle above the camera's view axis, as a fraction of
@@ -152,7 +154,8 @@ def build_hierarchy(scene: bpy.types.Scene, params: IslandParams, maps: TerrainM
         metal = material("metal")
         # One evaluation of the layer for both: the gimbal keeps clear of the lighthouse.
         site = _lighthouse_site(scene, maps, bounds) if p.lighthouse else None
-        _build_gimbal(scene, params, bounds, maps, _unit_sphere("gimbal_glow"), metal, built, site)
+        dimmed = _unit_sphere("gimbal_glow")
+        _build_gimbal(scene, params, bounds, maps, dimmed, metal, built, site)
         if p.orbit_light:
             _build_orbit_light(scene, p, bounds, sphere, built)
         if p.lighthouse:
@@ -167,7 +170,8 @@ def _glow_follows_the_lamps(scene: bpy.types.Scene) -> None:
     times the lamps' share of their night power (a driver reading a lamp's driven
     energy: 5 % by day, all of it at night). At full glow by day they were the brightest
     things in the default shot, seven times the island's mean brightness. The lamps'
-    own bulbs (the orbiting light's sphere, the lighthouse lamp) keep their glow."""
+    own bulbs (the orbiting light's sphere, the lighthouse lamp) keep their glow: a
+    lighthouse's lamp shines at golden hour (and bloom has its sources)."""
     from .. import nodes
     from .drivers import set_driver
 
@@ -196,7 +200,7 @@ def _glow_follows_the_lamps(scene: bpy.types.Scene) -> None:
     set_driver(mat.node_tree, path, -1, f"{full!r}*e/{power!r}", [("e", lamp, "energy")])
 
 
-def _still_view(scene: bpy.types.Scene, camera_params: staging.CameraParams, bounds):
+def _still_view(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps, bounds):
     """The default shot's position, rotation and fields of view: the island camera's
     framing at the first frame (for a coast flight too: the gimbal keeps the place
     composed for the still shot), or None without an island camera."""
@@ -204,10 +208,7 @@ def _still_view(scene: bpy.types.Scene, camera_params: staging.CameraParams, bou
     if cam is None:
         return None
     fov_x, fov_y = camera.fields_of_view(scene, cam.data)
-    p = camera_params
-    framing = staging.frame_island(
-        bounds, fov_x, fov_y, p.elevation, p.azimuth, sky=p.sky, orbit=p.move == "orbit"
-    )
+    framing, _ = camera.still_framing(scene, params, maps, cam.data, bounds)
     return np.asarray(framing.position), np.asarray(framing.rotation), fov_x, fov_y
 
 
@@ -237,7 +238,7 @@ def site_of_gimbal(
     shot of the island camera, away from the lighthouse (its ``(foot, outward)``; None:
     found here); None keeps it over the mountains (no camera, or no land cell in the
     frame)."""
-    view = _still_view(scene, params.camera, bounds)
+    view = _still_view(scene, params, maps, bounds)
     if view is None:
         return None
     pos, rot, fov_x, fov_y = view
@@ -256,9 +257,17 @@ def _build_gimbal(scene, params, bounds, maps, sphere, metal, built, lighthouse)
     p = params.hierarchy
     objects: dict[str, bpy.types.Object] = {}
     site = site_of_gimbal(scene, params, bounds, maps, lighthouse)
-    nodes = gimbal.gimbal_nodes(p, bounds, maps, site)
+    view = _still_view(scene, params, maps, bounds) if site is not None else None
+    heading = gimbal.facing_heading(site, view[0]) if view is not None else 0.0
+    nodes = gimbal.gimbal_nodes(p, bounds, maps, site, heading)
     # Where the turning, pulsing gimbal can be over the loop (still-camera culling).
     centre, reach = nodes[0].location, gimbal.gimbal_reach(nodes)
+    if site is not None:
+        # A monument on the headland: the gimbal turns on top of a stone column.
+        foot, height, radius = gimbal.plinth(maps, site, reach, p.size * bounds.radius)
+        v, f = tower(height, radius / 0.8, seg=16)
+        me = mesh_from_arrays(f"{PREFIX}Gimbal Plinth", v, f, material("stone"))
+        _place(scene, "gimbal_plinth", "Gimbal Plinth", me, None, foot, built=built)
     for node in nodes:
         if node.kind == "ring":
             v, f = torus(node.radius, node.tube)
