@@ -410,8 +410,9 @@ def test_minimap_shows_island_from_above_and_follows_camera(clean_scene, tmp_pat
 
     # Land in the inset where the heightmap has land (top view, +y up, north up).
     inset = np.minimum(with_map[rows, cols, :3], 1.0)
-    sea = np.median(np.concatenate([inset[0], inset[-1], inset[:, 0], inset[:, -1]]), axis=0)
-    land_px = np.abs(inset - sea).max(axis=-1) > 0.1
+    # Water is where blue leads (deep or shallow); the land's forest can be as dark as
+    # the sea from above, so a distance from the sea's colour does not tell them apart.
+    land_px = inset[..., 2] <= np.maximum(inset[..., 0], inset[..., 1])
     from chance_island_addon.core.terrain import generate_terrain
 
     heights = generate_terrain(params.terrain).heights
@@ -425,7 +426,8 @@ def test_minimap_shows_island_from_above_and_follows_camera(clean_scene, tmp_pat
     land_map = heights[gy, gx] > 0
     red = (inset[..., 0] > 0.8) & (inset[..., 1] < 0.2) & (inset[..., 2] < 0.2)
     agree = (land_px == land_map)[~red].mean()
-    assert land_map.mean() > 0.05 and agree > 0.85
+    # 0.98 measured; the inset shifted by two pixels gives 0.95, by four 0.91.
+    assert land_map.mean() > 0.05 and agree > 0.96, agree
 
     def marker_x(img):
         ins = img[rows, cols, :3]
