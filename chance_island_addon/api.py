@@ -145,6 +145,9 @@ class IslandBuild:
     maps:
         A heightmap of ``params.terrain`` computed elsewhere, used instead of computing it,
         or a function returning one (see :func:`generate_island`).
+    only:
+        Stage names to run (a partial rebuild, see :func:`update_island`); None runs all.
+        The other stages keep what the previous build left in the scene.
     """
 
     HEIGHTMAP_SHARE = 0.8
@@ -158,9 +161,12 @@ class IslandBuild:
         threaded: bool = False,
         poll: float = 0.05,
         maps: TerrainMaps | MapsSource | None = None,
+        only: frozenset[str] | None = None,
     ) -> None:
         self.scene = scene
         self._given_maps = maps
+        self._requested = params
+        self.only = only
         self.params = params
         self.progress = progress
         self.threaded = threaded
@@ -284,6 +290,8 @@ class IslandBuild:
 
         steps.append(("culling", cull_step))
         steps.append(("packing images", _finish_scene))
+        if self.only is not None:
+            steps = [(stage, step) for stage, step in steps if stage in self.only]
         done = False
         txn = transaction.IslandTransaction(scene)
         txn.begin()
@@ -316,6 +324,7 @@ class IslandBuild:
                 txn.rollback()
         scene["ci_last_seed"] = params.terrain.seed
         scene["ci_last_terrain"] = json.dumps(dataclasses.asdict(params.terrain))
+        _remember_build(scene, self._requested, params, maps)
         self._report(1.0, "done")
         self.report = GenerationReport(
             seed=params.terrain.seed,
@@ -446,6 +455,187 @@ LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {
     "render": _apply_render,
 }
 """Part name → function that re-applies that part's live settings to a scene."""
+
+
+# ---------------------------------------------------------------------------
+# Partial rebuilds (the panel's Auto Update): rerun only the steps a change reaches
+# ---------------------------------------------------------------------------
+
+MAPS = "maps"
+"""What :data:`STEP_READS` calls the heightmap (made from the ``terrain`` and
+``heightmap`` parts)."""
+
+HEIGHTMAP_PARTS = frozenset({"terrain", "heightmap"})
+"""The parts the heightmap is computed from: a change of one reruns it."""
+
+STEP_READS: dict[str, frozenset[str]] = {
+    "sky": frozenset({"sky"}),
+    # The materials it makes depend on which parts are switched on.
+    "materials and node groups": frozenset({"water", "rivers", "hierarchy"}),
+    "scatter prototypes": frozenset({"scatter", "terrain"}),
+    "water": frozenset({"water", MAPS}),
+    "camera": frozenset({"camera", MAPS}),
+    "hierarchy": frozenset({"hierarchy", "camera", "sky", MAPS}),
+    # The land cover and wet ground the terrain mesh carries (rivers.terrain_attributes).
+    "terrain mesh": frozenset({"rivers", "cover", MAPS}),
+    "rivers and lakes": frozenset({"rivers", "cover", MAPS}),
+    "scatter": frozenset({"scatter", "terrain", "rivers", "cover", MAPS}),
+    "lighting": frozenset({"lighting", MAPS}),
+    "rain, effects and minimap": frozenset({"rain", "effects", "minimap", "render", MAPS}),
+}
+"""Stage name → the parts (and :data:`MAPS`) its builder reads. A part's regenerating
+setting reruns every stage that reads it; culling and packing always run."""
+
+STEP_AFTER: dict[str, frozenset[str]] = {
+    # Lighting attaches its modifiers to the objects of these stages.
+    "lighting": frozenset(
+        {"sky", "water", "terrain mesh", "scatter prototypes", "hierarchy", "rivers and lakes"}
+    ),
+    # The scatter reads the land cover back from the terrain mesh and fills the prototypes.
+    "scatter": frozenset({"terrain mesh", "scatter prototypes"}),
+    "hierarchy": frozenset({"camera"}),
+    "rain, effects and minimap": frozenset({"camera"}),
+}
+"""Stage name → earlier stages whose objects it reads: it reruns when one of them does."""
+
+ALWAYS_STEPS = frozenset({"culling", "packing images"})
+"""Stages of every partial rebuild: they read every object of the island."""
+
+
+def stages_for(changed: set[str] | frozenset[str]) -> frozenset[str]:
+    """The build stages a change of the ``changed`` parts must rerun.
+
+    Parameters
+    ----------
+    changed:
+        Names of the parts (``core.island.PARTS``) with a changed regenerating setting.
+
+    Returns
+    -------
+    frozenset of str
+        Stage names of :data:`PREPARE_STEPS`, :data:`BUILD_STEPS`, ``"heightmap"`` (when
+        the heightmap must be recomputed) and :data:`ALWAYS_STEPS`; only the latter when
+        nothing changed.
+    """
+    reads = set(changed)
+    if reads & HEIGHTMAP_PARTS:
+        reads.add(MAPS)
+    run = set(ALWAYS_STEPS)
+    if MAPS in reads:
+        run.add("heightmap")
+    for stage, _ in [*PREPARE_STEPS, *BUILD_STEPS]:  # in build order: upstream first
+        if STEP_READS[stage] & reads or STEP_AFTER.get(stage, frozenset()) & run:
+            run.add(stage)
+    return frozenset(run)
+
+
+def changed_parts(old: IslandParams, new: IslandParams) -> set[str]:
+    """Parts whose regenerating (non-live) settings differ between ``old`` and ``new``."""
+    from .core.island import PARTS, regenerating_fields
+
+    out = set()
+    for part in PARTS:
+        a, b = old.parts[part], new.parts[part]
+        if any(getattr(a, name) != getattr(b, name) for name in regenerating_fields(part)):
+            out.add(part)
+    return out
+
+
+@dataclasses.dataclass
+class _Built:
+    requested: IslandParams
+    built: IslandParams
+    maps: TerrainMaps
+
+
+BUILD_KEY = "ci_build"
+"""Scene ID property naming the build whose island the scene holds (undo restores it)."""
+
+_BUILDS: dict[str, _Built] = {}
+"""Build name → its settings and heightmap, for :func:`update_island` (the latest few)."""
+
+_KEEP_BUILDS = 3
+"""Builds kept in memory: the latest, and those one or two undo steps back."""
+
+_counter = [0]
+
+
+def _remember_build(
+    scene: bpy.types.Scene, requested: IslandParams, built: IslandParams, maps: TerrainMaps
+) -> None:
+    _counter[0] += 1
+    key = f"{id(_BUILDS):x}.{_counter[0]}"  # unique in this Blender session only
+    _BUILDS[key] = _Built(requested, built, maps)
+    while len(_BUILDS) > _KEEP_BUILDS:
+        del _BUILDS[next(iter(_BUILDS))]
+    scene[BUILD_KEY] = key
+
+
+def last_build(scene: bpy.types.Scene) -> tuple[IslandParams, TerrainMaps] | None:
+    """Settings and heightmap of the island ``scene`` holds, when this session built it.
+
+    Returns
+    -------
+    (IslandParams, TerrainMaps) or None
+        The settings it was asked for and its heightmap; None after a file was loaded,
+        for a scene without island, or for one built too many builds ago.
+    """
+    if collections.island_root(scene, create=False) is None:
+        return None
+    record = _BUILDS.get(str(scene.get(BUILD_KEY, "")))
+    return None if record is None else (record.requested, record.maps)
+
+
+def update_island(
+    scene: bpy.types.Scene, params: IslandParams, progress: ProgressFn | None = None
+) -> GenerationReport:
+    """Bring the island of ``scene`` up to ``params``, rerunning only what changed.
+
+    Compares ``params`` with the settings of the island in the scene (:func:`last_build`)
+    and reruns the stages :func:`stages_for` names, reusing the heightmap when neither
+    the terrain nor the heightmap part changed. The result is the island
+    :func:`generate_island` builds from ``params`` (the tests compare the two); a scene
+    whose island this session did not build (a loaded file) gets a full generation.
+
+    Parameters
+    ----------
+    scene:
+        Target scene.
+    params:
+        Validated settings of every part.
+    progress:
+        Optional ``progress(fraction, stage)`` callback.
+
+    Returns
+    -------
+    GenerationReport
+        Its ``timings`` name the stages that ran.
+
+    Raises
+    ------
+    ValueError, MemoryError, GenerationError
+        As :func:`generate_island` (the previous island is kept).
+    """
+    record = _BUILDS.get(str(scene.get(BUILD_KEY, "")))
+    if record is None or collections.island_root(scene, create=False) is None:
+        return generate_island(scene, params, progress=progress)
+    changed = changed_parts(record.requested, params)
+    only = stages_for(changed)
+    maps: TerrainMaps | None = None
+    if not changed & HEIGHTMAP_PARTS:
+        maps = record.maps
+    requested = params
+    if maps is not None:
+        # The heightmap and the scale an imported one gave the terrain are kept.
+        params = IslandParams(
+            {**params.parts, **{part: record.built.parts[part] for part in HEIGHTMAP_PARTS}}
+        )
+    build = IslandBuild(scene, params, progress=progress, maps=maps, only=only)
+    build._requested = requested  # what the next update compares with
+    for _ in build.stages():
+        pass
+    assert build.report is not None
+    return build.report
 
 
 def apply_look(scene: bpy.types.Scene) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import export, operators, panel, presets, props
+from . import auto_update, export, operators, panel, presets, props
 
 _MODULES = (props, operators, panel, presets, export)
 
@@ -23,6 +23,7 @@ def unregister() -> None:
     """Undo :func:`register` in reverse order."""
     for menu, draw in reversed(operators.ADD_MENUS):
         getattr(bpy.types, menu).remove(draw)
+    auto_update.stop()
     props.unregister_properties()
     operators.RUNNING.runner = None
     try:

@@ -28,17 +28,20 @@ class CHANCE_ISLAND_PT_generate(bpy.types.Panel):
         draw_preset_header(self.layout)
 
     def draw(self, context):
-        """Draw seed (with randomize), size and the Generate button (or its progress)."""
+        """Draw seed (with randomize), size, Generate (or its progress) and Auto Update."""
         from .operators import draw_progress
 
         layout = self.layout
-        terrain = context.scene.chance_island.terrain
+        settings = context.scene.chance_island
+        terrain = settings.terrain
         row = layout.row(align=True)
         row.prop(terrain, "seed")
         row.operator("chance_island.randomize_seed", text="", icon="FILE_REFRESH")
         layout.prop(terrain, "size")
         if not draw_progress(layout):
-            layout.operator("chance_island.generate", icon="WORLD")
+            row = layout.row(align=True)
+            row.operator("chance_island.generate", icon="WORLD")
+            row.prop(settings, "auto_update", toggle=True, icon="FILE_REFRESH")
 
 
 def draw_engine_choice(layout: bpy.types.UILayout, requested: str) -> None:

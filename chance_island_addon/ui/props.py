@@ -65,10 +65,18 @@ def _live_update(part: str):
     return update
 
 
+def _regenerating_update(self, context) -> None:
+    # Only schedules: the rebuild runs from a timer, outside this callback (Auto Update).
+    from . import auto_update
+
+    auto_update.request(self.id_data)
+
+
 def _part_group(part: str, cls: type) -> type:
     annotations = {}
     for f, spec in field_specs(cls):
-        annotations[f.name] = bpy_property(f, spec, _live_update(part) if spec.live else None)
+        update = _live_update(part) if spec.live else _regenerating_update
+        annotations[f.name] = bpy_property(f, spec, update)
     return type(
         f"CHANCE_ISLAND_PG_{part}",
         (bpy.types.PropertyGroup,),
@@ -83,7 +91,13 @@ CHANCE_ISLAND_PG_settings = type(
     (bpy.types.PropertyGroup,),
     {
         "__annotations__": {
-            part: bpy.props.PointerProperty(type=group) for part, group in PART_GROUPS.items()
+            **{part: bpy.props.PointerProperty(type=group) for part, group in PART_GROUPS.items()},
+            "auto_update": bpy.props.BoolProperty(
+                name="Auto Update",
+                description="Rebuild the island when a setting changes (only the parts "
+                "the change reaches)",
+                default=False,
+            ),
         },
         "__doc__": "All Chance Island settings of a scene",
     },

@@ -1,0 +1,248 @@
+"""Live preview: partial rebuilds equal full regenerations; the Auto Update toggle."""
+
+from __future__ import annotations
+
+import hashlib
+
+import bpy
+import numpy as np
+import pytest
+
+from chance_island_addon import api, compat
+from chance_island_addon.core.island import IslandParams
+from chance_island_addon.scene import collections
+from chance_island_addon.ui import props
+
+SIZE = 64
+
+# Buffer layout of each attribute type: (foreach_get property, values per element, dtype).
+_LAYOUT = {
+    "FLOAT": ("value", 1, np.float32),
+    "INT": ("value", 1, np.int32),
+    "INT8": ("value", 1, np.int32),
+    "BOOLEAN": ("value", 1, bool),
+    "FLOAT2": ("vector", 2, np.float32),
+    "INT32_2D": ("value", 2, np.int32),
+    "FLOAT_VECTOR": ("vector", 3, np.float32),
+    "FLOAT_COLOR": ("color", 4, np.float32),
+    "BYTE_COLOR": ("color", 4, np.float32),
+    "QUATERNION": ("value", 4, np.float32),
+    "FLOAT4X4": ("value", 16, np.float32),
+}
+
+
+def _digest(values: np.ndarray) -> str:
+    return hashlib.sha1(np.ascontiguousarray(values).tobytes()).hexdigest()[:16]
+
+
+def _mesh(me: bpy.types.Mesh) -> dict:
+    out = {"counts": (len(me.vertices), len(me.edges), len(me.polygons))}
+    for attr in me.attributes:
+        if attr.name.startswith("."):
+            continue
+        prop, width, dtype = _LAYOUT.get(attr.data_type, (None, 0, None))
+        if prop is None:
+            out[attr.name] = (attr.domain, attr.data_type, len(attr.data))
+            continue
+        values = np.empty(len(attr.data) * width, dtype=dtype)
+        attr.data.foreach_get(prop, values)
+        out[attr.name] = (attr.domain, attr.data_type, _digest(values))
+    out["materials"] = tuple(m.name if m else None for m in me.materials)
+    return out
+
+
+def _value(v):
+    if isinstance(v, bpy.types.ID):
+        return v.name
+    if isinstance(v, float):
+        return float(f"{v:.6g}")
+    if hasattr(v, "to_list"):  # an ID property array (float32 or float64 storage)
+        return _value(v.to_list())
+    if hasattr(v, "__len__") and not isinstance(v, str):
+        try:
+            return tuple(_value(x) for x in v)
+        except TypeError:
+            return repr(v)
+    return v
+
+
+_SKIP = {"rna_type", "session_uid", "users"}
+"""Per-session identity, not content."""
+
+
+def _rna(struct) -> dict:
+    out = {}
+    for prop in struct.bl_rna.properties:
+        if prop.identifier in _SKIP or prop.type == "COLLECTION":
+            continue
+        if prop.type == "POINTER" and not isinstance(
+            getattr(struct, prop.identifier), bpy.types.ID
+        ):
+            continue
+        try:
+            out[prop.identifier] = _value(getattr(struct, prop.identifier))
+        except (AttributeError, TypeError):
+            continue
+    return out
+
+
+def _inputs(mod) -> dict:
+    if mod.type != "NODES" or mod.node_group is None:
+        return {}
+    return {
+        item.name: _value(compat.get_modifier_input(mod, item.identifier))
+        for item in mod.node_group.interface.items_tree
+        if getattr(item, "in_out", None) == "INPUT" and item.socket_type != "NodeSocketGeometry"
+    }
+
+
+def _role(ob) -> str:
+    return str(ob.get(collections.ROLE_KEY, ob.name))
+
+
+def island_fingerprint(scene: bpy.types.Scene) -> dict:
+    """Every island object by role: transform, parent, custom properties, modifier
+    settings and inputs, light and camera settings, mesh attributes (hashed)."""
+    root = collections.island_root(scene, create=False)
+    out = {}
+    for ob in root.all_objects:
+        entry = {
+            "matrix": tuple(round(v, 5) for row in ob.matrix_basis for v in row),
+            "parent": _role(ob.parent) if ob.parent else None,
+            "hide": (ob.hide_render, ob.hide_viewport),
+            "props": {k: _value(ob[k]) for k in ob.keys() if not k.startswith("_")},
+            "modifiers": [(m.name, m.type, _rna(m), _inputs(m)) for m in ob.modifiers],
+            "materials": tuple(s.material.name if s.material else None for s in ob.material_slots),
+        }
+        if isinstance(ob.data, bpy.types.Mesh):
+            entry["mesh"] = _mesh(ob.data)
+        elif ob.data is not None:
+            entry["data"] = _rna(ob.data)
+        out[_role(ob)] = entry
+    out["scene"] = {
+        k: _value(scene[k]) for k in scene.keys() if k.startswith("ci_") and k != api.BUILD_KEY
+    }
+    out["frames"] = (scene.frame_start, scene.frame_end)
+    return out
+
+
+def _params(**parts) -> IslandParams:
+    values = {"terrain": {"size": SIZE, "seed": 3}}
+    for part, fields in parts.items():
+        values.setdefault(part, {}).update(fields)
+    return IslandParams.from_values(values)
+
+
+def _fresh_scene():
+    bpy.ops.wm.read_homefile(use_empty=True)
+    return bpy.context.scene
+
+
+def _diff(a: dict, b: dict) -> list[str]:
+    out = []
+    for key in sorted(set(a) | set(b)):
+        if a.get(key) != b.get(key):
+            sub_a, sub_b = a.get(key), b.get(key)
+            if isinstance(sub_a, dict) and isinstance(sub_b, dict):
+                out += [
+                    f"{key}.{k}"
+                    for k in sorted(set(sub_a) | set(sub_b))
+                    if sub_a.get(k) != sub_b.get(k)
+                ]
+            else:
+                out.append(key)
+    return out
+
+
+CHANGES = [
+    ("terrain", {"height_scale": 90.0}),
+    ("terrain", {"seed": 5}),
+    ("scatter", {"density": 0.5, "seed": 2}),
+    ("water", {"resolution": 128}),
+    ("cover", {"rock_slope": 30.0}),
+    ("rivers", {"width": 14.0}),
+    ("camera", {"elevation": 25.0, "azimuth": 40.0}),
+    ("hierarchy", {"rings": 4, "lighthouse": False}),
+]
+
+
+@pytest.mark.parametrize(
+    ("part", "change"), CHANGES, ids=[f"{p}-{next(iter(c))}" for p, c in CHANGES]
+)
+def test_partial_rebuild_equals_full_generation(addon, part, change):
+    before, after = _params(), _params(**{part: change})
+    scene = _fresh_scene()
+    first = api.generate_island(scene, before)
+    report = api.update_island(scene, after)
+    partial = island_fingerprint(scene)
+    ran = set(report.timings)
+    scene = _fresh_scene()
+    api.generate_island(scene, after)
+    full = island_fingerprint(scene)
+    assert _diff(partial, full) == [], f"{part} change: partial rebuild ran {sorted(ran)}"
+    # Only what depends on the change ran (the heightmap only for a terrain change).
+    assert (report.maps is first.maps) == (part != "terrain")
+    if part in {"scatter", "water", "camera", "hierarchy"}:
+        assert "terrain mesh" not in ran
+
+
+def test_stages_of_each_part():
+    assert "scatter" in api.stages_for({"scatter"})
+    assert "terrain mesh" not in api.stages_for({"scatter"})
+    assert api.stages_for({"water"}) >= {"water", "lighting"}
+    assert "scatter" not in api.stages_for({"water"})
+    assert api.stages_for({"terrain"}) >= {"heightmap", "terrain mesh", "scatter", "water"}
+    assert api.stages_for(set()) == api.ALWAYS_STEPS
+
+
+def _scatter_points(scene) -> str:
+    ob = collections.find_object(scene, "scatter")
+    return _mesh(ob.data)["position"][2]
+
+
+def test_auto_update_rebuilds_once_after_the_edits(addon):
+    from chance_island_addon.ui import auto_update, operators
+
+    scene = _fresh_scene()
+    props.write_params(scene, _params())
+    api.generate_island(scene, props.read_params(scene))
+    before = _scatter_points(scene)
+    scene.chance_island.auto_update = True
+    group = scene.chance_island.scatter
+    for density in (0.9, 0.7, 0.5):  # a burst of edits (a dragged slider)
+        group.density = density
+        # Never rebuilt inside the property's update callback: only scheduled.
+        assert _scatter_points(scene) == before
+    assert auto_update.pending() == [scene.name]
+    assert bpy.app.timers.is_registered(auto_update._tick)
+    # Not while a generation runs.
+    operators.RUNNING.runner = object()
+    try:
+        auto_update.flush()
+        assert _scatter_points(scene) == before
+    finally:
+        operators.RUNNING.runner = None
+    # Not before the edits are DELAY seconds old.
+    import time
+
+    assert auto_update.run_due(time.monotonic()) is not None
+    assert _scatter_points(scene) == before
+    auto_update.flush()  # what the timer does once the edits stop
+    assert auto_update.pending() == []
+    partial = island_fingerprint(scene)
+    assert partial["scatter"]["mesh"]["position"][2] != before
+    auto_update.stop()
+    scene = _fresh_scene()  # the same settings, as the panel holds them (float32)
+    props.write_params(scene, _params(scatter={"density": 0.5}))
+    api.generate_island(scene, props.read_params(scene))
+    assert _diff(partial, island_fingerprint(scene)) == []
+
+
+def test_auto_update_off_schedules_nothing(addon):
+    from chance_island_addon.ui import auto_update
+
+    scene = _fresh_scene()
+    api.generate_island(scene, _params())
+    assert not scene.chance_island.auto_update  # off by default, as A.N.T.'s
+    scene.chance_island.scatter.density = 0.5
+    assert auto_update.pending() == []
