@@ -2,8 +2,8 @@
 
 Usage::
 
-    .venv/bin/python scripts/bench.py [--json] [--quick] [--only scatter|process|sea]
-        [--base PATH]
+    .venv/bin/python scripts/bench.py [--json] [--quick]
+        [--only scatter|process|relief|erosion|sea|live] [--base PATH] [--ant PATH]
 
 Absolute times on shared machines vary by ±20 %: compare the ratios.
 """
@@ -793,12 +793,157 @@ def bench_sea_models(quick: bool) -> list[dict]:
     return rows
 
 
+ANT_DEFAULT = "/tmp/ant"
+"""Folder holding A.N.T. Landscape's ``ant_landscape/`` package (from the public
+blender-addons repository; never part of this project): ``--ant`` or
+``CHANCE_ISLAND_ANT`` override it. Without it the A.N.T. columns are left empty."""
+
+
+def _load_ant(root: str | None):
+    """Register A.N.T. Landscape from ``root`` (None when it is not there)."""
+    import importlib
+
+    import bpy
+
+    root = root or os.environ.get("CHANCE_ISLAND_ANT", ANT_DEFAULT)
+    if not os.path.isdir(os.path.join(root, "ant_landscape")):
+        return None
+    if root not in sys.path:
+        sys.path.insert(0, root)
+    ant = importlib.import_module("ant_landscape")
+    if not hasattr(bpy.types.Object, "ant_landscape"):
+        ant.register()
+    return ant
+
+
+def _ant_times(size: int, repeat: int) -> tuple[float, float]:
+    """Best wall seconds of A.N.T.'s landscape at ``size``² vertices: the operator its
+    Auto Refresh re-executes on each change (a new seed each call), and its Refresh
+    operator (recompute the heights of the landscape in place)."""
+    import bpy
+
+    def add(seed: int) -> None:
+        bpy.ops.mesh.landscape_add(
+            subdivision_x=size, subdivision_y=size, random_seed=seed, refresh=True
+        )
+
+    times = []
+    for seed in range(repeat):
+        for ob in list(bpy.context.scene.objects):
+            bpy.data.objects.remove(ob)
+        t0 = time.perf_counter()
+        add(seed + 1)
+        times.append(time.perf_counter() - t0)
+    ob = bpy.context.scene.objects[-1]
+    bpy.context.view_layer.objects.active = ob
+    ob.select_set(True)
+    refresh = []
+    for seed in range(repeat):
+        ob.ant_landscape.random_seed = seed + 10
+        t0 = time.perf_counter()
+        bpy.ops.mesh.ant_landscape_refresh()
+        refresh.append(time.perf_counter() - t0)
+    return min(times), min(refresh)
+
+
+def bench_live(quick: bool, ant_root: str | None = None) -> list[dict]:
+    """Live preview (issue 28 item 5): one setting changed on a built 256² island.
+
+    A terrain change goes through ``api.update_island`` (heightmap and the steps that
+    read it), a scatter or sea change likewise (their steps only); a look change is the
+    property's own update callback (``api.LIVE_APPLIERS``), then a depsgraph update.
+    Best of N, each call a new value. Reference: A.N.T. Landscape's refresh in the same
+    process (:func:`_ant_times`), when ``ant_landscape`` is found.
+    """
+    import bpy
+
+    import chance_island_addon
+    from chance_island_addon import api
+    from chance_island_addon.ui import props
+
+    if not hasattr(bpy.types.Scene, "chance_island"):
+        chance_island_addon.register()
+    repeat = 3 if quick else 5
+    size = 256
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    props.write_params(scene, props.read_params(scene).replace("terrain", size=size))
+    base = props.read_params(scene)
+    first = api.generate_island(scene, base)
+
+    def rebuild_row(work: str, part: str, field: str, values: list) -> dict:
+        stages: set[str] = set()
+        times = []
+        for value in values[:repeat]:
+            params = base.replace(part, **{field: value})
+            t0 = time.perf_counter()
+            report = api.update_island(scene, params)
+            times.append(time.perf_counter() - t0)
+            stages = set(report.timings) - {"mesh"}
+            if report.maps is first.maps:  # given, not recomputed
+                stages.discard("heightmap")
+        api.update_island(scene, base)
+        return {
+            "work": work,
+            "size": size,
+            "seconds": min(times),
+            "note": f"{field}: " + ", ".join(sorted(stages)),
+        }
+
+    def look_row(work: str, part: str, field: str, values: list) -> dict:
+        group = getattr(scene.chance_island, part)
+        times, evaluated = [], []
+        for value in values[:repeat]:
+            t0 = time.perf_counter()
+            setattr(group, field, value)
+            times.append(time.perf_counter() - t0)
+            bpy.context.view_layer.update()
+            evaluated.append(time.perf_counter() - t0)
+        return {
+            "work": work,
+            "size": size,
+            "seconds": min(times),
+            "note": f"{field}; with the depsgraph update {min(evaluated):.3f} s",
+        }
+
+    rows = [
+        rebuild_row(
+            "live terrain change", "terrain", "height_scale", [100.0, 110.0, 130.0, 140.0, 150.0]
+        ),
+        rebuild_row("live terrain seed change", "terrain", "seed", [2, 3, 4, 5, 6]),
+        rebuild_row("live scatter change", "scatter", "density", [0.5, 0.6, 0.7, 0.8, 0.9]),
+        rebuild_row("live sea change", "water", "resolution", [256, 320, 448, 256, 320]),
+    ]
+    scene.chance_island.effects.bloom = True
+    rows += [
+        look_row("live time of day", "sky", "time_of_day", [8.0, 9.5, 11.0, 14.0, 17.0]),
+        look_row("live effect value", "effects", "bloom_strength", [0.5, 0.7, 0.9, 1.1, 1.3]),
+    ]
+    ant = _load_ant(ant_root)
+    if ant is None:
+        for row in rows:
+            row["note"] += " (A.N.T. not found: --ant PATH)"
+        return rows
+    bpy.ops.wm.read_homefile(use_empty=True)
+    add, refresh = _ant_times(size, repeat)
+    for row in rows:
+        # A.N.T. has no parts: each of its changes re-executes the whole operator.
+        row["reference"] = "A.N.T. landscape_add"
+        row["reference_seconds"] = add
+        row["note"] += f"; A.N.T. add {add:.3f} s, its Refresh {refresh:.3f} s"
+    return rows
+
+
 TARGETS = {
     ("heightmap", 1024): 0.5,
     ("heightmap", 4096): 8.0,
     ("terrain mesh cold", 1024): 0.25,
     ("terrain mesh regenerate", 1024): 0.03,
     ("whole scene build", None): 3.0,
+    ("live terrain change", 256): 0.15,
+    ("live terrain seed change", 256): 0.15,
+    ("live time of day", 256): 0.03,
+    ("live effect value", 256): 0.03,
 }
 
 
@@ -809,12 +954,20 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
     parser.add_argument(
         "--only",
-        choices=("scatter", "process", "relief", "erosion", "sea"),
+        choices=("scatter", "process", "relief", "erosion", "sea", "live"),
         help="only these rows: scatter = scene build, scatter build, culled/unculled render; "
         "process = the whole 1024² island process against the grid process; relief = the "
         "heightmap against primitive_grid_add and 4096² against 1024²; erosion = one "
         "rerouted erosion step beside fastscapelib's at 256²-2048²; sea = the sea's wave "
-        "models per frame, scene build and default render (beside --base)",
+        "models per frame, scene build and default render (beside --base); live = one "
+        "setting changed on a built 256² island (terrain, scatter, sea, time of day, an "
+        "effect) beside A.N.T. Landscape's refresh (--ant)",
+    )
+    parser.add_argument(
+        "--ant",
+        metavar="PATH",
+        help=f"folder holding A.N.T. Landscape's ant_landscape/ (default {ANT_DEFAULT} or "
+        "$CHANCE_ISLAND_ANT); the live rows' reference",
     )
     parser.add_argument(
         "--base",
@@ -834,6 +987,8 @@ def main(argv: list[str]) -> int:
         rows = bench_relief(args.quick)
     elif args.only == "erosion":
         rows = bench_erosion_step([256, 512] if args.quick else [256, 512, 1024, 2048])
+    elif args.only == "live":
+        rows = bench_live(args.quick, args.ant)
     elif args.only == "sea":
         rows = [*bench_sea_models(args.quick), *bench_build_and_render(args.base, args.quick)]
     else:
@@ -847,6 +1002,7 @@ def main(argv: list[str]) -> int:
         rows.extend(bench_relief(args.quick))
         rows.extend(bench_erosion_step([256, 512] if args.quick else [256, 512, 1024, 2048]))
         rows.extend(bench_frame(args.quick))
+        rows.extend(bench_live(args.quick, args.ant))
     for row in rows:
         target = TARGETS.get((row["work"], row["size"]), TARGETS.get((row["work"], None)))
         if target is not None:
