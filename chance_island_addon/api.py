@@ -445,9 +445,16 @@ def _apply_post(scene: bpy.types.Scene) -> None:
     post_effects.build_compositor(scene)
 
 
+def _apply_effects(scene: bpy.types.Scene) -> None:
+    # One effect value: written into its node; a toggle (a new chain layout) rebuilds.
+    post_effects.clear_trail_history(scene)
+    if not post_effects.update_effect_values(scene):
+        post_effects.build_compositor(scene)
+
+
 LIVE_APPLIERS: dict[str, Callable[[bpy.types.Scene], None]] = {
     "rain": _apply_post,
-    "effects": _apply_post,
+    "effects": _apply_effects,
     "minimap": _apply_post,
     "sky": lambda scene: sky.apply_sky(scene, part_params(scene, "sky")),
     "water": lambda scene: water.apply_water(scene, part_params(scene, "water")),

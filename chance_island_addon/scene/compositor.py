@@ -250,7 +250,64 @@ def build_compositor(scene: bpy.types.Scene, seed: int | None = None) -> bpy.typ
     out = tree.nodes.new("NodeGroupOutput")
     out.location = step()
     links.new(image, out.inputs[0])
+    tree[CHAIN_KEY] = _chain_layout(effects, rain, minimap)
     return tree
+
+
+CHAIN_KEY = "ci_effect_chain"
+"""Tree property: the layout (nodes and links) :func:`build_compositor` made, so a change
+of one effect value can be written into its node instead (:func:`update_effect_values`)."""
+
+
+def _chain_layout(effects, rain, minimap) -> str:
+    # Everything but the effects' input values: which nodes exist and how they link.
+    # A trail reads the frame history on disk, which a change clears: rebuilt each time.
+    return repr(
+        (
+            post.enabled_effects(effects),
+            effects.motion_blur,
+            effects.trail_length if effects.motion_blur == "trail" else 0,
+            rain.enabled,
+            minimap.enabled,
+        )
+    )
+
+
+def update_effect_values(scene: bpy.types.Scene) -> bool:
+    """Write the effect settings into the nodes of the existing chain, without rebuilding it.
+
+    Only when the chain already has the layout the settings need (the same effects on,
+    no motion trail): a slider of an effect then sets that node's inputs and the shutter.
+
+    Returns
+    -------
+    bool
+        False when the chain must be rebuilt (:func:`build_compositor`); nothing changed.
+    """
+    tree = our_tree(scene)
+    if tree is None:
+        return False
+    effects = read_part(scene, "effects")
+    layout = _chain_layout(effects, read_part(scene, "rain"), read_part(scene, "minimap"))
+    if effects.motion_blur == "trail" or tree.get(CHAIN_KEY) != layout:
+        return False
+    on = post.enabled_effects(effects)
+    found = {name: tree.nodes.get(SPECS[name].removeprefix("CI ")) for name in on}
+    if any(node is None for node in found.values()):
+        return False
+    params = post.effect_inputs(effects, GREY_WEIGHTS[effects.grey_weights])
+    for name, node in found.items():
+        for key, value in params[name].items():
+            socket = node.inputs[key]
+            current = socket.default_value
+            if hasattr(current, "__len__"):
+                if tuple(current) != tuple(value):
+                    socket.default_value = value
+            elif current != value:
+                socket.default_value = value
+    if scene.render.motion_blur_shutter != effects.shutter:
+        scene.render.motion_blur_shutter = effects.shutter
+    return True
 
 
 PASSES_KEY = "ci_edge_passes"

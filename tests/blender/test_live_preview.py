@@ -246,3 +246,43 @@ def test_auto_update_off_schedules_nothing(addon):
     assert not scene.chance_island.auto_update  # off by default, as A.N.T.'s
     scene.chance_island.scatter.density = 0.5
     assert auto_update.pending() == []
+
+
+def _chain(tree) -> dict:
+    out = {}
+    for node in tree.nodes:
+        values = {}
+        for socket in node.inputs:
+            if hasattr(socket, "default_value"):
+                values[socket.identifier] = _value(socket.default_value)
+        out[node.name] = (node.bl_idname, values)
+    out["links"] = sorted(
+        (
+            link.from_node.name,
+            link.from_socket.identifier,
+            link.to_node.name,
+            link.to_socket.identifier,
+        )
+        for link in tree.links
+    )
+    return out
+
+
+def test_effect_value_updates_its_node_without_rebuilding_the_chain(addon):
+    from chance_island_addon.scene import compositor
+
+    scene = _fresh_scene()
+    api.generate_island(scene, _params())
+    effects = scene.chance_island.effects
+    effects.bloom = True  # a toggle: the chain is rebuilt with a Bloom node
+    tree = compositor.our_tree(scene)
+    node = tree.nodes["Bloom"]
+    pointers = {n.name: n.as_pointer() for n in tree.nodes}
+    effects.bloom_strength = 0.37
+    # The same nodes (none made anew), the new value in the bloom node's input ...
+    assert {n.name: n.as_pointer() for n in tree.nodes} == pointers
+    assert abs(node.inputs["Strength"].default_value - 0.37) < 1e-6
+    # ... and the chain a rebuild from the same settings makes.
+    live = _chain(tree)
+    compositor.build_compositor(scene)
+    assert _chain(compositor.our_tree(scene)) == live
