@@ -15,6 +15,7 @@ import dataclasses
 import json
 import threading
 import time
+import uuid
 from collections.abc import Callable, Iterator
 
 import bpy
@@ -565,13 +566,15 @@ _KEEP_BUILDS = 3
 """Builds kept in memory: the latest, and those one or two undo steps back."""
 
 _counter = [0]
+_SESSION = uuid.uuid4().hex[:12]
+"""Names builds of this Blender session only: a saved file's name never matches another's."""
 
 
 def _remember_build(
     scene: bpy.types.Scene, requested: IslandParams, built: IslandParams, maps: TerrainMaps
 ) -> None:
     _counter[0] += 1
-    key = f"{id(_BUILDS):x}.{_counter[0]}"  # unique in this Blender session only
+    key = f"{_SESSION}.{_counter[0]}"
     _BUILDS[key] = _Built(requested, built, maps)
     while len(_BUILDS) > _KEEP_BUILDS:
         del _BUILDS[next(iter(_BUILDS))]

@@ -66,14 +66,26 @@ def run_due(now: float) -> float | None:
     if RUNNING.runner is not None:  # a generation runs: wait for it to end
         return DELAY if _pending else None
     for name, edited in list(_pending.items()):
-        if now - edited >= DELAY:
-            del _pending[name]
-            scene = bpy.data.scenes.get(name)
-            if scene is not None and scene.chance_island.auto_update:
-                rebuild(scene)
+        if now - edited < DELAY:
+            continue
+        scene = bpy.data.scenes.get(name)
+        if scene is not None and _editing(scene):
+            _pending[name] = now  # an island object in Edit Mode: after the user leaves it
+            continue
+        del _pending[name]
+        if scene is not None and scene.chance_island.auto_update:
+            rebuild(scene)
     if not _pending:
         return None
     return max(0.01, DELAY - (now - max(_pending.values())))
+
+
+def _editing(scene: bpy.types.Scene) -> bool:
+    # Mesh data in Edit Mode is the edit-mesh's: a rebuild would be lost or clash with it.
+    from ..scene import collections
+
+    root = collections.island_root(scene, create=False)
+    return root is not None and any(ob.mode != "OBJECT" for ob in root.all_objects)
 
 
 def flush() -> None:

@@ -286,3 +286,23 @@ def test_effect_value_updates_its_node_without_rebuilding_the_chain(addon):
     live = _chain(tree)
     compositor.build_compositor(scene)
     assert _chain(compositor.our_tree(scene)) == live
+
+
+def test_a_loaded_island_gets_a_full_generation(addon, tmp_path):
+    scene = _fresh_scene()
+    first = api.generate_island(scene, _params())
+    assert api.last_build(scene) is not None
+    path = str(tmp_path / "island.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    scene = bpy.context.scene
+    # The heightmap of the island in this file is not in memory: computed again.
+    api._BUILDS.clear()  # a new Blender session
+    assert api.last_build(scene) is None
+    report = api.update_island(scene, _params(scatter={"density": 0.5}))
+    assert report.maps is not first.maps
+    assert np.array_equal(report.maps.heights, first.maps.heights)
+    partial = island_fingerprint(scene)
+    scene = _fresh_scene()
+    api.generate_island(scene, _params(scatter={"density": 0.5}))
+    assert _diff(partial, island_fingerprint(scene)) == []
