@@ -306,3 +306,27 @@ def test_a_loaded_island_gets_a_full_generation(addon, tmp_path):
     scene = _fresh_scene()
     api.generate_island(scene, _params(scatter={"density": 0.5}))
     assert _diff(partial, island_fingerprint(scene)) == []
+
+
+def test_panel_has_auto_update_beside_generate(addon):
+    log: list = []
+
+    class Row:
+        def prop(self, data, name, **kw):
+            log.append(("prop", name, data))
+
+        def operator(self, idname, **kw):
+            log.append(("operator", idname, None))
+
+        def row(self, **kw):
+            log.append(("row", None, None))
+            return self
+
+    scene = _fresh_scene()
+    fake = type("Fake", (), {"layout": Row()})()
+    bpy.types.CHANCE_ISLAND_PT_generate.draw(fake, bpy.context)
+    names = [name for _, name, _ in log]
+    at = names.index("chance_island.generate")
+    assert names[at + 1] == "auto_update" and log[at + 1][2] == scene.chance_island
+    # A scene setting: saved with the .blend.
+    assert "auto_update" in type(scene.chance_island).bl_rna.properties
