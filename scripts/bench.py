@@ -869,18 +869,19 @@ def bench_live(quick: bool, ant_root: str | None = None) -> list[dict]:
     scene = bpy.context.scene
     props.write_params(scene, props.read_params(scene).replace("terrain", size=size))
     base = props.read_params(scene)
-    first = api.generate_island(scene, base)
+    api.generate_island(scene, base)
 
     def rebuild_row(work: str, part: str, field: str, values: list) -> dict:
         stages: set[str] = set()
         times = []
         for value in values[:repeat]:
             params = base.replace(part, **{field: value})
+            kept = api.last_build(scene)[1]
             t0 = time.perf_counter()
             report = api.update_island(scene, params)
             times.append(time.perf_counter() - t0)
             stages = set(report.timings) - {"mesh"}
-            if report.maps is first.maps:  # given, not recomputed
+            if report.maps is kept:  # the heightmap given, not recomputed
                 stages.discard("heightmap")
         api.update_island(scene, base)
         return {
