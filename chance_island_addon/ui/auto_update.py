@@ -128,7 +128,13 @@ def _push_undo() -> None:
     # island, so undo and redo move between consistent states.
     if bpy.app.background:
         return
+    wm = bpy.context.window_manager
+    window = bpy.context.window or (wm.windows[0] if wm is not None and wm.windows else None)
+    if window is None:
+        return
     try:
-        bpy.ops.ed.undo_push(message="Chance Island Auto Update")
-    except RuntimeError:  # no window context (a script's timer): no undo step
+        # A timer runs without a window in its context; undo_push needs one.
+        with bpy.context.temp_override(window=window):
+            bpy.ops.ed.undo_push(message="Chance Island Auto Update")
+    except RuntimeError:  # the undo system refused (e.g. during another operator)
         pass
