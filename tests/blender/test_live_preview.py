@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import math
 
 import bpy
 import numpy as np
@@ -54,8 +55,6 @@ def _mesh(me: bpy.types.Mesh) -> dict:
 def _value(v):
     if isinstance(v, bpy.types.ID):
         return v.name
-    if isinstance(v, float):
-        return float(f"{v:.6g}")
     if hasattr(v, "to_list"):  # an ID property array (float32 or float64 storage)
         return _value(v.to_list())
     if hasattr(v, "__len__") and not isinstance(v, str):
@@ -107,7 +106,7 @@ def island_fingerprint(scene: bpy.types.Scene) -> dict:
     out = {}
     for ob in root.all_objects:
         entry = {
-            "matrix": tuple(round(v, 5) for row in ob.matrix_basis for v in row),
+            "matrix": tuple(v for row in ob.matrix_basis for v in row),
             "parent": _role(ob.parent) if ob.parent else None,
             "hide": (ob.hide_render, ob.hide_viewport),
             "props": {k: _value(ob[k]) for k in ob.keys() if not k.startswith("_")},
@@ -138,20 +137,27 @@ def _fresh_scene():
     return bpy.context.scene
 
 
-def _diff(a: dict, b: dict) -> list[str]:
-    out = []
-    for key in sorted(set(a) | set(b)):
-        if a.get(key) != b.get(key):
-            sub_a, sub_b = a.get(key), b.get(key)
-            if isinstance(sub_a, dict) and isinstance(sub_b, dict):
-                out += [
-                    f"{key}.{k}"
-                    for k in sorted(set(sub_a) | set(sub_b))
-                    if sub_a.get(k) != sub_b.get(k)
-                ]
-            else:
-                out.append(key)
-    return out
+def _diff(a, b, path: str = "") -> list[str]:
+    """Paths of the leaves where ``a`` and ``b`` differ, with both values."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = []
+        for key in sorted(set(a) | set(b), key=str):
+            if a.get(key) != b.get(key):
+                out += _diff(a.get(key), b.get(key), f"{path}.{key}")
+        return out
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple) and len(a) == len(b):
+        return [
+            d
+            for i, (x, y) in enumerate(zip(a, b, strict=True))
+            if x != y
+            for d in _diff(x, y, f"{path}[{i}]")
+        ]
+    if isinstance(a, float | int) and isinstance(b, float | int):
+        # Values kept as float32 by one path and float64 by the other (ID property
+        # arrays, socket values) are the same value.
+        if math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-7):
+            return []
+    return [f"{path}: {str(a)[:80]} != {str(b)[:80]}"]
 
 
 CHANGES = [
@@ -163,6 +169,11 @@ CHANGES = [
     ("rivers", {"width": 14.0}),
     ("camera", {"elevation": 25.0, "azimuth": 40.0}),
     ("hierarchy", {"rings": 4, "lighthouse": False}),
+    # Switching a part off removes its objects; the others that read them follow.
+    ("water", {"enabled": False}),
+    ("scatter", {"enabled": False}),
+    ("rivers", {"enabled": False}),
+    ("hierarchy", {"enabled": False}),
 ]
 
 
@@ -170,7 +181,15 @@ CHANGES = [
     ("part", "change"), CHANGES, ids=[f"{p}-{next(iter(c))}" for p, c in CHANGES]
 )
 def test_partial_rebuild_equals_full_generation(addon, part, change):
-    before, after = _params(), _params(**{part: change})
+    _check_partial(part, _params(), _params(**{part: change}))
+
+
+@pytest.mark.parametrize("part", ["water", "scatter", "rivers", "hierarchy"])
+def test_switching_a_part_on_equals_full_generation(addon, part):
+    _check_partial(part, _params(**{part: {"enabled": False}}), _params())
+
+
+def _check_partial(part: str, before: IslandParams, after: IslandParams) -> None:
     scene = _fresh_scene()
     first = api.generate_island(scene, before)
     report = api.update_island(scene, after)
