@@ -480,7 +480,8 @@ STEP_READS: dict[str, frozenset[str]] = {
     "sky": frozenset({"sky"}),
     # The materials it makes depend on which parts are switched on.
     "materials and node groups": frozenset({"water", "rivers", "hierarchy"}),
-    "scatter prototypes": frozenset({"scatter", "terrain"}),
+    # The prototypes' shapes and the scatter object's settings: two terrain fields only.
+    "scatter prototypes": frozenset({"scatter", "terrain.seed", "terrain.beach_width"}),
     "water": frozenset({"water", MAPS}),
     "camera": frozenset({"camera", MAPS}),
     "hierarchy": frozenset({"hierarchy", "camera", "sky", MAPS}),
@@ -491,8 +492,9 @@ STEP_READS: dict[str, frozenset[str]] = {
     "lighting": frozenset({"lighting", MAPS}),
     "rain, effects and minimap": frozenset({"rain", "effects", "minimap", "render", MAPS}),
 }
-"""Stage name → the parts (and :data:`MAPS`) its builder reads. A part's regenerating
-setting reruns every stage that reads it; culling and packing always run."""
+"""Stage name → the parts (``"scatter"``), single settings (``"terrain.seed"``) and
+:data:`MAPS` its builder reads. A changed regenerating setting reruns every stage that reads
+it or its part; culling and packing always run."""
 
 STEP_AFTER: dict[str, frozenset[str]] = {
     # Lighting attaches its modifiers to the objects of these stages.
@@ -516,7 +518,8 @@ def stages_for(changed: set[str] | frozenset[str]) -> frozenset[str]:
     Parameters
     ----------
     changed:
-        Names of the parts (``core.island.PARTS``) with a changed regenerating setting.
+        Changed regenerating settings as ``"part.field"`` (:func:`changed_settings`), or
+        whole parts (``"scatter"``: any of its settings).
 
     Returns
     -------
@@ -525,7 +528,16 @@ def stages_for(changed: set[str] | frozenset[str]) -> frozenset[str]:
         the heightmap must be recomputed) and :data:`ALWAYS_STEPS`; only the latter when
         nothing changed.
     """
-    reads = set(changed)
+    from .core.island import regenerating_fields
+
+    reads = set()
+    for name in changed:
+        part, _, field = name.partition(".")
+        reads.add(part)
+        if field:
+            reads.add(name)
+        else:
+            reads.update(f"{part}.{f}" for f in regenerating_fields(part))
     if reads & HEIGHTMAP_PARTS:
         reads.add(MAPS)
     run = set(ALWAYS_STEPS)
@@ -539,13 +551,21 @@ def stages_for(changed: set[str] | frozenset[str]) -> frozenset[str]:
 
 def changed_parts(old: IslandParams, new: IslandParams) -> set[str]:
     """Parts whose regenerating (non-live) settings differ between ``old`` and ``new``."""
+    return {name.partition(".")[0] for name in changed_settings(old, new)}
+
+
+def changed_settings(old: IslandParams, new: IslandParams) -> set[str]:
+    """``"part.field"`` of every regenerating (non-live) setting that differs."""
     from .core.island import PARTS, regenerating_fields
 
     out = set()
     for part in PARTS:
         a, b = old.parts[part], new.parts[part]
-        if any(getattr(a, name) != getattr(b, name) for name in regenerating_fields(part)):
-            out.add(part)
+        out.update(
+            f"{part}.{name}"
+            for name in regenerating_fields(part)
+            if getattr(a, name) != getattr(b, name)
+        )
     return out
 
 
@@ -629,10 +649,10 @@ def update_island(
     record = _BUILDS.get(str(scene.get(BUILD_KEY, "")))
     if record is None or collections.island_root(scene, create=False) is None:
         return generate_island(scene, params, progress=progress)
-    changed = changed_parts(record.requested, params)
+    changed = changed_settings(record.requested, params)
     only = stages_for(changed)
     maps: TerrainMaps | None = None
-    if not changed & HEIGHTMAP_PARTS:
+    if not {name.partition(".")[0] for name in changed} & HEIGHTMAP_PARTS:
         maps = record.maps
     requested = params
     if maps is not None:

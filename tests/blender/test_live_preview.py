@@ -212,6 +212,10 @@ def test_stages_of_each_part():
     assert "scatter" not in api.stages_for({"water"})
     assert api.stages_for({"terrain"}) >= {"heightmap", "terrain mesh", "scatter", "water"}
     assert api.stages_for(set()) == api.ALWAYS_STEPS
+    # One setting: only what reads it (the prototypes read the terrain's seed, not its height).
+    assert "scatter prototypes" not in api.stages_for({"terrain.height_scale"})
+    assert "scatter prototypes" in api.stages_for({"terrain.seed"})
+    assert "scatter prototypes" in api.stages_for({"terrain"})
 
 
 def _scatter_points(scene) -> str:
