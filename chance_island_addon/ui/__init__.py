@@ -15,6 +15,7 @@ def register() -> None:
         for cls in module.CLASSES:
             bpy.utils.register_class(cls)
     props.register_properties()
+    auto_update.start()
     for menu, draw in operators.ADD_MENUS:
         getattr(bpy.types, menu).append(draw)
 

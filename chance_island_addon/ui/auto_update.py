@@ -5,7 +5,12 @@ only notes the scene and (re)starts a ``bpy.app.timers`` timer: the rebuild itse
 from the timer, outside the property's call stack, once no edit came for :data:`DELAY`
 seconds (dragging a slider is one rebuild, not one per step), and never while a
 generation runs. It calls :func:`api.update_island`, which reruns only the stages the
-change reaches, then pushes an undo step so Ctrl+Z goes back to the island before it.
+change reaches.
+
+Undo: the edit pushed its own undo step before the rebuild (the new value beside the old
+island). The rebuild pushes none: Ctrl+Z then goes back past that step to the value and
+island before the edit, both consistent. A redo lands on the edit's step; the redo (and
+undo) handler schedules a check that rebuilds when the island differs from the settings.
 """
 
 from __future__ import annotations
@@ -41,7 +46,16 @@ def pending() -> list[str]:
 
 
 def stop() -> None:
-    """Forget every waiting rebuild and stop the timer (the add-on's unregister)."""
+    """Remove the undo handlers and forget every waiting rebuild (the add-on's unregister)."""
+    for name in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        if _after_undo in handlers:
+            handlers.remove(_after_undo)
+    cancel()
+
+
+def cancel() -> None:
+    """Forget every waiting rebuild and stop the timer."""
     _pending.clear()
     if bpy.app.timers.is_registered(_tick):
         bpy.app.timers.unregister(_tick)
@@ -119,22 +133,28 @@ def rebuild(scene: bpy.types.Scene) -> bool:
         return False
     api.apply_look(scene)
     print(f"Chance Island: Auto Update: {report.summary()}")
-    _push_undo()
     return True
 
 
-def _push_undo() -> None:
-    # The edit's own undo step was pushed before the rebuild; this one holds the rebuilt
-    # island, so undo and redo move between consistent states.
-    if bpy.app.background:
-        return
-    wm = bpy.context.window_manager
-    window = bpy.context.window or (wm.windows[0] if wm is not None and wm.windows else None)
-    if window is None:
-        return
-    try:
-        # A timer runs without a window in its context; undo_push needs one.
-        with bpy.context.temp_override(window=window):
-            bpy.ops.ed.undo_push(message="Chance Island Auto Update")
-    except RuntimeError:  # the undo system refused (e.g. during another operator)
-        pass
+@bpy.app.handlers.persistent
+def _after_undo(scene, *args) -> None:
+    # An undo or redo may land on an edit's own step, pushed before its rebuild ran (the
+    # new value beside the island of the old one): schedule a check, which rebuilds only
+    # when the settings and the island differ. It pushes no step, so redo stays possible.
+    from .. import api
+
+    # Only an island whose build is known can be compared (else a full generation would
+    # run after every undo of a loaded file).
+    if isinstance(scene, bpy.types.Scene) and api.last_build(scene) is not None:
+        request(scene)
+
+
+_HANDLERS = ("undo_post", "redo_post")
+
+
+def start() -> None:
+    """Install the undo and redo handlers (the add-on's register)."""
+    for name in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        if _after_undo not in handlers:
+            handlers.append(_after_undo)

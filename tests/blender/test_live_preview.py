@@ -254,7 +254,7 @@ def test_auto_update_rebuilds_once_after_the_edits(addon):
     assert auto_update.pending() == []
     partial = island_fingerprint(scene)
     assert partial["scatter"]["mesh"]["position"][2] != before
-    auto_update.stop()
+    auto_update.cancel()
     scene = _fresh_scene()  # the same settings, as the panel holds them (float32)
     props.write_params(scene, _params(scatter={"density": 0.5}))
     api.generate_island(scene, props.read_params(scene))
@@ -353,3 +353,29 @@ def test_panel_has_auto_update_beside_generate(addon):
     assert names[at + 1] == "auto_update" and log[at + 1][2] == scene.chance_island
     # A scene setting: saved with the .blend.
     assert "auto_update" in type(scene.chance_island).bl_rna.properties
+
+
+def test_an_undo_onto_an_edit_before_its_rebuild_schedules_it(addon):
+    from chance_island_addon.ui import auto_update
+
+    scene = _fresh_scene()
+    props.write_params(scene, _params())
+    api.generate_island(scene, props.read_params(scene))
+    scene.chance_island.auto_update = True
+    assert auto_update._after_undo in bpy.app.handlers.redo_post
+    # What a redo onto the edit's own undo step leaves: the new value, the old island.
+    scene.chance_island.auto_update = False
+    scene.chance_island.scatter.density = 0.5
+    scene.chance_island.auto_update = True
+    assert auto_update.pending() == []
+    auto_update._after_undo(scene)
+    assert auto_update.pending() == [scene.name]
+    auto_update.flush()
+    assert auto_update.pending() == []
+    # An undo onto a consistent state: checked, nothing rebuilt.
+    before = _scatter_points(scene)
+    assert auto_update.rebuild(scene) is False  # the settings are the island's
+    other = _fresh_scene()
+    props.write_params(other, _params(scatter={"density": 0.5}))
+    api.generate_island(other, props.read_params(other))
+    assert before == _scatter_points(other)
