@@ -483,7 +483,7 @@ STEP_READS: dict[str, frozenset[str]] = {
     # The prototypes' shapes and the scatter object's settings: two terrain fields only.
     "scatter prototypes": frozenset({"scatter", "terrain.seed", "terrain.beach_width"}),
     "water": frozenset({"water", MAPS}),
-    "camera": frozenset({"camera", MAPS}),
+    "camera": frozenset({"camera", "sky", MAPS}),  # the still shot faces the sun's side
     "hierarchy": frozenset({"hierarchy", "camera", "sky", MAPS}),
     # The land cover and wet ground the terrain mesh carries (rivers.terrain_attributes).
     "terrain mesh": frozenset({"rivers", "cover", MAPS}),
