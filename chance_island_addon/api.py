@@ -7,6 +7,8 @@ Typical use from a script::
 
     params = IslandParams.from_values({"terrain": {"seed": 7, "size": 256}})
     report = api.generate_island(bpy.context.scene, params)
+    # One setting changed: only the stages that read it rerun (the panel's Auto Update).
+    report = api.update_island(bpy.context.scene, params.replace("scatter", density=0.5))
 """
 
 from __future__ import annotations
