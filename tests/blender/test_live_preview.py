@@ -72,7 +72,7 @@ _SKIP = {"rna_type", "session_uid", "users"}
 def _rna(struct) -> dict:
     out = {}
     for prop in struct.bl_rna.properties:
-        if prop.identifier in _SKIP or prop.type == "COLLECTION":
+        if prop.identifier in _SKIP or prop.type == "COLLECTION" or prop.is_deprecated:
             continue
         if prop.type == "POINTER" and not isinstance(
             getattr(struct, prop.identifier), bpy.types.ID
