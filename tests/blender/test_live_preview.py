@@ -245,10 +245,10 @@ def test_auto_update_rebuilds_once_after_the_edits(addon):
         assert _scatter_points(scene) == before
     finally:
         operators.RUNNING.runner = None
-    # Not before the edits are DELAY seconds old.
-    import time
-
-    assert auto_update.run_due(time.monotonic()) is not None
+    # Not before the edits are DELAY seconds old (a clock read from the last edit: a
+    # loaded machine may take longer than DELAY to get here).
+    edited = auto_update._pending[scene.name]
+    assert auto_update.run_due(edited + 0.5 * auto_update.DELAY) is not None
     assert _scatter_points(scene) == before
     auto_update.flush()  # what the timer does once the edits stop
     assert auto_update.pending() == []
