@@ -113,9 +113,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     # A large island crossed by long, high, branching ranges with sharp crests and deep
     # valleys.
     # Many long ranges and a steep critical angle: stronger erosion than the default
-    # carves the uplift along the ranges into sharp crests and deep valleys; 1.6 (2.5
-    # with the hard talus cap) lets the peaks reach about 150 m at 256²-512² (134 m at
-    # 2.5) with the same carving measures.
+    # carves the uplift along the ranges into sharp crests and deep valleys; 3.5 (1.6
+    # before the final dome, 2.5 with the hard talus cap) lets the peaks reach about
+    # 150 m at 256²-512² (seed 1: 153 / 156 m; valley fraction 0.38 / 0.39, channel
+    # concavity 0.34 / 0.33, upland slope mode 52.5° / 55.5°).
     "Alpine": {
         "land_passes": 20,
         "mountain_seeds": 8,
@@ -127,7 +128,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "hills": 0.12,
         "cliffs": 0.2,
         "cliff_height": 25.0,
-        "erosion_strength": 1.6,
+        "erosion_strength": 3.5,
         "talus_angle": 52.0,
     },
 }

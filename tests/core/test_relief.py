@@ -227,10 +227,13 @@ def test_hillslopes_are_not_planes_at_one_angle(size: int, seed: int) -> None:
     f = measure_facets(m.heights, m.cell_size)
     assert f.talus_share <= 0.18, f
     assert f.planar_share <= 0.06, f
-    # No spike at one angle. The slopes still steepen as the cells shrink: the mode and
-    # median reach issue 25's 36° at 256² only (512²: 43.5° / 42°, 1024²: 46.5° / 45°).
-    assert f.slope_mode <= (36.0 if size == 256 else 47.0), f
-    assert f.slope_p50 <= (37.0 if size == 256 else 46.0), f
+    # No spike at one angle, and issue 25's 36° at every size: the heights are raised to
+    # the height scale partly by a broad dome rather than all by a stretch that made the
+    # top faces up to 2k - 1 times steeper (with that stretch: mode / median 35.5° /
+    # 36.2°, 43.5° / 42.3°, 45.5° / 45.1°; now 29.5° / 30.4°, 35.5° / 34.9°,
+    # 35.5° / 35.7°).
+    assert f.slope_mode <= 36.0, f
+    assert f.slope_p50 <= 36.0, f
     # Carved at every size, 256² included (it used to be the steady state alone).
     c = measure_carving(m.heights)
     assert c.valley_fraction >= 0.3 and c.channel_concavity >= 0.3, c
@@ -340,7 +343,9 @@ def test_talus_angle_bounds_the_slopes() -> None:
     r30 = measures(size=256, seed=4, talus_angle=25.0)
     r45 = measures(size=256, seed=4, talus_angle=45.0)
     assert r30.slope_p95 < r45.slope_p95
-    assert r30.slope_p95 < 40.0
+    # The strongest rock stands up to 10° (and its joints a few more) above the talus
+    # angle, so the steepest 5 % of a 25° island reach about 41° (38.1° with ±7°).
+    assert r30.slope_p95 < 41.5
 
 
 def _main_valleys(m: TerrainMaps, share: float = 0.01) -> np.ndarray:

@@ -243,9 +243,12 @@ def test_no_cover_band_follows_height_alone():
     # crests), not be one colour: a horizontal band would have the same cover all round.
     # 512²: its carved faces are steep enough to be bare in places (the 256² map of this
     # seed holds forest everywhere, as a tropical island's hills do).
+    # (Issue 25: since the faces no longer pile up at 40-46°, the band that holds bare
+    # faces in places lies higher, 0.55-0.6 of the peak: rock std 0.25, as 0.45-0.5 had
+    # before; 0.45-0.5 now holds 2.7 % rock, std 0.145.)
     m, c = _cover(size=512)
     rel = m.heights / m.heights.max()
-    band = (rel > 0.45) & (rel < 0.5)
+    band = (rel > 0.55) & (rel < 0.6)
     assert c.rock[band].std() > 0.2
 
 

@@ -35,7 +35,7 @@ REPO = Path(__file__).resolve().parents[2]
 # parameters. Any change to the algorithm, its defaults or the order of random draws
 # changes this value: update it deliberately (and say so in the commit), never to make
 # an accidental change pass.
-GOLDEN_64_SEED_7 = "293a62d6d31c92f0e853f0652f0419a5184490c3e0135500fdb2bc734db01241"
+GOLDEN_64_SEED_7 = "49a44ab40237fe772109f5cbe2534d05830b4281881cd50c24201c46b86e26cf"
 
 
 def heights_hash(m: TerrainMaps) -> str:

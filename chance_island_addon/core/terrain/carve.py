@@ -62,10 +62,10 @@ _COLLAPSE_PASSES = 4  # talus collapse passes on the finest level per 512 cells 
 # (hillslopes drain (extent / _HILL_CELLS)²); their walls collapse to the talus angle in
 # _VALLEY_COLLAPSE passes.
 _HILL_CELLS = 160
-_VALLEY_FROM = 180
+_VALLEY_FROM = 300
 _VALLEY_TO = 60
 _VALLEY_CELLS = 8  # and at least this many cells of the level (coarse maps: fewer, wider)
-_VALLEY_DEPTH = 0.7
+_VALLEY_DEPTH = 0.9
 _VALLEY_COLLAPSE = 8
 # Then gullies: _GULLY_PASSES passes of a transient incision on the faces stream power
 # alone would hold steeper than their rock's angle, heads at _GULLY_HEAD cells of
@@ -87,8 +87,9 @@ _FLOOR_SWEEPS = 2  # sweeps on every level finer than the relief grid
 # field of _STRENGTH_OCTAVES octaves), so no one angle holds the faces everywhere.
 _HILL_LENGTH_SHARE = 0.02
 _JOINT_SPREAD = 1.0  # joints: cell-to-cell strength noise (std about 0.6 of _STRENGTH_SPREAD, ~4°)
-_STRENGTH_SPREAD = 7.0
+_STRENGTH_SPREAD = 10.0
 _STRENGTH_OCTAVES = 4
+_FINER_DROP = 3.0  # degrees off the critical angle per doubling of the level above 512²
 
 
 @dataclasses.dataclass(frozen=True)
@@ -216,6 +217,11 @@ def carve(
         # (a 3×3 mean of uniform -0.5..0.5 has a std of 0.096: ×6 makes it 0.58)
         st = st + np.float32(6.0 * _JOINT_SPREAD) * joints
         crit_deg = np.float32(p.talus_angle) + np.float32(_STRENGTH_SPREAD) * st
+        if size > _CUT_LEVEL:
+            # Slopes measured on finer cells are steeper (the faces between gullies a
+            # cell or two apart): the critical angle drops per doubling above 512² so
+            # the faces of the same rock stand at about the same angle at every size.
+            crit_deg -= np.float32(_FINER_DROP * math.log2(size / _CUT_LEVEL))
         del joints
         crit = np.tan(np.radians(crit_deg))  # float32: the slope cap needs no more
         del st

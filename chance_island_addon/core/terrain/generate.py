@@ -31,6 +31,7 @@ from .grid import (
     MOUNTAIN_SIZE,
     REFERENCE_SIZE,
     RELIEF_SIZE,
+    box_sum,
     resample_linear,
     resample_nearest,
     smooth,
@@ -52,9 +53,57 @@ from .relief import (
 
 __all__ = ["generate_terrain"]
 
-_MAX_STRETCH = 1.35  # the final stretch to height_scale may always raise the top this much
+_MAX_STRETCH = 1.75  # the final dome towards height_scale may always raise the top this much
 _MOST_STRETCH = 2.0  # and never more than this
+_STRETCH_MARGIN = 17.0  # the stretch stops where the median upper face would pass talus + this
+_DOME_SIZE = 64  # cells per side of the grid the dome is blurred on
+_DOME_RADIUS = 0.15  # the dome's blur radius (each of its box passes), a share of the extent
+_DOME_PASSES = 3
+_DOME_POWER = 1.0  # dome = blurred heights ** this
+_DOME_SHIFT = 0.5
+_DOME_COAST = 0.05  # the dome fades in over this share of the extent from the coast
 _CARVE_LEAST = 512  # the least size carved (smaller maps are averaged down from it)
+
+
+def dome(h: np.ndarray, dist: np.ndarray, extent: float) -> np.ndarray:
+    """A broad dome under the land of ``h``: 1 at its highest cell, 0 at the coast.
+
+    The land's heights blurred far wider than any valley (box passes on a coarse grid,
+    about a Gaussian), divided by their value at the highest cell and clipped to 1, so
+    adding ``c × dome`` raises the top by exactly ``c`` and nothing above it; raised to
+    ``_DOME_POWER`` so the lowland rises less, and faded in from the coast (smoothstep
+    over ``_DOME_COAST`` of the extent) so the beaches keep their slope.
+
+    Parameters
+    ----------
+    h:
+        Heights (metres), square.
+    dist:
+        Signed distance to the coast in metres (positive on land), ``h``'s shape.
+    extent:
+        Metres across the map.
+
+    Returns
+    -------
+    numpy.ndarray
+        Float32 ``h``'s shape, in ``[0, 1]``.
+    """
+    n = h.shape[0]
+    m = min(_DOME_SIZE, n)
+    coarse = resample_linear(np.maximum(h, np.float32(0.0)), m)
+    r = max(1, int(round(_DOME_RADIUS * m)))
+    for _ in range(_DOME_PASSES):
+        coarse = box_sum(coarse, r) / np.float32((2 * r + 1) ** 2)
+    g = resample_linear(coarse, n)
+    top = float(g.flat[int(np.argmax(h))])
+    if top <= 0.0:
+        return np.zeros(h.shape, dtype=np.float32)
+    g *= np.float32(1.0 / top)
+    np.clip(g, 0.0, 1.0, out=g)
+    g **= np.float32(_DOME_POWER)
+    fade = np.clip(dist * np.float32(1.0 / (_DOME_COAST * extent)), 0.0, 1.0)
+    g *= fade * fade * (np.float32(3.0) - np.float32(2.0) * fade)
+    return g
 
 
 def _lagoon_mask(land: np.ndarray, lagoon: float) -> np.ndarray:
@@ -254,22 +303,38 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
     hs = np.float32(p.height_scale)
     peak = float(h.max())
     if cone is None and peak > 0.0 and relief.mountain.max() > 0.0:
-        # Stretch the heights so the top is height_scale, by a factor growing from 1 at
-        # the waterline (beach slopes stay as set) to hs / peak at the top, which makes
-        # the top faces up to 2k - 1 times steeper. The talus slope and the erosion may
-        # keep a peak lower than the island could carry: the stretch goes as far as the
-        # upper faces stay below the talus angle + 5° (at least 15 %), and then the top
-        # stays lower.
+        # Raise the top towards height_scale by a broad dome under the uplands (zero at
+        # the coast, one under the peak): the carved relief keeps its slopes, give or
+        # take the dome's own few degrees. (Stretching the heights by a factor growing
+        # to the top made every upper face up to 2k - 1 times steeper: the hillslopes
+        # piled up at 40-46° above 256², far beyond their critical angle.) The talus
+        # slope and the erosion may keep a peak lower than the island could carry: the
+        # top rises as far as the upper faces leave room below the talus angle + 5° (at
+        # least 70 %), and then stays lower.
         upper = h > np.float32(0.5 * peak)
-        s99 = float(np.percentile(slope(h, cell)[upper], 99.0)) if upper.any() else 0.0
+        s50, s99 = (
+            [float(v) for v in np.percentile(slope(h, cell)[upper], (50.0, 99.0))]
+            if upper.any()
+            else (0.0, 0.0)
+        )
         room = math.tan(math.radians(min(p.talus_angle + 5.0, 89.0))) / max(s99, 1e-6)
         most = max(_MAX_STRETCH, min(0.5 * (1.0 + room), _MOST_STRETCH))
         k = min(p.height_scale / peak, most)
-        pos = np.maximum(h, np.float32(0.0))
-        pos *= pos
-        pos *= np.float32((k - 1.0) / peak)
-        h += pos
-        del pos
+        # Half the raise by stretching the heights, which keeps the valleys' shape (a
+        # relief scaled by a factor: channel concavity and spectrum unchanged, where the
+        # dome's tilt flattens them a little), half by the dome (which keeps the slopes).
+        steepest = math.tan(math.radians(min(p.talus_angle + _STRETCH_MARGIN, 89.0)))
+        fit = 0.5 * (1.0 + steepest / max(s50, 1e-6))
+        kq = min(k, max(fit, 1.0))
+        if kq > 1.0:
+            pos = np.maximum(h, np.float32(0.0))
+            pos *= pos
+            pos *= np.float32((kq - 1.0) / peak)
+            h += pos
+            del pos
+        h += np.float32((k - kq) * peak) * dome(
+            h, dist - np.float32(_DOME_SHIFT * p.beach_width), p.extent
+        )
         if k < most:
             h[h == h.max()] = hs
     if p.sea_level != 0.0:

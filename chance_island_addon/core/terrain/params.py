@@ -250,10 +250,11 @@ class TerrainParams:
     )
     # --- erosion ------------------------------------------------------------------
     erosion_strength: float = param(
-        1.0,
+        1.6,
         "Erosion Strength",
         "Erodibility of the stream-power law against the uplift: higher wears the island "
-        "lower with gentler faces (1 lets the ranges reach the height scale); 0 = no erosion",
+        "lower with gentler channels (1 lets the uncut steady state reach the height "
+        "scale); 0 = no erosion",
         minimum=0.0,
         maximum=10.0,
     )
@@ -281,10 +282,10 @@ class TerrainParams:
         maximum=1.0,
     )
     talus_angle: float = param(
-        36.0,
+        33.0,
         "Talus Angle",
         "Mean critical slope of the hillslopes in degrees: faces steepen towards it "
-        "(±7° with the rock's strength) without standing on it, and collapse above it",
+        "(±10° with the rock's strength) without standing on it, and collapse above it",
         minimum=5.0,
         maximum=85.0,
     )
