@@ -240,6 +240,42 @@ def test_hillslopes_are_not_planes_at_one_angle(size: int, seed: int) -> None:
     assert 2.2 <= c.psd_beta <= 3.4, c
 
 
+def test_the_dome_raises_the_top_without_steepening_the_faces() -> None:
+    # Issue 25: the top is raised towards height_scale partly by a broad dome, not all by
+    # stretching the heights (which makes the upper faces up to 2k - 1 times steeper). A
+    # cone 1000 m across, 120 m high, ridged with faces of up to ~35°, raised by 40 m: the
+    # dome is 1 at the top (the peak rises by exactly 40 m) and 0 on the beach, and it
+    # steepens the upper half's median face by under a third of what the same raise by
+    # the stretch does (measured: 1.7° against 9.6°; a dome in proportion to the heights
+    # instead: 7.4°).
+    from chance_island_addon.core.terrain.derived import coast_distance, slope
+    from chance_island_addon.core.terrain.generate import dome
+
+    n, extent, top, lift = 256, 1000.0, 120.0, 40.0
+    cell = extent / (n - 1)
+    yy, xx = (np.mgrid[0:n, 0:n] - (n - 1) / 2.0) * cell
+    r = np.hypot(yy, xx)
+    h = (top * (1.0 - r / 400.0) + 6.0 * np.sin(xx / 9.0) * np.cos(yy / 7.0)).astype(np.float32)
+    land = r < 400.0
+    h[~land] = -1.0
+    dist = coast_distance(land, cell)
+    g = dome(h, dist - np.float32(15.0), extent)
+    assert g.dtype == np.float32 and 0.0 <= g.min() and g.max() <= 1.0
+    assert (g[dist < 15.0] == 0.0).all(), "the beach keeps its slope"
+    raised = h + np.float32(lift) * g
+    peak = float(h.max())
+    assert float(raised.max()) == pytest.approx(peak + lift, abs=1e-3)
+    stretched = h + np.float32(lift / peak) * np.maximum(h, 0.0) ** 2 / np.float32(peak)
+    up = land & (h > 0.5 * peak)
+
+    def median_deg(z: np.ndarray) -> float:
+        return float(np.degrees(np.arctan(np.median(slope(z, cell)[up]))))
+
+    by_dome = median_deg(raised) - median_deg(h)
+    by_stretch = median_deg(stretched) - median_deg(h)
+    assert by_stretch > 3.0 and by_dome < by_stretch / 3.0, (by_dome, by_stretch)
+
+
 def test_hillslope_law_is_convex_then_steepens_without_reaching_the_critical_slope() -> None:
     from chance_island_addon.core.terrain.erosion import hillslope_slope
 
