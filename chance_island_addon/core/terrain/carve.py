@@ -90,6 +90,7 @@ _JOINT_SPREAD = 1.0  # joints: cell-to-cell strength noise (std about 0.6 of _ST
 _STRENGTH_SPREAD = 10.0
 _STRENGTH_OCTAVES = 4
 _FINER_DROP = 3.0  # degrees off the critical angle per doubling of the level above 512²
+_FINER_UPTO = 1.0  # for this many doublings at most (finer levels take that of 1024²)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -219,9 +220,12 @@ def carve(
         crit_deg = np.float32(p.talus_angle) + np.float32(_STRENGTH_SPREAD) * st
         if size > _CUT_LEVEL:
             # Slopes measured on finer cells are steeper (the faces between gullies a
-            # cell or two apart): the critical angle drops per doubling above 512² so
-            # the faces of the same rock stand at about the same angle at every size.
-            crit_deg -= np.float32(_FINER_DROP * math.log2(size / _CUT_LEVEL))
+            # cell or two apart): the critical angle drops 3° at 1024² so the faces of
+            # the same rock stand at about the same angle as at 512² (upland mode 45.5°
+            # -> 34.5° with the dome, 38.5° without the drop, seed 2). Finer levels keep
+            # 1024²'s: dropping on (9° at 4096²) cost 30 % more CPU there and lowered
+            # the peak from 76 to 62 m.
+            crit_deg -= np.float32(_FINER_DROP * min(math.log2(size / _CUT_LEVEL), _FINER_UPTO))
         del joints
         crit = np.tan(np.radians(crit_deg))  # float32: the slope cap needs no more
         del st
