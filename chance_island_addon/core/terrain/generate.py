@@ -53,15 +53,14 @@ from .relief import (
 
 __all__ = ["generate_terrain"]
 
-_MAX_STRETCH = 1.75  # the final dome towards height_scale may always raise the top this much
+_MAX_STRETCH = 1.75  # the final raise towards height_scale may always lift the top this much
 _MOST_STRETCH = 2.0  # and never more than this
 _STRETCH_MARGIN = 17.0  # the stretch stops where the median upper face would pass talus + this
 _DOME_SIZE = 64  # cells per side of the grid the dome is blurred on
 _DOME_RADIUS = 0.15  # the dome's blur radius (each of its box passes), a share of the extent
 _DOME_PASSES = 3
-_DOME_POWER = 1.0  # dome = blurred heights ** this
-_DOME_SHIFT = 0.5
-_DOME_COAST = 0.05  # the dome fades in over this share of the extent from the coast
+_DOME_SHIFT = 0.5  # the dome starts this share of the beach width inland
+_DOME_COAST = 0.05  # and fades in over this share of the extent
 _CARVE_LEAST = 512  # the least size carved (smaller maps are averaged down from it)
 
 
@@ -70,9 +69,9 @@ def dome(h: np.ndarray, dist: np.ndarray, extent: float) -> np.ndarray:
 
     The land's heights blurred far wider than any valley (box passes on a coarse grid,
     about a Gaussian), divided by their value at the highest cell and clipped to 1, so
-    adding ``c × dome`` raises the top by exactly ``c`` and nothing above it; raised to
-    ``_DOME_POWER`` so the lowland rises less, and faded in from the coast (smoothstep
-    over ``_DOME_COAST`` of the extent) so the beaches keep their slope.
+    adding ``c × dome`` raises the top by exactly ``c`` and nothing above it; faded in
+    from where ``dist`` is 0 (smoothstep over ``_DOME_COAST`` of the extent), so a caller
+    passing the distance less part of the beach width keeps the beaches' slope.
 
     Parameters
     ----------
@@ -100,7 +99,6 @@ def dome(h: np.ndarray, dist: np.ndarray, extent: float) -> np.ndarray:
         return np.zeros(h.shape, dtype=np.float32)
     g *= np.float32(1.0 / top)
     np.clip(g, 0.0, 1.0, out=g)
-    g **= np.float32(_DOME_POWER)
     fade = np.clip(dist * np.float32(1.0 / (_DOME_COAST * extent)), 0.0, 1.0)
     g *= fade * fade * (np.float32(3.0) - np.float32(2.0) * fade)
     return g
@@ -303,14 +301,10 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
     hs = np.float32(p.height_scale)
     peak = float(h.max())
     if cone is None and peak > 0.0 and relief.mountain.max() > 0.0:
-        # Raise the top towards height_scale by a broad dome under the uplands (zero at
-        # the coast, one under the peak): the carved relief keeps its slopes, give or
-        # take the dome's own few degrees. (Stretching the heights by a factor growing
-        # to the top made every upper face up to 2k - 1 times steeper: the hillslopes
-        # piled up at 40-46° above 256², far beyond their critical angle.) The talus
-        # slope and the erosion may keep a peak lower than the island could carry: the
-        # top rises as far as the upper faces leave room below the talus angle + 5° (at
-        # least 70 %), and then stays lower.
+        # Raise the top towards height_scale by k. The talus slope and the erosion may
+        # keep a peak lower than the island could carry: the top rises as far as the
+        # upper faces leave room below the talus angle + 5° (at least 75 %), and then
+        # stays lower.
         upper = h > np.float32(0.5 * peak)
         s50, s99 = (
             [float(v) for v in np.percentile(slope(h, cell)[upper], (50.0, 99.0))]
@@ -320,9 +314,14 @@ def _generate(p: TerrainParams, progress: ProgressFn | None) -> TerrainMaps:
         room = math.tan(math.radians(min(p.talus_angle + 5.0, 89.0))) / max(s99, 1e-6)
         most = max(_MAX_STRETCH, min(0.5 * (1.0 + room), _MOST_STRETCH))
         k = min(p.height_scale / peak, most)
-        # Half the raise by stretching the heights, which keeps the valleys' shape (a
-        # relief scaled by a factor: channel concavity and spectrum unchanged, where the
-        # dome's tilt flattens them a little), half by the dome (which keeps the slopes).
+        # Stretching the heights by a factor growing from 1 at the waterline (beach
+        # slopes stay as set) to kq at the top keeps the valleys' shape (channel
+        # concavity and spectrum are scale free) but makes the top faces 2 kq - 1 times
+        # steeper: all of the raise by the stretch piled the hillslopes up at 40-46°
+        # above 256², far beyond their critical angle. So the stretch goes as far as
+        # the median upper face stays below talus + _STRETCH_MARGIN at the top, and a
+        # broad dome under the uplands (zero behind the beach, one under the peak) makes
+        # the rest: it keeps the slopes, give or take its own few degrees of tilt.
         steepest = math.tan(math.radians(min(p.talus_angle + _STRETCH_MARGIN, 89.0)))
         fit = 0.5 * (1.0 + steepest / max(s50, 1e-6))
         kq = min(k, max(fit, 1.0))
