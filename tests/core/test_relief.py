@@ -227,14 +227,53 @@ def test_hillslopes_are_not_planes_at_one_angle(size: int, seed: int) -> None:
     f = measure_facets(m.heights, m.cell_size)
     assert f.talus_share <= 0.18, f
     assert f.planar_share <= 0.06, f
-    # No spike at one angle. The slopes still steepen as the cells shrink: the mode and
-    # median reach issue 25's 36° at 256² only (512²: 43.5° / 42°, 1024²: 46.5° / 45°).
-    assert f.slope_mode <= (36.0 if size == 256 else 47.0), f
-    assert f.slope_p50 <= (37.0 if size == 256 else 46.0), f
+    # No spike at one angle, and issue 25's 36° at every size: the heights are raised to
+    # the height scale partly by a broad dome rather than all by a stretch that made the
+    # top faces up to 2k - 1 times steeper (with that stretch: mode / median 35.5° /
+    # 36.2°, 43.5° / 42.3°, 45.5° / 45.1°; now 29.5° / 30.4°, 35.5° / 34.9°,
+    # 35.5° / 35.7°).
+    assert f.slope_mode <= 36.0, f
+    assert f.slope_p50 <= 36.0, f
     # Carved at every size, 256² included (it used to be the steady state alone).
     c = measure_carving(m.heights)
     assert c.valley_fraction >= 0.3 and c.channel_concavity >= 0.3, c
     assert 2.2 <= c.psd_beta <= 3.4, c
+
+
+def test_the_dome_raises_the_top_without_steepening_the_faces() -> None:
+    # Issue 25: the top is raised towards height_scale partly by a broad dome, not all by
+    # stretching the heights (which makes the upper faces up to 2k - 1 times steeper). A
+    # cone 1000 m across, 120 m high, ridged with faces of up to ~35°, raised by 40 m: the
+    # dome is 1 at the top (the peak rises by exactly 40 m) and 0 on the beach, and it
+    # steepens the upper half's median face by under a third of what the same raise by
+    # the stretch does (measured: 1.7° against 9.6°; a dome in proportion to the heights
+    # instead: 7.4°).
+    from chance_island_addon.core.terrain.derived import coast_distance, slope
+    from chance_island_addon.core.terrain.generate import dome
+
+    n, extent, top, lift = 256, 1000.0, 120.0, 40.0
+    cell = extent / (n - 1)
+    yy, xx = (np.mgrid[0:n, 0:n] - (n - 1) / 2.0) * cell
+    r = np.hypot(yy, xx)
+    h = (top * (1.0 - r / 400.0) + 6.0 * np.sin(xx / 9.0) * np.cos(yy / 7.0)).astype(np.float32)
+    land = r < 400.0
+    h[~land] = -1.0
+    dist = coast_distance(land, cell)
+    g = dome(h, dist - np.float32(15.0), extent)
+    assert g.dtype == np.float32 and 0.0 <= g.min() and g.max() <= 1.0
+    assert (g[dist < 15.0] == 0.0).all(), "the beach keeps its slope"
+    raised = h + np.float32(lift) * g
+    peak = float(h.max())
+    assert float(raised.max()) == pytest.approx(peak + lift, abs=1e-3)
+    stretched = h + np.float32(lift / peak) * np.maximum(h, 0.0) ** 2 / np.float32(peak)
+    up = land & (h > 0.5 * peak)
+
+    def median_deg(z: np.ndarray) -> float:
+        return float(np.degrees(np.arctan(np.median(slope(z, cell)[up]))))
+
+    by_dome = median_deg(raised) - median_deg(h)
+    by_stretch = median_deg(stretched) - median_deg(h)
+    assert by_stretch > 3.0 and by_dome < by_stretch / 3.0, (by_dome, by_stretch)
 
 
 def test_hillslope_law_is_convex_then_steepens_without_reaching_the_critical_slope() -> None:
@@ -340,7 +379,9 @@ def test_talus_angle_bounds_the_slopes() -> None:
     r30 = measures(size=256, seed=4, talus_angle=25.0)
     r45 = measures(size=256, seed=4, talus_angle=45.0)
     assert r30.slope_p95 < r45.slope_p95
-    assert r30.slope_p95 < 40.0
+    # The strongest rock stands up to 10° (and its joints a few more) above the talus
+    # angle, so the steepest 5 % of a 25° island reach about 41° (38.1° with ±7°).
+    assert r30.slope_p95 < 41.5
 
 
 def _main_valleys(m: TerrainMaps, share: float = 0.01) -> np.ndarray:
