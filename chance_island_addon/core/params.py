@@ -125,10 +125,12 @@ def _fmt(x: float | None) -> str:
 
 
 def _snap_float32(default: Any, spec: ParamSpec, value: Any) -> Any:
-    """The float32 image of a bound (what a Blender property returns) → the bound itself."""
+    """The float32 image of a bound or of the default (what a Blender property returns for
+    it) → the bound or the default itself, so the panel's defaults grow the same island
+    as the command line's (1.6 is 1.600000024 in a float property)."""
     if not isinstance(default, float) or not isinstance(value, float) or math.isnan(value):
         return value
-    for bound in (spec.minimum, spec.maximum):
+    for bound in (spec.minimum, spec.maximum, default):
         if bound is not None and value != bound and value == _float32(bound):
             return float(bound)
     return value

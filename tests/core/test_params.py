@@ -111,3 +111,17 @@ def test_png16_round_trip_and_mapping():
     assert "0 = -10.000 m, 65535 = 30.000 m" in mapping.describe()
     flat, _ = quantize_heights(np.zeros((2, 2), dtype=np.float32))
     assert (flat == 0).all()
+
+
+def test_float32_image_of_a_default_is_the_default():
+    # A Blender float property holds 1.6 as 1.600000024: read back, it must grow the same
+    # island as the command line's 1.6.
+    import struct
+
+    from chance_island_addon.core.terrain import TerrainParams
+
+    default = TerrainParams().erosion_strength
+    as_float32 = struct.unpack("<f", struct.pack("<f", default))[0]
+    assert as_float32 != default  # the default is not exact in float32
+    assert TerrainParams(erosion_strength=as_float32).erosion_strength == default
+    assert TerrainParams(erosion_strength=as_float32 * 1.01).erosion_strength != default
