@@ -301,7 +301,9 @@ def dress_heightmap(heights: np.ndarray, cell: float, terrain: TerrainParams) ->
     """The terrain maps of real heights: what the generator derives, from the file's land.
 
     A non-square map is centred on a square one, the added cells sea floor at the
-    terrain's ``sea_depth`` (never above the map's own lowest sea floor). The maps'
+    terrain's ``sea_depth`` (never above the map's own lowest sea floor); a map with land
+    on its edge gets a margin of open water all round (4 % of its side), and the map's
+    outermost cells are always water. The maps'
     parameters are ``terrain``'s with ``size``, ``extent`` and ``height_scale`` taken
     from the heights, so every builder sees the imported land's scale.
 
@@ -324,10 +326,18 @@ def dress_heightmap(heights: np.ndarray, cell: float, terrain: TerrainParams) ->
         raise ValueError(f"the heightmap's cell size must be positive metres, got {cell!r}")
     ny, nx = heights.shape
     n = max(ny, nx)
+    border = np.concatenate([heights[0], heights[-1], heights[:, 0], heights[:, -1]])
+    if (border > 0.0).any():
+        # Land on the file's edge: a margin of open water all round (as a generated island
+        # has), so the sea, which reads the map's edge outwards, meets water there.
+        n = min(n + 2 * max(2, round(0.04 * n)), MAX_SIDE)
     floor = min(-terrain.sea_depth, float(heights.min()))
     h = np.full((n, n), floor, dtype=np.float32)
     oy, ox = (n - ny) // 2, (n - nx) // 2
     h[oy : oy + ny, ox : ox + nx] = heights
+    ring = h.copy()
+    ring[1:-1, 1:-1] = np.float32(floor)
+    np.minimum(h, np.float32(floor), out=h, where=ring > 0.0)  # the outermost cells: water
     peak = float(h.max())
     try:
         params = dataclasses.replace(

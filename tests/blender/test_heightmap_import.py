@@ -72,15 +72,19 @@ def test_a_real_dem_is_dressed_with_cover_scatter_and_sea(clean_scene, tmp_path)
         _params(file=path, height_range=high - low, sea_level=sea, cell_size=dy),
     )
     maps = report.maps
-    assert maps.params.size == 403 and maps.params.extent == pytest.approx(dy * 402)
+    n = maps.params.size  # the DEM's land reaches its edges: 4 % of open water all round
+    assert n == 403 + 2 * 16 and maps.params.extent == pytest.approx(dy * (n - 1))
     # The file's north row is the map's +Y edge: its rows run from the top down.
-    rows = slice((403 - 344) // 2, (403 - 344) // 2 + 344)
+    rows = slice((n - 344) // 2, (n - 344) // 2 + 344)
+    cols = slice((n - 403) // 2, (n - 403) // 2 + 403)
     expected = (elevation[::-1] - low - sea).astype(np.float32)
     step = (high - low) / 65535.0
-    np.testing.assert_allclose(maps.heights[rows], expected, atol=step)
+    inner = np.s_[1:-1, 1:-1]  # the map's outermost cells are water
+    np.testing.assert_allclose(maps.heights[rows, cols][inner], expected[inner], atol=step)
+    assert (maps.heights[[0, -1]] < 0).all() and (maps.heights[:, [0, -1]] < 0).all()
     mesh = _mesh_heights(clean_scene)
     np.testing.assert_allclose(mesh, maps.heights, atol=1e-3)
-    assert (mesh > 0).mean() == pytest.approx(0.6 * 344 / 403, abs=0.01)
+    assert (mesh > 0).sum() == pytest.approx(0.6 * 344 * 403, rel=0.02)
     terrain = collections.find_object(clean_scene, "terrain")
     for name in ("forest", "rock", "flow"):
         assert name in terrain.data.attributes, name
@@ -103,9 +107,13 @@ def test_a_topobathy_exr_keeps_its_own_sea(clean_scene, tmp_path):
         f.write(export.exr_bytes({"Y": topo}))
     report = api.generate_island(clean_scene, _params(file=path, cell_size=500.0))
     heights = report.maps.heights
-    assert heights.shape == (120, 120)
-    rows = slice((120 - 91) // 2, (120 - 91) // 2 + 91)
-    np.testing.assert_allclose(heights[rows], topo[::-1], atol=1e-3)
+    n = heights.shape[0]
+    assert heights.shape == (n, n) and n >= 120
+    rows = slice((n - 91) // 2, (n - 91) // 2 + 91)
+    cols = slice((n - 120) // 2, (n - 120) // 2 + 120)
+    # Its land reaches the file's edges: a margin of open water all round, every sample kept.
+    assert n == 120 + 2 * 5
+    np.testing.assert_allclose(heights[rows, cols], topo[::-1], atol=1e-3)
     assert (heights > 0).sum() == (topo > 0).sum()
     # 120 cells of 1 km: wider than the 100 km a terrain may be.
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -124,7 +132,8 @@ def test_a_geotiff_gives_its_cell_size_and_its_holes_are_refused(clean_scene, tm
     report = api.generate_island(clean_scene, _params(file=str(good), sea_level=sea))
     cell = report.maps.params.extent / (report.maps.params.size - 1)
     assert cell == pytest.approx(111_320.0 / 1200, rel=1e-3)  # rows: a degree of latitude
-    assert report.maps.params.size == 64  # columns resampled to square cells
+    side = report.maps.params.size  # columns resampled to square cells, and a margin
+    assert side == 64 + 2 * max(2, round(0.04 * 64))
     holed = patch.copy()
     holed[10:12, 20:23] = -9999.0
     bad = tmp_path / "holes.tif"

@@ -92,7 +92,14 @@ def test_dressed_drainage_gathers_a_valley_into_its_mouth() -> None:
     heights = 0.6 * y + 0.8 * np.abs(x - 16.0) - 2.0
     maps = dem.dress_heightmap(heights, 10.0, TerrainParams())
     area = 10.0 ** maps.flow.astype(np.float64) / 100.0  # in cells
-    floor = 7 + 16  # the file's 33 columns sit in the middle of the 48-wide square map
+    # Land on the file's edge: a margin of water all round (2 cells), the 33 columns in the
+    # middle of the 52-wide square map.
+    n = maps.params.size
+    assert n == 48 + 2 * 2
+    top = (n - 48) // 2
+    floor = (n - 33) // 2 + 16
+    assert maps.heights[top, floor] == pytest.approx(heights[0, 16])
+    assert (maps.heights[[0, -1]] < 0).all() and (maps.heights[:, [0, -1]] < 0).all()
     land = maps.heights > 0
     mouth = area[:, floor][land[:, floor]]
     assert mouth.max() > 0.5 * land.sum()  # the valley floor gathers most of the land
@@ -132,7 +139,7 @@ def test_a_real_dem_dressed_keeps_its_relief() -> None:
     h, cell = dem.square_cells(h, dx, dy)
     maps = dem.dress_heightmap(h, cell, TerrainParams())
     n = maps.params.size
-    assert n == max(h.shape)
+    assert n == max(h.shape) + 2 * round(0.04 * max(h.shape))  # land on its edges: a margin
     assert maps.params.height_scale == pytest.approx(elevation.max() - sea, rel=2e-3)
     # 30 % of the DEM is under the sea level, and the padding rows are sea floor.
     land_share = float((maps.heights > 0).sum()) / h.size
