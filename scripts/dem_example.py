@@ -5,7 +5,8 @@
 
 The first writes matplotlib's Jacksboro fault DEM (3 arc-second cells, 236-1076 m) as a
 GeoTIFF with its pixel size and tie point, what ``--heightmap-file`` reads. The second
-draws a hillshade (light from the north-west at 45°) of a 16-bit heightmap export, using
+draws a hillshade (light from the north-west at 45°, heights as they are) of a 16-bit
+heightmap export, north up, using
 the metres and cell size of its JSON sidecar.
 """
 
@@ -45,15 +46,16 @@ def hillshade(png: str, out: str) -> None:
     with open(f"{png}.json", encoding="utf-8") as f:
         info = json.load(f)
     low, high = info["min_height_m"], info["max_height_m"]
-    h = low + codes / info.get("value_max", 65535) * (high - low)
+    # The file's first row is the north edge: rows turned to run south to north (+Y).
+    h = (low + codes / info.get("value_max", 65535) * (high - low))[::-1]
     cell = info["cell_size_m"]
-    gy, gx = np.gradient(h * 3.0, cell)  # heights x3, as the relief figures
+    gy, gx = np.gradient(h, cell)
     az, alt = math.radians(315.0), math.radians(45.0)
     slope = np.arctan(np.hypot(gx, gy))
     aspect = np.arctan2(-gx, gy)
     shade = np.sin(alt) * np.cos(slope) + np.cos(alt) * np.sin(slope) * np.cos(az - aspect)
-    grey = np.clip(np.rint(np.clip(shade, 0, 1) * 255), 0, 255).astype(np.uint8)
-    sea = h <= 0
+    grey = np.clip(np.rint(np.clip(shade, 0, 1) * 255), 0, 255).astype(np.uint8)[::-1]
+    sea = h[::-1] <= 0
     rgba = np.stack([grey, grey, grey, np.full_like(grey, 255)], axis=-1)
     rgba[sea] = (40, 70, 110, 255)
     with open(out, "wb") as f:
