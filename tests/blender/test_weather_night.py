@@ -226,7 +226,8 @@ def test_night_is_dark_blue_and_lamps_light_locally(island):
     # a part of the land (1.16x its mean on seed 3, 1.0x with the lamps hidden).
     added = lum(night) - lum(unlit)
     assert lum(night_land).mean() > 1.1 * lum(unlit[land]).mean()
-    assert (added[land] > 0.02).mean() > 0.05
+    # (0.043-0.06 of the land brightened by more than 0.02 on 5.0-5.3; 0 without the lamps.)
+    assert (added[land] > 0.02).mean() > 0.03
     assert (added > 0.02).mean() < 0.1
     # The lamps the night turns on, alone: the land 1.14x brighter with them (1.0 with
     # their power x0, when the camera's two lights still gave the 1.08x above), a few
