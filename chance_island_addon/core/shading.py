@@ -13,12 +13,22 @@ import math
 
 from .params import param, validate_fields
 
-__all__ = ["LightingParams", "SHADING_MODELS", "SHADING_INDEX", "light_scale"]
+__all__ = [
+    "LightingParams",
+    "SHADING_MODELS",
+    "SHADING_INDEX",
+    "AMBIENT_SOURCES",
+    "light_scale",
+]
 
 SHADING_MODELS = (
     ("PBR", "PBR", "EEVEE's own lights, BSDFs and shadows (beauty render)"),
     ("PHONG", "Phong", "The seed's Blinn-Phong equations per pixel"),
     ("GOURAUD", "Gouraud", "The seed's Blinn-Phong equations per vertex, interpolated"),
+)
+AMBIENT_SOURCES = (
+    ("SKY", "Sky", "The constant ambient plus the sky's fill at this hour (colour and strength)"),
+    ("CONSTANT", "Constant", "The seed's eq. 6 as written: only the constant grey ambient"),
 )
 SHADING_INDEX = {ident: i for i, (ident, _, _) in enumerate(SHADING_MODELS)}
 """Model identifier → the value of the materials' shading switch."""
@@ -67,6 +77,14 @@ class LightingParams:
         "Constant ambient light of the Phong and Gouraud models (seed eq. 6)",
         minimum=0.0,
         maximum=1.0,
+        live=True,
+    )
+    ambient_source: str = param(
+        "SKY",
+        "Ambient Source",
+        "Ambient light of the Phong and Gouraud models: the sky's fill at this hour "
+        "(a golden sun under a blue sky), or the seed's constant alone",
+        choices=AMBIENT_SOURCES,
         live=True,
     )
     shininess: float = param(

@@ -63,6 +63,7 @@ __all__ = [
     "driver_expressions",
     "hour_for_elevation",
     "exposure",
+    "sky_fill",
 ]
 
 SKY_TYPES = (
@@ -91,6 +92,19 @@ LAMP_DAY = 0.05
 """Share of their night power the hierarchy's lamps keep by day (they are lit, not off)."""
 LAMP_ON = (math.radians(-4.0), math.radians(6.0))
 """Lamps come up as the sun sinks from 4 deg above the horizon to 6 deg below it."""
+SKY_FILL = (
+    (0.1398452, 0.1526349),
+    (0.2142814, 0.3019416),
+    (0.3419821, 0.5815084),
+)
+"""Per channel (r, g, b), ``(a, b)`` of the sky's fill ``(a + b sin(elevation))``: the
+radiance a white upward Lambert surface reflects under the island's sky alone (no sun
+lamp), at :data:`SKY_FILL_STRENGTH`. Fitted (within 4 %) to Cycles renders of that surface
+under the Multiple Scattering sky from 1.4 deg below to 65 deg above the horizon."""
+SKY_FILL_FADE = (-0.15, 0.25)
+"""Sines of the sun's elevation over which the fill rises from nothing (deep dusk)."""
+SKY_FILL_STRENGTH = 0.1
+"""The sky strength :data:`SKY_FILL` was measured at (the default)."""
 # Sun colour at the horizon and the change towards white as the sun climbs (linear RGB).
 _SUN_LOW = (1.0, 0.42, 0.13)
 _SUN_HIGH = (1.0, 0.96, 0.9)
@@ -365,6 +379,20 @@ def exposure(elevation: float | np.ndarray) -> np.ndarray:
     )
 
 
+def sky_fill(elevation: float | np.ndarray, sky_strength: float = SKY_FILL_STRENGTH) -> np.ndarray:
+    """Linear RGB the sky alone lights a white upward Lambert surface with, ``(..., 3)``.
+
+    The Phong and Gouraud models' ambient term (the seed's eq. 6 with the sky's colour
+    and strength at that hour instead of a constant): bluish and strong at noon, weaker
+    and fading at dusk. ``fade * (a + b sin(elevation)) * sky_strength / 0.1`` with
+    :data:`SKY_FILL` and a smoothstep over :data:`SKY_FILL_FADE`.
+    """
+    up = np.sin(np.asarray(elevation, float))[..., None]
+    fade = smoothstep(SKY_FILL_FADE[0], SKY_FILL_FADE[1], up)
+    a, b = np.asarray(SKY_FILL).T
+    return fade * (a + b * up) * (sky_strength / SKY_FILL_STRENGTH)
+
+
 def sun_euler(direction: np.ndarray) -> tuple[float, float, float]:
     """XYZ Euler angles of a Blender light whose -Z axis travels along ``-direction``.
 
@@ -423,7 +451,8 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
         sun is below the horizon, for the blue hour: :func:`twilight_factor`),
         ``lamps`` (the hierarchy lamps' share of their power), ``exposure`` (the view
         exposure: :func:`exposure`) and ``moon_x``,
-        ``moon_y``, ``moon_z`` (:func:`moon_vector`, for the moon's disc in the world).
+        ``moon_y``, ``moon_z`` (:func:`moon_vector`, for the moon's disc in the world),
+        ``fill_r``, ``fill_g``, ``fill_b`` (:func:`sky_fill`, the Phong models' ambient).
         ``sun_energy`` reads one variable, :data:`OVERCAST_VARIABLE` (the world's
         overcast amount); the others only ``frame``. Each is shorter than
         :data:`MAX_EXPRESSION` characters.
@@ -478,4 +507,9 @@ def driver_expressions(params: SkyParams, frame_start: int = 1) -> dict[str, str
     )
     for i, ch in enumerate("rgb"):
         out[f"sun_{ch}"] = f"{_num(low[i])}+{_num(high[i] - low[i])}*{w}"
+    k = params.sky_strength / SKY_FILL_STRENGTH
+    fade = f"smoothstep({_num(SKY_FILL_FADE[0])},{_num(SKY_FILL_FADE[1])},{up})"
+    for i, ch in enumerate("rgb"):
+        a, b = SKY_FILL[i]
+        out[f"fill_{ch}"] = f"{_num(k)}*{fade}*({_num(a)}+{_num(b)}*{up})"
     return out

@@ -26,6 +26,8 @@ from .drivers import set_driver
 MODIFIER = "CI Lighting"
 GROUP = "CI Lighting Inputs"
 SHADING_PROP = "ci_shading"
+SKY_AMBIENT_PROP = "ci_sky_ambient"
+"""Scene property: weight (0 or 1) of the sky's fill in the Phong models' ambient."""
 # Shaded objects: role → (specular grey, shininess factor of LightingParams.shininess)
 SHADED = {"terrain": (None, 1.0), "sea": (1.0, 8.0), "sea_far": (1.0, 8.0), "rivers": (1.0, 8.0)}
 POINT_COLOUR = (1.0, 0.72, 0.45)
@@ -248,6 +250,8 @@ def apply_lighting(scene: bpy.types.Scene, params: LightingParams) -> None:
     for ob in _prototypes(scene):
         # Leaves and bark: dull, a faint sheen (the seed's specular, a tenth).
         set_phong_constants(ob, params.ambient, 0.1 * params.specular, params.shininess)
+    # The materials read the weight through a view-layer Attribute (CI Shading Models).
+    scene[SKY_AMBIENT_PROP] = 1.0 if params.ambient_source == "SKY" else 0.0
     set_shading_model(scene, params.shading_model)
     terrain = collections.find_object(scene, "terrain")
     mat = terrain.active_material if terrain is not None else None

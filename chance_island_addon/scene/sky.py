@@ -23,6 +23,8 @@ WORLD_SPEC = "CI Sky"
 WORLD_NAME = f"{PREFIX}Sky"
 WORLD_MAP_RESOLUTION = 256
 """Cycles' world importance-map size (see :func:`build_sky`)."""
+SKY_FILL_PROP = "ci_sky_fill"
+"""Scene property: the sky's fill (core.sky.sky_fill), driven by the hour."""
 OVERCAST_PATH = 'node_tree.nodes["overcast"].outputs[0].default_value'
 """On our world: the overcast amount the weather sets (the sun's driver reads it)."""
 
@@ -127,6 +129,12 @@ def apply_sky(scene: bpy.types.Scene, params: SkyParams) -> None:
     set_driver(sun.data, "energy", -1, expr["sun_energy"], variables=[overcast])
     for i, ch in enumerate("rgb"):
         set_driver(sun.data, "color", i, expr[f"sun_{ch}"])
+    # The sky's fill at this hour: the Phong and Gouraud models' ambient term reads it
+    # (a scene property, so every island material sees it: CI Shading Models).
+    if SKY_FILL_PROP not in scene or len(scene[SKY_FILL_PROP]) != 3:
+        scene[SKY_FILL_PROP] = (0.0, 0.0, 0.0)
+    for i, ch in enumerate("rgb"):
+        set_driver(scene, f'["{SKY_FILL_PROP}"]', i, expr[f"fill_{ch}"])
     moon.data.color = core_sky.MOON_COLOUR
     set_driver(moon.data, "energy", -1, expr["moon_energy"])
     apply_lamp_drivers(scene, params)

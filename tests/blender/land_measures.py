@@ -28,6 +28,7 @@ __all__ = [
     "LAND_HEIGHT",
     "LAND_ROLES",
     "UPLAND_SHARE",
+    "beach_mask",
     "hsv",
     "land_masks",
     "land_pixel_stats",
@@ -72,35 +73,10 @@ def _mask_material(land_z: float, upland_z: float) -> bpy.types.Material:
     return mat
 
 
-def land_masks(
-    scene: bpy.types.Scene, folder: str | os.PathLike, peak: float | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Land and upland masks of ``scene`` from its camera, at its render resolution.
-
-    Renders once with Cycles (one ray through each pixel centre, no sky, no compositor,
-    Standard view) and puts every setting it changes back.
-
-    Parameters
-    ----------
-    scene:
-        A generated island scene (camera, frame and resolution as for the beauty render).
-    folder:
-        Where the mask image (``land_mask.exr``) is written.
-    peak:
-        Height of the highest peak in metres above the sea; by default the island's own
-        (``scene["ci_terrain_top"]``).
-
-    Returns
-    -------
-    (land, upland)
-        bool ``(h, w)`` arrays, rows bottom-up like :func:`pixels.image_pixels`: land above
-        :data:`LAND_HEIGHT`, upland above :data:`UPLAND_SHARE` of the peak.
-    """
-    terrain = collections.find_object(scene, "terrain")
-    if peak is None:
-        peak = float(scene.get("ci_terrain_top", terrain.get("ci_height_max", 1.0)))
-    base = float(terrain.matrix_world.translation.z) if terrain is not None else 0.0
-    mat = _mask_material(base + LAND_HEIGHT, base + UPLAND_SHARE * peak)
+def _render_mask(
+    scene: bpy.types.Scene, folder: str | os.PathLike, mat: bpy.types.Material, name: str
+) -> np.ndarray:
+    """Render the land's objects with ``mat`` (no sky, Standard view, one centre ray)."""
     layer = scene.view_layers[0]
     hidden = {}
     for ob in scene.objects:
@@ -138,7 +114,7 @@ def land_masks(
         scene.view_settings.exposure = 0.0
         scene.view_settings.gamma = 1.0
         scene.render.image_settings.file_format = "OPEN_EXR"
-        path = os.path.join(str(folder), "land_mask.exr")
+        path = os.path.join(str(folder), name)
         scene.render.filepath = path
         bpy.ops.render.render(write_still=True, scene=scene.name)
         px = image_pixels(path)
@@ -160,9 +136,92 @@ def land_masks(
         for name, state in hidden.items():
             scene.objects[name].hide_render = state
         bpy.data.materials.remove(mat)
+    return px
+
+
+def land_masks(
+    scene: bpy.types.Scene, folder: str | os.PathLike, peak: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Land and upland masks of ``scene`` from its camera, at its render resolution.
+
+    Renders once with Cycles (one ray through each pixel centre, no sky, no compositor,
+    Standard view) and puts every setting it changes back.
+
+    Parameters
+    ----------
+    scene:
+        A generated island scene (camera, frame and resolution as for the beauty render).
+    folder:
+        Where the mask image (``land_mask.exr``) is written.
+    peak:
+        Height of the highest peak in metres above the sea; by default the island's own
+        (``scene["ci_terrain_top"]``).
+
+    Returns
+    -------
+    (land, upland)
+        bool ``(h, w)`` arrays, rows bottom-up like :func:`pixels.image_pixels`: land above
+        :data:`LAND_HEIGHT`, upland above :data:`UPLAND_SHARE` of the peak.
+    """
+    terrain = collections.find_object(scene, "terrain")
+    if peak is None:
+        peak = float(scene.get("ci_terrain_top", terrain.get("ci_height_max", 1.0)))
+    base = float(terrain.matrix_world.translation.z) if terrain is not None else 0.0
+    mat = _mask_material(base + LAND_HEIGHT, base + UPLAND_SHARE * peak)
+    px = _render_mask(scene, folder, mat, "land_mask.exr")
     land = (px[..., 0] > 0.5) & (px[..., 3] > 0.5)
     upland = land & (px[..., 1] > 0.5)
     return land, upland
+
+
+def _beach_material(land_z: float, width: float) -> bpy.types.Material:
+    """Emission 1 on terrain above ``land_z`` within ``width`` of the coast (its
+    ``land`` and ``coast_distance`` attributes; plants have neither and stay 0)."""
+    mat = bpy.data.materials.new(_MASK_MATERIAL)
+    nt = mat.node_tree
+    nt.nodes.clear()
+
+    def op(operation, a, b):
+        m = nt.nodes.new("ShaderNodeMath")
+        m.operation = operation
+        for i, v in enumerate((a, b)):
+            if isinstance(v, float):
+                m.inputs[i].default_value = v
+            else:
+                nt.links.new(v, m.inputs[i])
+        return m.outputs[0]
+
+    def attr(name):
+        node = nt.nodes.new("ShaderNodeAttribute")
+        node.attribute_name = name
+        return node.outputs["Fac"]
+
+    geo = nt.nodes.new("ShaderNodeNewGeometry")
+    xyz = nt.nodes.new("ShaderNodeSeparateXYZ")
+    nt.links.new(geo.outputs["Position"], xyz.inputs[0])
+    beach = op("LESS_THAN", attr("coast_distance"), width)
+    beach = op("MULTIPLY", beach, op("GREATER_THAN", attr("land"), 0.5))
+    beach = op("MULTIPLY", beach, op("GREATER_THAN", xyz.outputs["Z"], land_z))
+    emit = nt.nodes.new("ShaderNodeEmission")
+    nt.links.new(beach, emit.inputs["Color"])
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    nt.links.new(emit.outputs[0], out.inputs["Surface"])
+    return mat
+
+
+def beach_mask(
+    scene: bpy.types.Scene, folder: str | os.PathLike, share: float = 0.6
+) -> np.ndarray:
+    """Visible beach pixels of ``scene`` from its camera: bool ``(h, w)``, rows bottom-up.
+
+    Beach: terrain above :data:`LAND_HEIGHT` within ``share`` of the material's beach width
+    (``ci_beach_width``: where it paints sand) of the coast, not hidden by plants.
+    """
+    terrain = collections.find_object(scene, "terrain")
+    base = float(terrain.matrix_world.translation.z)
+    width = share * float(terrain["ci_beach_width"])
+    px = _render_mask(scene, folder, _beach_material(base + LAND_HEIGHT, width), "beach.exr")
+    return (px[..., 0] > 0.5) & (px[..., 3] > 0.5)
 
 
 def luma709(rgb: np.ndarray) -> np.ndarray:

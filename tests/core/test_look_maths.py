@@ -127,6 +127,8 @@ def test_driver_expressions_equal_the_numeric_model(frame):
     np.testing.assert_allclose(moon, sky.moon_vector(t, p.latitude, p.sun_heading), atol=1e-7)
     rgb = [_eval_simple(e[f"sun_{c}"], frame) for c in "rgb"]
     np.testing.assert_allclose(rgb, sky.sun_colour(el), atol=1e-6)
+    fill = [_eval_simple(e[f"fill_{c}"], frame) for c in "rgb"]
+    np.testing.assert_allclose(fill, sky.sky_fill(el, p.sky_strength), atol=1e-6)
 
 
 def test_waves_reference():
@@ -172,6 +174,16 @@ def test_twilight_and_lamps_follow_the_sun():
         el = float(sky.sun_elevation(t, 40.0))
         assert _eval_simple(e["lamps"], frame) == pytest.approx(sky.lamp_factor(el), abs=1e-7)
         assert _eval_simple(e["depression"], frame) == pytest.approx(-el, abs=1e-7)
+
+
+def test_sky_fill_is_blue_by_day_and_fades_at_night():
+    """The Phong models' sky ambient: bluer than the sun, stronger at noon than at golden
+    hour, gone in deep night, and scaled with the sky's strength."""
+    noon, golden, night = (sky.sky_fill(math.radians(d)) for d in (65.0, 15.0, -12.0))
+    assert noon[2] > noon[1] > noon[0] > 0.2
+    assert np.all(golden < noon) and golden[0] > 0.1
+    np.testing.assert_allclose(night, 0.0, atol=1e-9)
+    np.testing.assert_allclose(sky.sky_fill(0.5, 0.2), 2.0 * sky.sky_fill(0.5, 0.1))
 
 
 def test_driver_expressions_fit_blenders_buffer():
