@@ -95,10 +95,13 @@ class LightingParams:
         maximum=2000.0,
         live=True,
     )
+    # 0.04, a dielectric's reflectance at normal incidence (matte ground): at 0.25 every
+    # small ridge facing the half vector caught the sun in white streaks (11 % of the
+    # noon upland, seed 7 at 512², over the PBR render's 99th percentile; 0.4 % at 0.04).
     specular: float = param(
-        0.25,
+        0.04,
         "Specular",
-        "Specular colour (grey level) of the terrain; the water uses 1",
+        "Specular colour (grey level) of the terrain (the seed's scenes: 0.25); the water uses 1",
         minimum=0.0,
         maximum=1.0,
         live=True,

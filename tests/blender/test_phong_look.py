@@ -13,7 +13,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from land_measures import beach_mask, hsv  # noqa: E402
+from land_measures import beach_mask, hsv, land_masks, luma709  # noqa: E402
 from pixels import image_pixels, render_cycles  # noqa: E402
 
 from chance_island_addon import api  # noqa: E402
@@ -52,6 +52,43 @@ def beaches(addon, tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="module")
+def highlights(addon, tmp_path_factory):
+    """Share of the bare land's pixels brighter than the PBR render's 99th percentile, at
+    noon with an 85 mm lens on the peak (seed 7, 512², no plants), per model."""
+    folder = tmp_path_factory.mktemp("phong_highlights")
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    params = IslandParams.from_values(
+        {
+            "terrain": {"seed": 7, "size": 512},
+            "sky": {"time_of_day": 12.0, "animate": False},
+            "camera": {"target": "peak", "lens": 85.0},
+            "scatter": {"enabled": False},
+        }
+    )
+    props.write_params(scene, params)
+    api.generate_island(scene, params)
+    scene.frame_set(scene.frame_start)
+    scene.render.resolution_x, scene.render.resolution_y = 240, 135
+    scene.render.resolution_percentage = 100
+    scene.render.dither_intensity = 0.0
+    land, _ = land_masks(scene, folder)
+    lit = scene.chance_island.lighting
+    specular = lit.specular
+    out = {"pixels": int(land.sum())}
+    bright = None
+    for name, samples in {"PBR": 16, "PHONG": 4, "GOURAUD": 4, "SHINY": 4}.items():
+        lit.specular = 0.25 if name == "SHINY" else specular  # the seed's scenes' value
+        lit.shading_model = "PHONG" if name == "SHINY" else name
+        path = folder / f"{name}.png"
+        render_cycles(scene, path, samples=samples, seed=0)
+        luma = luma709(image_pixels(path, non_color=True)[..., :3][land])
+        bright = np.percentile(luma, 99) if bright is None else bright
+        out[name] = float((luma > bright).mean())
+    return out
+
+
 @pytest.mark.parametrize("model", ["PHONG", "GOURAUD"])
 def test_golden_hour_beaches_take_the_pbr_colour(beaches, model):
     # Measured on 5.2.4 at 480x270 (PBR at 64 samples), hue / saturation: PBR 35.9 / 0.107,
@@ -62,6 +99,17 @@ def test_golden_hour_beaches_take_the_pbr_colour(beaches, model):
     hue, sat = beaches[model]
     assert abs(sat - pbr_sat) <= 0.04, beaches
     assert abs(hue - pbr_hue) <= 8.0, beaches
+
+
+@pytest.mark.parametrize("model", ["PHONG", "GOURAUD"])
+def test_the_land_is_matte_not_streaked_with_highlights(highlights, model):
+    """At the seed's specular 0.25 the sun caught every small ridge facing the half vector
+    (white streaks down the hills); the default (a dielectric's 0.04) keeps the land's
+    highlights as rare as in the PBR render."""
+    h = highlights
+    assert h["pixels"] > 5000, h  # the mountain fills the frame
+    assert h[model] <= 0.03, h
+    assert h["SHINY"] > 2.0 * h[model], h
 
 
 def test_the_seeds_constant_ambient_stays_available(beaches):
