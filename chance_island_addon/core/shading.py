@@ -13,12 +13,22 @@ import math
 
 from .params import param, validate_fields
 
-__all__ = ["LightingParams", "SHADING_MODELS", "SHADING_INDEX", "light_scale"]
+__all__ = [
+    "LightingParams",
+    "SHADING_MODELS",
+    "SHADING_INDEX",
+    "AMBIENT_SOURCES",
+    "light_scale",
+]
 
 SHADING_MODELS = (
     ("PBR", "PBR", "EEVEE's own lights, BSDFs and shadows (beauty render)"),
     ("PHONG", "Phong", "The seed's Blinn-Phong equations per pixel"),
     ("GOURAUD", "Gouraud", "The seed's Blinn-Phong equations per vertex, interpolated"),
+)
+AMBIENT_SOURCES = (
+    ("SKY", "Sky", "The constant ambient plus the sky's fill at this hour (colour and strength)"),
+    ("CONSTANT", "Constant", "The seed's eq. 6 as written: only the constant grey ambient"),
 )
 SHADING_INDEX = {ident: i for i, (ident, _, _) in enumerate(SHADING_MODELS)}
 """Model identifier → the value of the materials' shading switch."""
@@ -69,6 +79,14 @@ class LightingParams:
         maximum=1.0,
         live=True,
     )
+    ambient_source: str = param(
+        "SKY",
+        "Ambient Source",
+        "Ambient light of the Phong and Gouraud models: the sky's fill at this hour "
+        "(a golden sun under a blue sky), or the seed's constant alone",
+        choices=AMBIENT_SOURCES,
+        live=True,
+    )
     shininess: float = param(
         40.0,
         "Shininess",
@@ -77,10 +95,13 @@ class LightingParams:
         maximum=2000.0,
         live=True,
     )
+    # 0.04, a dielectric's reflectance at normal incidence (matte ground): at 0.25 every
+    # small ridge facing the half vector caught the sun in white streaks (11 % of the
+    # noon upland, seed 7 at 512², over the PBR render's 99th percentile; 0.4 % at 0.04).
     specular: float = param(
-        0.25,
+        0.04,
         "Specular",
-        "Specular colour (grey level) of the terrain; the water uses 1",
+        "Specular colour (grey level) of the terrain (the seed's scenes: 0.25); the water uses 1",
         minimum=0.0,
         maximum=1.0,
         live=True,
