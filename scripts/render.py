@@ -512,7 +512,8 @@ when that part is on)."""
 
 ARENA_BYTES = (64, 48)
 """Shared memory reserved for the worker's arrays: bytes per heightmap cell (the maps 28,
-the rivers and land cover 27, the scatter points up to 4) and per sea-grid vertex (40)."""
+the rivers and land cover 31 with the snow, the scatter points up to 4) and per sea-grid
+vertex (40)."""
 
 
 def _arena(params: IslandParams):
