@@ -84,15 +84,7 @@ ASSETS = (
 
 def library_dir() -> str:
     """The library's folder: the extension's user folder when installed, else a cache."""
-    package = __package__ or ""
-    if package.startswith("bl_ext."):
-        extension = ".".join(package.split(".")[:3])
-        try:
-            return bpy.utils.extension_path_user(extension, path="assets", create=True)
-        except (ValueError, RuntimeError):
-            pass
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "chance_island", "assets")
+    return node_cache.user_folder("assets", create=True)
 
 
 def _stamp() -> dict:

@@ -90,17 +90,27 @@ _BAD: set[str] = set()
 """Entries found unusable in this process: the next store rewrites them."""
 
 
-def _default_root() -> str:
+def user_folder(name: str, create: bool = False) -> str:
+    """The add-on's own folder ``name``: in the extension's user folder when installed as
+    an extension, else under ``$XDG_CACHE_HOME/chance_island`` (``~/.cache``).
+
+    Parameters
+    ----------
+    name:
+        The sub-folder (``node_cache``, ``assets``).
+    create:
+        Make the extension's folder when missing (the cache folder is made by its users).
+    """
     package = __package__ or ""
     if package.startswith("bl_ext."):
         # bl_ext.<repository>.<extension>: the extension's module, whatever sits below it.
         extension = ".".join(package.split(".")[:3])
         try:
-            return bpy.utils.extension_path_user(extension, path="node_cache", create=False)
+            return bpy.utils.extension_path_user(extension, path=name, create=create)
         except (ValueError, RuntimeError):
             pass
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "chance_island", "node_cache")
+    return os.path.join(base, "chance_island", name)
 
 
 def cache_root() -> str | None:
@@ -114,7 +124,7 @@ def cache_root() -> str | None:
     value = os.environ.get(ENV, "").strip()
     if value.lower() in ("off", "0", "false", "no"):
         return None
-    return os.path.abspath(value) if value else _default_root()
+    return os.path.abspath(value) if value else user_folder("node_cache")
 
 
 def cache_key() -> str:

@@ -67,7 +67,8 @@ def test_built_zip_installs_and_its_operator_works(tmp_path):
         # Installed, its node cache defaults to the extension's own user folder.
         cache = sys.modules["bl_ext.ci_test.chance_island_addon.chance_island_addon.node_cache"]
         own = bpy.utils.extension_path_user("bl_ext.ci_test.chance_island_addon")
-        print("CACHE", cache._default_root().startswith(own), cache._default_root())
+        root = cache.user_folder("node_cache")
+        print("CACHE", root.startswith(own), root)
         """
     )
     proc = subprocess.run(
