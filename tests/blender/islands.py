@@ -13,6 +13,14 @@ from chance_island_addon import api
 from chance_island_addon.core.island import IslandParams
 from chance_island_addon.ui import props
 
+QUIET = {
+    "sky": {"time_of_day": 12.0, "animate": False},
+    "hierarchy": {"enabled": False, "orbit_light": False, "lighthouse": False},
+    "rain": {"enabled": False},
+}
+"""Settings by part for tests of the land alone: a still noon sky, no gimbal, no rain
+(merge the parts a module also switches off)."""
+
 
 class Island(NamedTuple):
     """What :func:`small_island` built: the settings and the generation's report."""

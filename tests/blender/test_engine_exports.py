@@ -9,14 +9,14 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from islands import QUIET  # noqa: E402
+
 from chance_island_addon import api, compat, engine_export  # noqa: E402
 from chance_island_addon.core import engines, export  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 
 QUICK = {
-    "sky": {"time_of_day": 12.0, "animate": False},
-    "hierarchy": {"enabled": False, "orbit_light": False, "lighthouse": False},
-    "rain": {"enabled": False},
+    **QUIET,
     "water": {"enabled": False},
     "scatter": {"enabled": False},
 }

@@ -9,17 +9,15 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from islands import QUIET  # noqa: E402
+
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core import dem, export  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.scene import collections, terrain_mesh  # noqa: E402
 from chance_island_addon.scene import scatter as scatter_scene  # noqa: E402
 
-QUICK = {
-    "sky": {"time_of_day": 12.0, "animate": False},
-    "hierarchy": {"enabled": False, "orbit_light": False, "lighthouse": False},
-    "rain": {"enabled": False},
-}
+QUICK = QUIET
 
 
 def _params(terrain=None, **heightmap) -> IslandParams:

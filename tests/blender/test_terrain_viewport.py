@@ -7,15 +7,15 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from islands import QUIET  # noqa: E402
+
 from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.core.terrain import TerrainMaps, TerrainParams  # noqa: E402
 from chance_island_addon.scene import collections, terrain, terrain_viewport  # noqa: E402
 
 QUICK = {
-    "sky": {"time_of_day": 12.0, "animate": False},
-    "hierarchy": {"enabled": False, "orbit_light": False, "lighthouse": False},
-    "rain": {"enabled": False},
+    **QUIET,
     "scatter": {"enabled": False},
     "water": {"enabled": False},
     "rivers": {"enabled": False},
