@@ -35,16 +35,10 @@ def addon():
 @pytest.fixture
 def clean_scene(addon):
     """An empty file with the add-on registered; returns the scene."""
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    scene.render.resolution_x, scene.render.resolution_y = 64, 48
-    scene.render.resolution_percentage = 100
-    scene.render.dither_intensity = 0.0
-    scene.view_settings.view_transform = "Standard"
-    # Software OpenGL (llvmpipe) is pathologically slow with it (see scripts/render.py).
-    from chance_island_addon import compat
+    from islands import empty_scene
 
-    compat.set_anisotropic_filtering(scene, "FILTER_0")
+    scene = empty_scene(64, 48)
+    scene.view_settings.view_transform = "Standard"
     return scene
 
 

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-from chance_island_addon import api
+import bpy
+
+from chance_island_addon import api, compat
 from chance_island_addon.core.island import IslandParams
 from chance_island_addon.ui import props
 
@@ -20,6 +22,27 @@ QUIET = {
 }
 """Settings by part for tests of the land alone: a still noon sky, no gimbal, no rain
 (merge the parts a module also switches off)."""
+
+
+def render_size(scene: bpy.types.Scene, width: int, height: int) -> None:
+    """Test renders of ``scene`` at ``width`` × ``height`` pixels, without dithering (the
+    pixels compare exactly)."""
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    scene.render.resolution_percentage = 100
+    scene.render.dither_intensity = 0.0
+
+
+def empty_scene(width: int, height: int) -> bpy.types.Scene:
+    """An empty file's scene set up for test renders of ``width`` × ``height`` pixels.
+
+    :func:`render_size`, and no anisotropic filtering (software OpenGL is pathologically
+    slow with it, see scripts/render.py); the view transform is the file's.
+    """
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    render_size(scene, width, height)
+    compat.set_anisotropic_filtering(scene, "FILTER_0")
+    return scene
 
 
 class Island(NamedTuple):

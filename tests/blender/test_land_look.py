@@ -10,10 +10,10 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from islands import render_size, small_island  # noqa: E402
 from land_measures import land_masks, land_pixel_stats  # noqa: E402
 from pixels import image_pixels, render_cycles  # noqa: E402
 
-from chance_island_addon import api  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.ui import props  # noqa: E402
 
@@ -24,15 +24,8 @@ def noon_stats(addon, tmp_path_factory):
     folder = tmp_path_factory.mktemp("land_look")
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    params = IslandParams.from_values(
-        {"terrain": {"seed": 7, "size": 512}, "sky": {"time_of_day": 12.0, "animate": False}}
-    )
-    props.write_params(scene, params)
-    api.generate_island(scene, params)
-    scene.frame_set(scene.frame_start)
-    scene.render.resolution_x, scene.render.resolution_y = 480, 270
-    scene.render.resolution_percentage = 100
-    scene.render.dither_intensity = 0.0
+    small_island(scene, size=512, seed=7, sky={"time_of_day": 12.0, "animate": False})
+    render_size(scene, 480, 270)
     render_cycles(scene, folder / "noon.png", samples=16, seed=0)
     rgb = image_pixels(folder / "noon.png", non_color=True)
     land, upland = land_masks(scene, folder)

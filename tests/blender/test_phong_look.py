@@ -13,12 +13,9 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from islands import render_size, small_island  # noqa: E402
 from land_measures import beach_mask, hsv, land_masks, luma709  # noqa: E402
 from pixels import image_pixels, render_cycles  # noqa: E402
-
-from chance_island_addon import api  # noqa: E402
-from chance_island_addon.core.island import IslandParams  # noqa: E402
-from chance_island_addon.ui import props  # noqa: E402
 
 # PBR needs the samples (its noise reads as saturation); the seed's models are emission.
 SAMPLES = {"PBR": 32, "PHONG": 4, "GOURAUD": 4, "CONSTANT": 4}
@@ -30,15 +27,8 @@ def beaches(addon, tmp_path_factory):
     folder = tmp_path_factory.mktemp("phong_look")
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    params = IslandParams.from_values(
-        {"terrain": {"seed": 0, "size": 256}, "sky": {"time_of_day": 16.5, "animate": False}}
-    )
-    props.write_params(scene, params)
-    api.generate_island(scene, params)
-    scene.frame_set(scene.frame_start)
-    scene.render.resolution_x, scene.render.resolution_y = 240, 135
-    scene.render.resolution_percentage = 100
-    scene.render.dither_intensity = 0.0
+    small_island(scene, size=256, seed=0, sky={"time_of_day": 16.5, "animate": False})
+    render_size(scene, 240, 135)
     mask = beach_mask(scene, folder)
     lit = scene.chance_island.lighting
     out = {"pixels": int(mask.sum())}
@@ -59,20 +49,15 @@ def highlights(addon, tmp_path_factory):
     folder = tmp_path_factory.mktemp("phong_highlights")
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    params = IslandParams.from_values(
-        {
-            "terrain": {"seed": 7, "size": 512},
-            "sky": {"time_of_day": 12.0, "animate": False},
-            "camera": {"target": "peak", "lens": 85.0},
-            "scatter": {"enabled": False},
-        }
+    small_island(
+        scene,
+        size=512,
+        seed=7,
+        sky={"time_of_day": 12.0, "animate": False},
+        camera={"target": "peak", "lens": 85.0},
+        scatter={"enabled": False},
     )
-    props.write_params(scene, params)
-    api.generate_island(scene, params)
-    scene.frame_set(scene.frame_start)
-    scene.render.resolution_x, scene.render.resolution_y = 240, 135
-    scene.render.resolution_percentage = 100
-    scene.render.dither_intensity = 0.0
+    render_size(scene, 240, 135)
     land, _ = land_masks(scene, folder)
     lit = scene.chance_island.lighting
     specular = lit.specular

@@ -14,6 +14,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
+from islands import empty_scene  # noqa: E402
 from mathutils import Vector  # noqa: E402
 from pixels import image_pixels  # noqa: E402
 
@@ -34,14 +35,7 @@ LUMA = np.array([0.2126, 0.7152, 0.0722])
 @pytest.fixture(scope="module")
 def island(addon, tmp_path_factory):
     """The default island (64², seed 3), golden hour, dry, product colour management."""
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    scene.render.resolution_x, scene.render.resolution_y = W, H
-    scene.render.resolution_percentage = 100
-    scene.render.dither_intensity = 0.0
-    from chance_island_addon import compat
-
-    compat.set_anisotropic_filtering(scene, "FILTER_0")
+    scene = empty_scene(W, H)
     params = IslandParams.from_values(
         {
             "terrain": {"size": 64, "seed": 3},
