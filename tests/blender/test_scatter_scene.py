@@ -162,19 +162,28 @@ def _render(scene, path) -> np.ndarray:
     return render_cycles(scene, path, samples=4, seed=0)[..., :3]
 
 
-def test_trees_are_visible_and_tinted_per_instance(clean_scene, tmp_path):
-    scene = clean_scene
+def _magenta_trees(scene):
+    """Trees only, every one's tint magenta, a colour nothing else in a noon scene has: the
+    magenta pixels are the trees' foliage (the material reads the per-instance tint)."""
     ob = _build(scene, rocks=0.0, shrubs=0.0, grass=0.0)
-    # Every tree's tint turned magenta, a colour nothing else in a noon scene has: the
-    # magenta pixels are the trees' foliage (the material reads the per-instance tint).
     n = len(ob.data.vertices)
     magenta = np.tile(np.array([0.8, 0.0, 0.8, 1.0], np.float32), n)
     ob.data.attributes["ci_color"].data.foreach_set("color", magenta)
     ob.data.update()
+    return ob
+
+
+def _magenta(img: np.ndarray) -> np.ndarray:
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > g + 0.1) & (b > g + 0.1)
+
+
+def test_trees_are_visible_and_tinted_per_instance(clean_scene, tmp_path):
+    scene = clean_scene
+    ob = _magenta_trees(scene)
     ob.update_tag()
     img = _render(scene, os.path.join(tmp_path, "trees.png"))
-    r, g, b = img[..., 0], img[..., 1], img[..., 2]
-    trees = (r > g + 0.1) & (b > g + 0.1)
+    trees = _magenta(img)
     assert trees.sum() > 0.01 * trees.size  # trees cover a visible part of the island
     # Switching the scatter off leaves nothing of it behind.
     api.generate_island(
@@ -192,11 +201,7 @@ def test_foliage_is_shaded_per_leaf_cluster(clean_scene, tmp_path):
     # The same trees rendered twice: every leaf cluster's ci_leaf at 0 (the darkest
     # shade), then at 1 (the lightest): the foliage material must read it.
     scene = clean_scene
-    ob = _build(scene, rocks=0.0, shrubs=0.0, grass=0.0)
-    n = len(ob.data.vertices)
-    magenta = np.tile(np.array([0.8, 0.0, 0.8, 1.0], np.float32), n)
-    ob.data.attributes["ci_color"].data.foreach_set("color", magenta)
-    ob.data.update()
+    ob = _magenta_trees(scene)
     means = []
     for value in (0.0, 1.0):
         for name in scatter_scene.PROTO_NAMES:
@@ -206,8 +211,7 @@ def test_foliage_is_shaded_per_leaf_cluster(clean_scene, tmp_path):
             me.update()
         ob.update_tag()
         img = _render(scene, os.path.join(tmp_path, f"leaf{value}.png"))
-        r, g, b = img[..., 0], img[..., 1], img[..., 2]
-        trees = (r > g + 0.1) & (b > g + 0.1)
+        trees = _magenta(img)
         assert trees.sum() > 0.005 * trees.size
         means.append(float(img[trees].mean()))
     assert means[1] > 1.1 * means[0], means
