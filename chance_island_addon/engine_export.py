@@ -105,16 +105,17 @@ def export_heightmap(
             path, heights, extent=extent, seed=seed, size=size
         )
     source = heights.shape[0]
-    layout = engines.engine_layout(engine or "godot", source)
+    if engine is None:  # a plain EXR: one file of the asked size, north row on top
+        n = int(size or source)
+        layout = engines.EngineLayout("plain", source, n, n, 1, False)
+    else:
+        layout = engines.engine_layout(engine, source)
     if engine == "unity" and fmt != "r16":
         raise ValueError(f"{path!r}: Unity's Terrain Toolbox imports RAW, use .raw or .r16")
     if engine == "unreal" and fmt == "exr32":
         raise ValueError(f"{path!r}: Unreal imports 16-bit heightmaps, use .png or .r16")
-    target = layout.size if engine is not None else (size or source)
-    if target != source:
-        heights = core_export.resample(heights.astype(np.float32), int(target))
-        if engine is None:
-            layout = engines.engine_layout("godot", target)
+    if layout.size != source:
+        heights = core_export.resample(heights.astype(np.float32), layout.size)
     integer = fmt != "exr32"
     if integer:
         values, mapping = core_export.quantize_heights(heights)  # one mapping for all tiles
