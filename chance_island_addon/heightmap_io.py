@@ -18,6 +18,7 @@ import json
 import math
 import os
 
+import bpy
 import numpy as np
 
 from . import compat
@@ -150,14 +151,7 @@ def imported_island(params: IslandParams) -> tuple[IslandParams, TerrainMaps]:
         A file that cannot be read or dressed (the message says why); nothing is built.
     """
     source = params.heightmap
-    path = source.file
-    try:
-        import bpy
-
-        path = bpy.path.abspath(path)  # a path relative to the .blend ("//dem.png")
-    except (ImportError, AttributeError):
-        pass
-    data = read_heightmap(path)
+    data = read_heightmap(bpy.path.abspath(source.file))  # "//dem.png": beside the .blend
     dem.check_values(data.values, f"heightmap file {source.file!r}")
     heights = dem.heights_in_metres(data.values, data.integer_bits, source, params.terrain)
     if source.cell_size > 0.0:
