@@ -335,9 +335,8 @@ def dress_heightmap(heights: np.ndarray, cell: float, terrain: TerrainParams) ->
     h = np.full((n, n), floor, dtype=np.float32)
     oy, ox = (n - ny) // 2, (n - nx) // 2
     h[oy : oy + ny, ox : ox + nx] = heights
-    ring = h.copy()
-    ring[1:-1, 1:-1] = np.float32(floor)
-    np.minimum(h, np.float32(floor), out=h, where=ring > 0.0)  # the outermost cells: water
+    for edge in (h[0], h[-1], h[:, 0], h[:, -1]):  # the outermost cells: water
+        edge[edge > 0.0] = np.float32(floor)
     peak = float(h.max())
     try:
         params = dataclasses.replace(

@@ -11,7 +11,7 @@ bpy = pytest.importorskip("bpy")
 
 from islands import QUIET  # noqa: E402
 
-from chance_island_addon import api  # noqa: E402
+from chance_island_addon import api, engine_export  # noqa: E402
 from chance_island_addon.core import dem, export  # noqa: E402
 from chance_island_addon.core.island import IslandParams  # noqa: E402
 from chance_island_addon.scene import collections, terrain_mesh  # noqa: E402
@@ -101,8 +101,7 @@ def test_a_topobathy_exr_keeps_its_own_sea(clean_scene, tmp_path):
     cbook = pytest.importorskip("matplotlib.cbook")
     topo = cbook.get_sample_data("topobathy.npz")["topo"].astype(np.float32)
     path = str(tmp_path / "topobathy.exr")
-    with open(path, "wb") as f:
-        f.write(export.exr_bytes({"Y": topo}))
+    engine_export.write_exr(path, topo)  # first row on top, as a DEM's
     report = api.generate_island(clean_scene, _params(file=path, cell_size=500.0))
     heights = report.maps.heights
     n = heights.shape[0]
