@@ -358,7 +358,8 @@ def _finish_scene(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMap
 def _apply_render(scene: bpy.types.Scene) -> None:
     settings = part_params(scene, "render")
     render_engine.apply_render(scene, settings)
-    terrain_viewport.update_viewport_terrain(scene, settings.viewport_resolution)
+    # The copy is remade only when its resolution changed (not for an engine change).
+    terrain_viewport.update_viewport_terrain(scene, settings.viewport_resolution, rebuild=False)
 
 
 def _build_post(scene: bpy.types.Scene, params: IslandParams, maps: TerrainMaps) -> None:

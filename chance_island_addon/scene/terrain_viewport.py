@@ -27,6 +27,8 @@ GROUP = "CI Terrain Viewport"
 MODIFIER = "CI Terrain Viewport"
 PROXY_KEY = "ci_viewport_proxy"
 """Custom property of the terrain object holding its viewport copy."""
+LIMIT_KEY = "ci_viewport_resolution"
+"""Custom property of the terrain object: the Viewport Resolution its copy was made for."""
 
 # Attribute data types → (foreach name, components).
 _TYPES = {
@@ -89,7 +91,9 @@ def _proxy_mesh(me: bpy.types.Mesh, n: int, idx: np.ndarray) -> bpy.types.Mesh:
     return proxy
 
 
-def update_viewport_terrain(scene: bpy.types.Scene, limit: int) -> int | None:
+def update_viewport_terrain(
+    scene: bpy.types.Scene, limit: int, rebuild: bool = True
+) -> int | None:
     """Give the island's terrain a viewport copy of at most ``limit`` vertices per side.
 
     Parameters
@@ -99,6 +103,9 @@ def update_viewport_terrain(scene: bpy.types.Scene, limit: int) -> int | None:
     limit:
         Vertices per side; 0, or a terrain no larger, shows the full mesh (the copy and
         the modifier are removed).
+    rebuild:
+        Make the copy anew (the mesh changed); False keeps a copy made for the same
+        ``limit`` (another render setting changed).
 
     Returns
     -------
@@ -110,7 +117,13 @@ def update_viewport_terrain(scene: bpy.types.Scene, limit: int) -> int | None:
         return None
     me = ob.data
     n = int(me.get(terrain_mesh.GRID_KEY, 0))
+    if not rebuild and ob.get(LIMIT_KEY) == limit:
+        proxy = ob.get(PROXY_KEY)
+        if not isinstance(proxy, bpy.types.Object):
+            return n
+        return int(proxy.data.get(terrain_mesh.GRID_KEY, 0))
     _remove(ob)
+    ob[LIMIT_KEY] = limit
     if limit <= 0 or n <= limit:
         return n
     idx = strided_indices(n, limit)

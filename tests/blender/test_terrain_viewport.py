@@ -76,6 +76,11 @@ def test_a_large_island_shows_a_lighter_terrain_and_renders_every_vertex(clean_s
     assert terrain_viewport.MODIFIER not in ob.modifiers
     settings.viewport_resolution = 64
     assert _viewport_vertices(ob) == len(terrain_viewport.strided_indices(640, 64)) ** 2
+    # Another render setting keeps the copy (it is made anew only for a new resolution).
+    copy = ob[terrain_viewport.PROXY_KEY]
+    settings.engine = "cycles"
+    assert ob[terrain_viewport.PROXY_KEY] == copy
+    assert _viewport_vertices(ob) == len(terrain_viewport.strided_indices(640, 64)) ** 2
     # Regenerating keeps one copy; removing the island leaves none behind.
     api.generate_island(clean_scene, IslandParams.from_values(values))
     copies = [o for o in bpy.data.objects if o.name.startswith("CI Terrain Viewport")]
