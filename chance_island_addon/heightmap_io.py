@@ -23,6 +23,7 @@ import numpy as np
 
 from . import compat
 from .core import dem
+from .core.export import HeightMapping
 from .core.island import IslandParams
 from .core.terrain import TerrainMaps
 
@@ -130,10 +131,10 @@ def _with_sidecar(path: str, data: HeightmapFile) -> HeightmapFile:
     values = data.values
     if data.integer_bits is not None:
         try:
-            v_max = float(info["value_max"])
+            v_max = int(info["value_max"])
         except (KeyError, TypeError, ValueError):
             return data
-        values = low + values / v_max * (high - low)
+        values = HeightMapping(low, high, v_max).to_metres(values)
     cell = info.get("cell_size_m")
     cell = float(cell) if isinstance(cell, (int, float)) and cell > 0 else None
     return HeightmapFile(values, None, cell or data.cell_x, cell or data.cell_y)

@@ -27,6 +27,7 @@ import struct
 
 import numpy as np
 
+from .export import read_r16
 from .params import field_specs, param, validate_fields
 from .terrain import TerrainMaps, TerrainParams
 from .terrain.derived import coast_distance, slope
@@ -114,7 +115,7 @@ def read_raw16(data: bytes) -> np.ndarray:
             f"a RAW heightmap of {len(data)} bytes is not a square of 16-bit samples "
             "(n × n × 2 bytes)"
         )
-    return np.frombuffer(data, dtype="<u2").reshape(n, n).astype(np.float64)
+    return read_r16(data, n).astype(np.float64)
 
 
 _GEOTIFF_TAGS = {33550: "pixel_scale", 33922: "tiepoint", 42113: "nodata"}
