@@ -23,22 +23,25 @@ SPLAT_LAYERS = ("sand", "grass", "rock", "snow")
 """The splat map's channels, in order (R, G, B, A)."""
 
 
-def write_exr(path: str, rows: np.ndarray, half: bool = False) -> None:
-    """Write one channel of floats (first row on top) as a zip-compressed EXR.
+def _write_channel(path: str, rows: np.ndarray, pixel: str, **attributes) -> None:
+    """Write one channel ``Y`` (first row on top) through OpenImageIO, format by extension.
 
-    Written to a temporary file first and moved into place: never a partial ``path``.
+    Written to a temporary file of the same extension first and moved into place: never a
+    partial ``path``. ``attributes`` go to the image's spec (``compression="zip"``).
     """
     oiio = compat.openimageio()
     h, w = rows.shape
-    spec = oiio.ImageSpec(w, h, 1, "half" if half else "float")
+    spec = oiio.ImageSpec(w, h, 1, pixel)
     spec.channelnames = ("Y",)
-    spec.attribute("compression", "zip")
-    tmp = f"{path}.partial.exr"
+    for name, value in attributes.items():
+        spec.attribute(name, value)
+    tmp = f"{path}.partial{os.path.splitext(path)[1]}"
     out = oiio.ImageOutput.create(tmp)
     if out is None or not out.open(tmp, spec):
         raise OSError(f"cannot write {path!r}: {oiio.geterror()}")
     try:
-        ok = out.write_image(np.ascontiguousarray(rows, dtype=np.float32)[:, :, None])
+        dtype = np.uint8 if pixel == "uint8" else np.float32
+        ok = out.write_image(np.ascontiguousarray(rows, dtype=dtype)[:, :, None])
     finally:
         out.close()
     if not ok:
@@ -47,18 +50,9 @@ def write_exr(path: str, rows: np.ndarray, half: bool = False) -> None:
     os.replace(tmp, path)
 
 
-def _write_grey8(path: str, rows: np.ndarray) -> None:
-    oiio = compat.openimageio()
-    h, w = rows.shape
-    tmp = f"{path}.partial.png"
-    out = oiio.ImageOutput.create(tmp)
-    if out is None or not out.open(tmp, oiio.ImageSpec(w, h, 1, "uint8")):
-        raise OSError(f"cannot write {path!r}: {oiio.geterror()}")
-    try:
-        out.write_image(np.ascontiguousarray(rows, dtype=np.uint8)[:, :, None])
-    finally:
-        out.close()
-    os.replace(tmp, path)
+def write_exr(path: str, rows: np.ndarray, half: bool = False) -> None:
+    """Write one channel ``Y`` of floats (first row on top) as a zip-compressed EXR."""
+    _write_channel(path, rows, "half" if half else "float", compression="zip")
 
 
 def export_heightmap(
@@ -173,6 +167,6 @@ def export_splat_layers(path: str, weights: np.ndarray) -> list[str]:
     for index, layer in enumerate(SPLAT_LAYERS):
         file = f"{stem}_{layer}.png"
         rows = np.clip(np.rint(weights[::-1, :, index] * 255.0), 0, 255)
-        _write_grey8(file, rows.astype(np.uint8))
+        _write_channel(file, rows.astype(np.uint8), "uint8")
         files.append(file)
     return files
