@@ -104,10 +104,10 @@ def export_heightmap(
         layout = engines.EngineLayout("plain", source, n, n, 1, False)
     else:
         layout = engines.engine_layout(engine, source)
-    if engine == "unity" and fmt != "r16":
-        raise ValueError(f"{path!r}: Unity's Terrain Toolbox imports RAW, use .raw or .r16")
-    if engine == "unreal" and fmt == "exr32":
-        raise ValueError(f"{path!r}: Unreal imports 16-bit heightmaps, use .png or .r16")
+    try:
+        engines.check_format(engine, fmt)
+    except ValueError as err:
+        raise ValueError(f"{path!r}: {err}") from None
     if layout.size != source:
         heights = core_export.resample(heights.astype(np.float32), layout.size)
     integer = fmt != "exr32"

@@ -23,7 +23,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-from chance_island_addon.core.engines import ENGINES  # noqa: E402
+from chance_island_addon.core.engines import ENGINES, check_format  # noqa: E402
 from chance_island_addon.core.island import PARTS, IslandParams  # noqa: E402
 from chance_island_addon.core.params import field_specs  # noqa: E402
 from chance_island_addon.core.presets import (  # noqa: E402
@@ -488,12 +488,10 @@ def check_exports(args, params: IslandParams, heightmap: str | None) -> dict:
             out["format"] = heightmap_format(heightmap)
         except ValueError as err:
             raise CliError(f"--export-heightmap: {err}") from None
-        if engine == "unity" and out["format"] != "r16":
-            raise CliError(
-                "--export-engine unity: Unity's Terrain Toolbox imports RAW (.raw, .r16)"
-            )
-        if engine == "unreal" and out["format"] == "exr32":
-            raise CliError("--export-engine unreal: Unreal imports 16-bit maps (.png, .r16)")
+        try:
+            check_format(engine, out["format"])
+        except ValueError as err:
+            raise CliError(f"--export-engine {engine}: {err}") from None
         out["engine"] = engine
         out["sidecar"] = check_writable(
             sidecar_path(heightmap), args.overwrite, "--export-heightmap (sidecar)"

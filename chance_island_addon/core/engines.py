@@ -32,6 +32,7 @@ __all__ = [
     "UNITY_MIN",
     "UNREAL_SIZES",
     "EngineLayout",
+    "check_format",
     "engine_layout",
     "engine_settings",
     "tile_path",
@@ -89,6 +90,20 @@ def engine_layout(engine: str, source: int) -> EngineLayout:
     if engine == "godot":
         return EngineLayout(engine, source, source, source, 1, False)
     raise ValueError(f"unknown engine {engine!r}: choose one of {', '.join(ENGINES)}")
+
+
+def check_format(engine: str | None, fmt: str) -> None:
+    """Refuse a heightmap format (``png16``, ``r16``, ``exr32``) the engine does not import.
+
+    Raises
+    ------
+    ValueError
+        Saying which formats the engine takes.
+    """
+    if engine == "unity" and fmt != "r16":
+        raise ValueError("Unity's Terrain Toolbox imports RAW: use .raw or .r16")
+    if engine == "unreal" and fmt == "exr32":
+        raise ValueError("Unreal imports 16-bit heightmaps: use .png or .r16")
 
 
 def tiles(layout: EngineLayout, values: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
