@@ -69,20 +69,15 @@ def _preset_name(text: str) -> str:
 
 def parse_export_size(text: str | None, source: int) -> int | None:
     """``None`` → None (keep), ``"unity"`` → next 2^n+1 of ``source``, ``"513"`` → 513."""
-    from chance_island_addon.core.engines import UNITY_MAX
-    from chance_island_addon.core.export import unity_size
+    from chance_island_addon.core.engines import unity_terrain_size
 
     if text is None:
         return None
     if text.strip().lower() == "unity":
-        size = unity_size(source)
-        if size > UNITY_MAX:
-            raise CliError(
-                f"--export-size unity: this island needs {size} samples a side, more than "
-                f"a Unity terrain's {UNITY_MAX}: use --export-engine unity to split it into "
-                "tiles"
-            )
-        return size
+        try:
+            return unity_terrain_size(source)
+        except ValueError as err:
+            raise CliError(f"--export-size unity: {err} (--export-engine unity)") from None
     try:
         size = int(text)
     except ValueError:

@@ -26,6 +26,8 @@ import os
 
 import numpy as np
 
+from .export import unity_size
+
 __all__ = [
     "ENGINES",
     "UNITY_MAX",
@@ -37,6 +39,7 @@ __all__ = [
     "engine_settings",
     "tile_path",
     "tiles",
+    "unity_terrain_size",
 ]
 
 ENGINES = ("unity", "unreal", "godot")
@@ -64,9 +67,22 @@ class EngineLayout:
     """Whether a file's first row is the south edge (Unity) rather than the north."""
 
 
-def _unity_size(n: int) -> int:
-    k = max(0, int(n) - 2).bit_length()
-    return max(UNITY_MIN, (1 << k) + 1)
+def unity_terrain_size(n: int) -> int:
+    """The Unity terrain resolution (``2**k + 1``) a map of ``n`` samples a side needs.
+
+    Raises
+    ------
+    ValueError
+        When that is more than one Unity terrain holds (:data:`UNITY_MAX`): the Unity
+        engine's export splits such a map into tiles.
+    """
+    size = unity_size(n)
+    if size > UNITY_MAX:
+        raise ValueError(
+            f"this island needs {size} samples a side, more than a Unity terrain's "
+            f"{UNITY_MAX}: export it for the Unity engine, which splits it into tiles"
+        )
+    return size
 
 
 def engine_layout(engine: str, source: int) -> EngineLayout:
@@ -79,7 +95,7 @@ def engine_layout(engine: str, source: int) -> EngineLayout:
     """
     engine = engine.lower()
     if engine == "unity":
-        size = _unity_size(source)
+        size = max(UNITY_MIN, unity_size(source))
         if size <= UNITY_MAX:
             return EngineLayout(engine, source, size, size, 1, True)
         count = (size - 1) // (UNITY_MAX - 1)

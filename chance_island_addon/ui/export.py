@@ -8,8 +8,8 @@ import bpy
 from bpy_extras.io_utils import ExportHelper
 
 from .. import api
-from ..core.engines import UNITY_MAX
-from ..core.export import HEIGHTMAP_FORMATS, unity_size
+from ..core.engines import unity_terrain_size
+from ..core.export import HEIGHTMAP_FORMATS
 from . import panel
 
 ENGINES = (
@@ -32,13 +32,7 @@ def _size(op, scene) -> int | None:
     heights, _, _ = api.island_heights(scene)
     if op.size_mode != "UNITY":
         return op.custom_size
-    size = unity_size(heights.shape[0])
-    if size > UNITY_MAX:
-        raise ValueError(
-            f"this island needs {size} samples a side, more than a Unity terrain's "
-            f"{UNITY_MAX}: choose the Unity engine to split it into tiles"
-        )
-    return size
+    return unity_terrain_size(heights.shape[0])
 
 
 class _ExportBase(ExportHelper):

@@ -184,3 +184,12 @@ def test_sidecar_is_strict_json(maps, tmp_path):
     assert json.loads(open(files[1]).read(), parse_constant=strict) == info
     with pytest.raises(ValueError, match="not JSON compliant"):
         export.sidecar_json(dict(info, extent_m=float("nan")))
+
+
+def test_a_unity_terrain_holds_at_most_4097_samples_a_side():
+    from chance_island_addon.core import engines
+
+    assert engines.unity_terrain_size(4097) == 4097
+    assert engines.unity_terrain_size(1000) == 1025
+    with pytest.raises(ValueError, match="8193 samples a side, more than a Unity terrain's 4097"):
+        engines.unity_terrain_size(4098)
